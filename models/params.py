@@ -1,0 +1,146 @@
+"""Robot parameters: one frozen dataclass in SI units, validated on construction."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+__all__ = ["RobotParams"]
+
+
+def _check_positive(name: str, value: float, *, upper: float = math.inf) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value) or not 0.0 < value < upper:
+        bound = "" if upper == math.inf else f" and < {upper}"
+        raise ValueError(f"{name} = {value!r} is out of range: must be finite, > 0{bound}")
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Geometry and materials of a one-segment multi-backbone continuum robot.
+
+    All values SI. ``n_discs`` counts the base and the end disc, so the robot has
+    ``n_sections = n_discs - 1`` equal sections.
+
+    Attributes:
+        name: preset name (free text).
+        n_discs: number of discs incl. base and end disc, >= 2.
+        length: L0, undeformed primary-backbone length, m.
+        backbone_diameter: primary NiTi backbone diameter, m.
+        backbone_youngs_modulus: austenite modulus Ea, Pa.
+        backbone_martensite_modulus: stress-induced martensite modulus Em, Pa.
+        backbone_poisson_ratio: Poisson ratio of NiTi, (0, 0.5).
+        backbone_density: kg/m^3.
+        cable_diameter: secondary-backbone diameter, m.
+        cable_youngs_modulus: Es, Pa.
+        cable_density: kg/m^3.
+        pitch_radius: d, distance of the secondary backbones from the centre line, m.
+        disc_mass: mass of one disc, kg.
+        disc_radius: outer radius of a disc, m (> pitch_radius).
+        disc_thickness: m.
+        friction_coefficient: mu of the cable-hole contact (capstan law), >= 0.
+    """
+
+    name: str
+    n_discs: int
+    length: float
+    backbone_diameter: float
+    backbone_youngs_modulus: float
+    backbone_martensite_modulus: float
+    backbone_poisson_ratio: float
+    backbone_density: float
+    cable_diameter: float
+    cable_youngs_modulus: float
+    cable_density: float
+    pitch_radius: float
+    disc_mass: float
+    disc_radius: float
+    disc_thickness: float
+    friction_coefficient: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n_discs, int) or isinstance(self.n_discs, bool) or self.n_discs < 2:
+            raise ValueError(f"n_discs = {self.n_discs!r} is out of range: must be an integer >= 2")
+        for field in (
+            "length", "backbone_diameter", "backbone_youngs_modulus",
+            "backbone_martensite_modulus", "backbone_density", "cable_diameter",
+            "cable_youngs_modulus", "cable_density", "pitch_radius", "disc_mass",
+            "disc_radius", "disc_thickness",
+        ):
+            _check_positive(field, getattr(self, field))
+        _check_positive("backbone_poisson_ratio", self.backbone_poisson_ratio, upper=0.5)
+        mu = self.friction_coefficient
+        if not isinstance(mu, (int, float)) or not math.isfinite(mu) or mu < 0.0:
+            raise ValueError(f"friction_coefficient = {mu!r} is out of range: must be finite, >= 0")
+        if self.pitch_radius <= self.backbone_diameter / 2:
+            raise ValueError(
+                f"pitch_radius = {self.pitch_radius!r} is out of range: must be > backbone "
+                f"radius {self.backbone_diameter / 2!r}"
+            )
+        if self.disc_radius <= self.pitch_radius:
+            raise ValueError(
+                f"disc_radius = {self.disc_radius!r} is out of range: must be > pitch_radius "
+                f"{self.pitch_radius!r}"
+            )
+        if self.disc_thickness >= self.length / self.n_sections:
+            raise ValueError(
+                f"disc_thickness = {self.disc_thickness!r} is out of range: must be < section "
+                f"length {self.length / self.n_sections!r}"
+            )
+
+    # ---- derived quantities (all SI) ---------------------------------------------------
+    @property
+    def n_sections(self) -> int:
+        """n, the number of sections between discs."""
+        return self.n_discs - 1
+
+    @property
+    def backbone_area(self) -> float:
+        """A_p, m^2."""
+        return math.pi * self.backbone_diameter**2 / 4
+
+    @property
+    def backbone_second_moment(self) -> float:
+        """I_p = pi D^4 / 64, m^4."""
+        return math.pi * self.backbone_diameter**4 / 64
+
+    @property
+    def backbone_polar_moment(self) -> float:
+        """J_p = pi D^4 / 32, m^4."""
+        return math.pi * self.backbone_diameter**4 / 32
+
+    @property
+    def backbone_shear_modulus(self) -> float:
+        """G = E / (2 (1 + nu)), Pa (austenite)."""
+        return self.backbone_youngs_modulus / (2 * (1 + self.backbone_poisson_ratio))
+
+    @property
+    def cable_area(self) -> float:
+        """A_s, m^2."""
+        return math.pi * self.cable_diameter**2 / 4
+
+    @property
+    def cable_second_moment(self) -> float:
+        """I_s = pi d_s^4 / 64, m^4."""
+        return math.pi * self.cable_diameter**4 / 64
+
+    @property
+    def backbone_mass(self) -> float:
+        """m_p = rho A_p L0, kg."""
+        return self.backbone_density * self.backbone_area * self.length
+
+    @property
+    def cable_mass(self) -> float:
+        """m_s of one secondary backbone over L0, kg."""
+        return self.cable_density * self.cable_area * self.length
+
+    @property
+    def validity_beta(self) -> float:
+        """The paper's validity limit of the constant-curvature cable model, beta <= 0.2 n, rad."""
+        return 0.2 * self.n_sections
+
+    def replace(self, **changes) -> "RobotParams":
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)

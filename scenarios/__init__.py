@@ -1,0 +1,1 @@
+"""Runnable experiments (the paper's and beyond), the ``ctwin`` CLI and benchmarks."""

@@ -1,0 +1,1 @@
+"""The digital twin: a MuJoCo multi-disc NiTi backbone standing in for the real robot and its lab."""
