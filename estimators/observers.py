@@ -1,0 +1,218 @@
+"""Sensorless tip-wrench observers: IFS baseline, EIFS (eq 32–33), EFOGM (eq 34–41).
+
+Sign convention (docs/model.md): M q̈ + C q̇ + K(q) + Q_f = D(q) F + J_epᵀ Fe, Fe the wrench
+the environment applies at the end-disc centre. Each observer estimates τ̂e ≈ J_epᵀ Fe
+and maps it to a wrench by eq 31 (:func:`estimators.projection.project_wrench`).
+
+Every observer has ``reset()`` and ``update(measurement) → Estimate``; ``batch(log)``
+(and :func:`estimate_batch`) runs a fresh observer over a whole
+:class:`~estimators.measurement.MeasurementLog` with vectorised model calls and gives
+the same numbers as ``reset()`` followed by ``update`` on every sample.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import lfilter
+
+from .lc_modes import LC_MODES, LcSelector
+from .measurement import Measurement, MeasurementLog
+from .projection import PAPER_PRIOR, Prior, project_wrench
+from .velocity import VelocityFilter, velocity_batch
+
+__all__ = ["Estimate", "EstimateLog", "IFS", "EIFS", "EFOGM", "estimate_batch", "ESTIMATORS"]
+
+# IFS (Xu & Simaan): planar tip force only, Fz = 0 and no moments.
+_IFS_PRIOR = Prior(selection=np.diag([0.0, 0, 1, 1, 1, 1]), target=np.zeros(6))
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """One observer output.
+
+    Attributes:
+        time: s.  wrench: (6,) [N, N·m] base frame.  tau: (3,) τ̂e.  q: (3,) q used.
+    """
+
+    time: float
+    wrench: np.ndarray
+    tau: np.ndarray
+    q: np.ndarray
+
+
+@dataclass(frozen=True)
+class EstimateLog:
+    """Observer outputs over a log: time (N,), wrench (N, 6), tau (N, 3), q (N, 3)."""
+
+    time: np.ndarray
+    wrench: np.ndarray
+    tau: np.ndarray
+    q: np.ndarray
+
+
+def _check_tensions(tensions: np.ndarray) -> None:
+    if np.any(tensions < 0):
+        raise ValueError(f"tensions must be >= 0 (a cable can only pull), got {tensions}")
+
+
+class _Observer:
+    name = ""
+    lc_modes: tuple[str, ...] = LC_MODES
+
+    def __init__(self, model, *, lc_mode: str = "constant", q_source: str = "position",
+                 prior: Prior = PAPER_PRIOR, nominal_lc: float | None = None) -> None:
+        if lc_mode not in self.lc_modes:
+            raise ValueError(f"lc_mode = {lc_mode!r} is not supported by {self.name}; "
+                             f"choose one of {self.lc_modes}")
+        if not isinstance(prior, Prior):
+            raise ValueError(f"prior must be an estimators.Prior, got {type(prior).__name__}")
+        self.model = model
+        self.prior = prior
+        self.lc = LcSelector(model, lc_mode=lc_mode, q_source=q_source, nominal_lc=nominal_lc)
+        self.reset()
+
+    @property
+    def lc_mode(self) -> str:
+        return self.lc.lc_mode
+
+    def reset(self) -> None:
+        self.lc.reset()
+
+    def update(self, measurement: Measurement) -> Estimate:
+        _check_tensions(measurement.tensions)
+        q = self.lc.q(measurement)
+        tau = self._tau(measurement.time, q, measurement.tensions)
+        wrench = self._wrench(q[None], tau[None])[0]
+        return Estimate(time=measurement.time, wrench=wrench, tau=tau, q=q)
+
+    def batch(self, log: MeasurementLog) -> EstimateLog:
+        _check_tensions(log.tensions)
+        self.reset()
+        q = self.lc.q_batch(log)
+        tau = self._tau_batch(log.time, q, log.tensions)
+        return EstimateLog(time=log.time.copy(), wrench=self._wrench(q, tau), tau=tau, q=q)
+
+    def _static_tau(self, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
+        # eq 33 (sign per discrepancy 2): τ̂e = K(q) − D(q) F
+        return self.model.stiffness_force(q) - np.einsum(
+            "...ij,...j->...i", self.model.actuation_matrix(q), tensions)
+
+    def _wrench(self, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        return project_wrench(self.model.jacobian(q), tau, self.prior)  # eq 31
+
+
+class EIFS(_Observer):
+    """Extended intrinsic force sensing (eq 32–33): quasi-static, with the axial term.
+
+    Args:
+        model: AnalyticModel without hanging masses (the gauges measure the tensions).
+        lc_mode: one of constant | measured | model | oracle.
+        q_source: position | orientation.
+        prior: Se, Wse of eq 31 (default the paper's).
+        nominal_lc: m, the ``constant`` mode's Lc (default: from the first sample).
+    """
+
+    name = "EIFS"
+
+    def _tau(self, t: float, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
+        return self._static_tau(q, tensions)
+
+    def _tau_batch(self, time, q, tensions):
+        return self._static_tau(q, tensions)
+
+
+class IFS(EIFS):
+    """Baseline intrinsic force sensing (Xu & Simaan): bending equations only.
+
+    The axial row of τ̂e is dropped and the wrench is restricted to (Fx, Fy): two
+    equations, two unknowns. Lc still enters the kinematics (its mode is selectable).
+    """
+
+    name = "IFS"
+
+    def _wrench(self, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        jac = self.model.jacobian(q)[..., :, :2]
+        return project_wrench(jac, tau[..., :2], _IFS_PRIOR)
+
+
+class EFOGM(_Observer):
+    """Generalized-momentum observer (eq 34–41) with the corrected momentum rate.
+
+    ṗ = Cᵀ(q, q̇) q̇ − K(q) − Q_f + D F + τe (discrepancy 5), p = M(q) q̇. The residual obeys
+    ṙ = Kp (ṗ − u − r), u = Cᵀq̇ − K − Q_f + D F, so r → τe with ė = −Kp e. Per sample,
+    with ṗ − u held at its interval mean, it is integrated exactly (stable for any Kp·Δt):
+
+        r_k = a r_{k−1} + (1 − a) [(p_k − p_{k−1})/Δt − (u_k + u_{k−1})/2],  a = e^{−Kp Δt}.
+
+    r_0 = 0 (the observer assumes no external load at start).
+
+    Args:
+        model, lc_mode, q_source, prior, nominal_lc: as :class:`EIFS`.
+        gain: Kp > 0, 1/s (paper: 12).
+        velocity_cutoff_hz: f_c of the causal q̇ filter (:mod:`estimators.velocity`).
+        friction: include Q_f (model.friction_force) in u.
+    """
+
+    name = "EFOGM"
+
+    def __init__(self, model, *, gain: float = 12.0, velocity_cutoff_hz: float = 10.0,
+                 friction: bool = True, **kwargs) -> None:
+        if not (isinstance(gain, (int, float)) and math.isfinite(gain) and gain > 0):
+            raise ValueError(f"gain = {gain!r} is out of range: Kp must be finite, > 0")
+        self.gain = float(gain)
+        self.friction = bool(friction)
+        self._velocity = VelocityFilter(velocity_cutoff_hz)
+        super().__init__(model, **kwargs)
+
+    def reset(self) -> None:
+        super().reset()
+        self._velocity.reset()
+        self._prev: tuple[float, np.ndarray, np.ndarray] | None = None
+        self._r = np.zeros(3)
+
+    def _drift(self, q, qd, tensions):
+        """p (..., 3) and u (..., 3) = Cᵀq̇ − K − Q_f + D F."""
+        m = self.model
+        p = np.einsum("...ij,...j->...i", m.mass_matrix(q), qd)
+        u = m.momentum_rate_terms(q, qd) - self._static_tau(q, tensions)
+        if self.friction:
+            u = u - m.friction_force(q, qd, tensions)
+        return p, u
+
+    def _tau(self, t: float, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
+        qd = self._velocity.update(t, q)
+        p, u = self._drift(q, qd, tensions)
+        if self._prev is not None:
+            t0, p0, u0 = self._prev
+            dt = t - t0
+            a = math.exp(-self.gain * dt)
+            self._r = a * self._r + (1 - a) * ((p - p0) / dt - 0.5 * (u + u0))
+        self._prev = (t, p, u)
+        return self._r.copy()
+
+    def _tau_batch(self, time, q, tensions):
+        qd = velocity_batch(time, q, self._velocity.cutoff_hz)
+        p, u = self._drift(q, qd, tensions)
+        r = np.zeros_like(q)
+        if len(time) < 2:
+            return r
+        dt = np.diff(time)
+        w = (p[1:] - p[:-1]) / dt[:, None] - 0.5 * (u[1:] + u[:-1])
+        a = np.exp(-self.gain * dt)
+        if np.ptp(a) <= 1e-14:  # uniform sampling (up to float rounding of the times)
+            r[1:] = lfilter([1 - a[0]], [1, -a[0]], w, axis=0)
+        else:
+            for k in range(1, len(time)):
+                r[k] = a[k - 1] * r[k - 1] + (1 - a[k - 1]) * w[k - 1]
+        return r
+
+
+ESTIMATORS = {"IFS": IFS, "EIFS": EIFS, "EFOGM": EFOGM}
+
+
+def estimate_batch(estimator: _Observer, log: MeasurementLog) -> EstimateLog:
+    """Run ``estimator`` (reset first) over ``log``; equals the update loop to ~1e-12."""
+    return estimator.batch(log)

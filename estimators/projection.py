@@ -1,0 +1,118 @@
+"""Wrench from generalized force by null-space projection with a priori knowledge (eq 31).
+
+Given τ̂e (3,) and J = J_epᵀ (3, 6), eq 31 picks, among all wrenches with J F = τ̂e,
+the one closest to the prior Wse in the Se-weighted norm:
+
+    F̂e = J⁺τ̂e + N η,  N = I − J⁺J,  Ω = Nᵀ Se N,  η = Ω⁺ Nᵀ Se (Wse − J⁺τ̂e).
+
+That is the equality-constrained least-squares problem
+
+    min ½ (F − Wse)ᵀ Se (F − Wse)   s.t.   J F = τ̂e,
+
+whose KKT system is solved here (batched, ``np.linalg.solve``). Two regularisations
+make it well defined everywhere (docs/model.md, "Null-space projection"):
+
+* each row of J (and of τ̂e) is scaled by its norm. The γ row of J_epᵀ and τ̂e both
+  vanish like β as β → 0; scaling keeps their ratio, so poses near β = 0 are ordinary.
+  A row whose norm is below ``ROW_FLOOR`` times the largest (β = 0 exactly: γ is
+  undefined) carries no information and is dropped (a zero row, zero right-hand side);
+* ``delta`` (added to Se) and ``rho`` (on the multipliers), both 1e-12 by default, turn a
+  rank-deficient KKT matrix (a dropped row, or a prior that leaves part of the null
+  space unweighted) into the minimum-norm answer instead of an exception; on
+  well-posed problems they change F̂e by O(1e-12) relative.
+
+``project_reference`` is eq 31 written literally with ``np.linalg.pinv``: the slow
+reference the fast path is tested against.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Prior", "PAPER_PRIOR", "project_wrench", "project_reference"]
+
+ROW_FLOOR = 1e-13
+
+
+def _as_prior_arrays(selection, target) -> tuple[np.ndarray, np.ndarray]:
+    se = np.asarray(selection, dtype=float)
+    if se.shape == (6,):
+        se = np.diag(se)
+    if se.shape != (6, 6):
+        raise ValueError(f"Se must have shape (6,) (a diagonal) or (6, 6), got {se.shape}")
+    wse = np.asarray(target, dtype=float)
+    if wse.shape != (6,):
+        raise ValueError(f"Wse must have shape (6,), got {wse.shape}")
+    if not (np.all(np.isfinite(se)) and np.all(np.isfinite(wse))):
+        raise ValueError("Se and Wse must be finite")
+    if not np.allclose(se, se.T, rtol=0, atol=1e-12 * max(1.0, np.abs(se).max())):
+        raise ValueError("Se must be symmetric")
+    if np.linalg.eigvalsh(se).min() < -1e-12 * max(1.0, np.abs(se).max()):
+        raise ValueError("Se must be positive semi-definite")
+    return se, wse
+
+
+@dataclass(frozen=True)
+class Prior:
+    """A priori wrench knowledge of eq 31.
+
+    Attributes:
+        selection: Se, (6, 6) symmetric PSD weight (or its (6,) diagonal) on the wrench
+            [Fx, Fy, Fz, Mx, My, Mz]; a zero weight leaves that component free.
+        target: Wse, (6,) the prior wrench, N and N·m, base frame (only components with
+            weight matter).
+    """
+
+    selection: np.ndarray = field(default_factory=lambda: np.diag([0.0, 1, 0, 1, 1, 1]))
+    target: np.ndarray = field(default_factory=lambda: np.array([1.0, 0, 1, 0, 0, 0]))
+
+    def __post_init__(self) -> None:
+        se, wse = _as_prior_arrays(self.selection, self.target)
+        object.__setattr__(self, "selection", se)
+        object.__setattr__(self, "target", wse)
+
+
+# The paper's experiments (§4.2): Fy = 0 and no moments; Fx, Fz free.
+PAPER_PRIOR = Prior()
+
+
+def project_wrench(jac_ep: np.ndarray, tau: np.ndarray, prior: Prior = PAPER_PRIOR, *,
+                   delta: float = 1e-12, rho: float = 1e-12) -> np.ndarray:
+    """Eq 31 by its KKT system.
+
+    Args:
+        jac_ep: (..., 6, m) J_ep, [ṗ; ω] = J_ep q̇ (m = 3; fewer columns = fewer
+            generalized coordinates, as the IFS baseline uses).
+        tau: (..., m) τ̂e, generalized external force [N·m, N·m, N].
+        prior: Se, Wse.
+    Returns:
+        (..., 6) F̂e = [F (N), M (N·m)], base frame, with J_epᵀ F̂e = τ̂e (rows kept).
+    """
+    jt = np.swapaxes(jac_ep, -1, -2)  # eq 28: τe = J_epᵀ Fe, J = J_epᵀ (..., 3, 6)
+    norms = np.linalg.norm(jt, axis=-1)  # (..., 3)
+    keep = norms > ROW_FLOOR * norms.max(axis=-1, keepdims=True)
+    scale = np.where(keep, 1.0 / np.where(keep, norms, 1.0), 0.0)
+    js = jt * scale[..., :, None]
+    ts = tau * scale
+    batch, m = js.shape[:-2], js.shape[-2]
+    kkt = np.zeros(batch + (6 + m, 6 + m))
+    kkt[..., :6, :6] = prior.selection + delta * np.eye(6)
+    kkt[..., :6, 6:] = np.swapaxes(js, -1, -2)
+    kkt[..., 6:, :6] = js
+    kkt[..., 6:, 6:] = -rho * np.eye(m)
+    rhs = np.zeros(batch + (6 + m,))
+    rhs[..., :6] = prior.selection @ prior.target
+    rhs[..., 6:] = ts
+    return np.linalg.solve(kkt, rhs[..., None])[..., :6, 0]
+
+
+def project_reference(jac_ep: np.ndarray, tau: np.ndarray, prior: Prior = PAPER_PRIOR) -> np.ndarray:
+    """Eq 31 literally (pinv), one sample: (6, 3), (3,) → (6,). Slow reference for tests."""
+    j = np.asarray(jac_ep, dtype=float).T
+    j_pinv = np.linalg.pinv(j)
+    null = np.eye(6) - j_pinv @ j  # N = I − J⁺J
+    omega = null.T @ prior.selection @ null  # Ω = Nᵀ Se N
+    eta = np.linalg.pinv(omega) @ null.T @ prior.selection @ (prior.target - j_pinv @ tau)
+    return j_pinv @ tau + null @ eta  # eq 31

@@ -1,0 +1,79 @@
+"""Causal velocity estimate q̇ from sampled q: a low-passed backward difference.
+
+    v_k = (q_k − q_{k−1}) / Δt_k          (γ difference wrapped to (−π, π])
+    q̇_k = a_k q̇_{k−1} + (1 − a_k) v_k,   a_k = exp(−2π f_c Δt_k),   q̇_0 = 0
+
+A first-order low-pass of cut-off f_c (Hz) on the backward difference: the exact
+discretisation of τ ẏ + y = v with τ = 1/(2π f_c) for v held over the sample. Its
+lag is ≈ 1/(2π f_c) + Δt/2; mocap noise σ on q gives q̇ noise ≈ σ·√(2(1−a)/(1+a))/Δt.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import lfilter
+
+__all__ = ["VelocityFilter", "velocity_batch"]
+
+
+def _wrapped_difference(q_new: np.ndarray, q_old: np.ndarray) -> np.ndarray:
+    dq = q_new - q_old
+    dq[..., 1] = (dq[..., 1] + math.pi) % (2 * math.pi) - math.pi
+    return dq
+
+
+class VelocityFilter:
+    """Causal q̇ filter (see module docstring).
+
+    Args:
+        cutoff_hz: f_c > 0, Hz.
+    """
+
+    def __init__(self, cutoff_hz: float = 10.0) -> None:
+        if not (isinstance(cutoff_hz, (int, float)) and math.isfinite(cutoff_hz) and cutoff_hz > 0):
+            raise ValueError(f"cutoff_hz = {cutoff_hz!r} is out of range: must be finite, > 0")
+        self.cutoff_hz = float(cutoff_hz)
+        self.reset()
+
+    def reset(self) -> None:
+        self._t: float | None = None
+        self._q: np.ndarray | None = None
+        self._qd = np.zeros(3)
+
+    def update(self, t: float, q: np.ndarray) -> np.ndarray:
+        """Feed q (3,) at time t (s); returns q̇ (3,) [rad/s, rad/s, m/s]."""
+        if self._t is None:
+            self._t, self._q = t, np.array(q, dtype=float)
+            return self._qd.copy()
+        dt = t - self._t
+        if not dt > 0:
+            raise ValueError(f"time must increase: got t = {t!r} after {self._t!r}")
+        a = math.exp(-2 * math.pi * self.cutoff_hz * dt)
+        v = _wrapped_difference(np.asarray(q, dtype=float), self._q) / dt
+        self._qd = a * self._qd + (1 - a) * v
+        self._t, self._q = t, np.array(q, dtype=float)
+        return self._qd.copy()
+
+
+def velocity_batch(time: np.ndarray, q: np.ndarray, cutoff_hz: float = 10.0) -> np.ndarray:
+    """The same filter over a whole series: time (N,) s, q (N, 3) → q̇ (N, 3)."""
+    VelocityFilter(cutoff_hz)  # validates cutoff_hz
+    time = np.asarray(time, dtype=float)
+    q = np.asarray(q, dtype=float)
+    n = time.size
+    qd = np.zeros((n, 3))
+    if n < 2:
+        return qd
+    dt = np.diff(time)
+    if np.any(dt <= 0):
+        raise ValueError("time must be strictly increasing")
+    v = _wrapped_difference(q[1:].copy(), q[:-1]) / dt[:, None]
+    a = np.exp(-2 * math.pi * cutoff_hz * dt)
+    if np.ptp(a) <= 1e-14:  # uniform sampling (up to float rounding of the times)
+        qd[1:] = lfilter([1 - a[0]], [1, -a[0]], v, axis=0)
+    else:
+        for k in range(1, n):
+            qd[k] = a[k - 1] * qd[k - 1] + (1 - a[k - 1]) * v[k - 1]
+    return qd
