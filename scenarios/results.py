@@ -1,0 +1,254 @@
+"""What a scenario run returns (`ScenarioResult`) and how it is written to disk.
+
+Series keys are entity-path-like, ``<group>/<quantity>/<source>[/<variant>]``, e.g.
+``q/beta/true``, ``q/Lc/measured``, ``tension/1/true``, ``force/x/true``,
+``force/x/EIFS/constant``, ``error/x/EIFS/constant``. The first component is the
+*group*: one CSV per group, one time base per group (``time`` unless ``group_time``
+gives the group its own).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import re
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "to_jsonable",
+           "SUMMARY_FILE"]
+
+SUMMARY_FILE = "summary.json"
+_RESERVED = ("scenario", "config", "tables", "files")
+
+
+def _arr(name: str, value, shape: tuple) -> np.ndarray:
+    a = np.asarray(value, dtype=float)
+    if a.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, a.shape)):
+        raise ValueError(f"{name} must have shape {shape} (None = any), got {a.shape}")
+    return a
+
+
+@dataclass
+class Frame:
+    """One 3D snapshot of the robot, base frame, SI.
+
+    Attributes:
+        time: s.
+        backbone: (K, 3) m, primary-backbone polyline from base to tip.
+        disc_centers: (D, 3) m.
+        disc_rotations: (D, 3, 3), columns = disc axes (z = disc normal).
+        cables: list of three (M_j, 3) m polylines (secondary backbones).
+        tip_position: (3,) m, end-disc centre.
+        tip_rotation: (3, 3), columns = end-disc axes.
+        forces: {label: (origin (3,) m, vector (3,) N)}, e.g. "true", "EIFS/constant".
+    """
+
+    time: float
+    backbone: np.ndarray
+    disc_centers: np.ndarray
+    disc_rotations: np.ndarray
+    cables: list
+    tip_position: np.ndarray
+    tip_rotation: np.ndarray
+    forces: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.time = float(self.time)
+        self.backbone = _arr("backbone", self.backbone, (None, 3))
+        self.disc_centers = _arr("disc_centers", self.disc_centers, (None, 3))
+        self.disc_rotations = _arr("disc_rotations", self.disc_rotations,
+                                   (self.disc_centers.shape[0], 3, 3))
+        self.cables = [_arr(f"cables[{j}]", c, (None, 3)) for j, c in enumerate(self.cables)]
+        self.tip_position = _arr("tip_position", self.tip_position, (3,))
+        self.tip_rotation = _arr("tip_rotation", self.tip_rotation, (3, 3))
+        self.forces = {str(k): (_arr(f"forces[{k}] origin", o, (3,)), _arr(f"forces[{k}] vector", v, (3,)))
+                       for k, (o, v) in self.forces.items()}
+
+
+class FrameSampler:
+    """Decides when to keep a 3D snapshot: at most one per ``interval`` s of sim time."""
+
+    def __init__(self, interval: float) -> None:
+        if not interval > 0:
+            raise ValueError(f"frame interval = {interval!r} s is out of range: must be > 0")
+        self.interval = float(interval)
+        self._next = -math.inf
+
+    def due(self, t: float) -> bool:
+        """True (and re-armed) if ``t`` s is at least ``interval`` past the last kept frame."""
+        if t + 1e-12 < self._next:
+            return False
+        self._next = t + self.interval
+        return True
+
+
+@dataclass
+class ScenarioResult:
+    """Everything a scenario run produced.
+
+    Attributes:
+        name: scenario name, e.g. "hanging-weights".
+        config: JSON-able description of the run (scenario config, robot, seed).
+        time: (N,) s, the default time base of ``series``.
+        series: {key: (N,) or (M_g,) array}; aligned with ``time`` or with
+            ``group_time[group]`` if the key's group has its own base.
+        frames: subsampled 3D snapshots, increasing time.
+        summary: JSON-able headline numbers (written at the top level of summary.json).
+        tables: {name: (header list[str], rows list[list])}, printed and written as CSV.
+        group_time: {group: (M_g,) s}, optional per-group time bases.
+    """
+
+    name: str
+    config: dict
+    time: np.ndarray
+    series: dict = field(default_factory=dict)
+    frames: list = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+    tables: dict = field(default_factory=dict)
+    group_time: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.time = _arr("time", self.time, (None,))
+        self.group_time = {g: _arr(f"group_time[{g}]", t, (None,)) for g, t in self.group_time.items()}
+        for g, t in [("(default)", self.time), *self.group_time.items()]:
+            if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
+                raise ValueError(f"time base {g!r} must be finite and non-decreasing")
+        series = {}
+        for key, value in self.series.items():
+            if not isinstance(key, str) or not re.fullmatch(r"[A-Za-z0-9_.\-]+(/[A-Za-z0-9_.\-]+)*", key):
+                raise ValueError(f"series key {key!r} must be like 'group/quantity/source'")
+            base = self.time_of(key)
+            series[key] = _arr(f"series[{key}]", value, (base.size,))
+        self.series = series
+        for name, table in self.tables.items():
+            header, rows = table
+            if any(len(r) != len(header) for r in rows):
+                raise ValueError(f"table {name!r}: every row must have {len(header)} cells")
+
+    @staticmethod
+    def group_of(key: str) -> str:
+        return key.split("/", 1)[0]
+
+    def time_of(self, key: str) -> np.ndarray:
+        """(M,) s, the time base of series ``key``."""
+        return self.group_time.get(self.group_of(key), self.time)
+
+    def groups(self) -> dict[str, list[str]]:
+        """{group: [keys in insertion order]}."""
+        out: dict[str, list[str]] = {}
+        for key in self.series:
+            out.setdefault(self.group_of(key), []).append(key)
+        return out
+
+
+def to_jsonable(obj, *, path: str = "summary"):
+    """Plain JSON types (numpy scalars/arrays converted); ValueError naming the path of
+    a NaN/inf or a value JSON cannot hold."""
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v, path=f"{path}.{k}") for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v, path=f"{path}[{i}]") for i, v in enumerate(obj)]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist(), path=path)
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        if not math.isfinite(obj):
+            raise ValueError(f"{path} = {obj!r} is not finite; JSON cannot hold it")
+        return float(obj)
+    if obj is None or isinstance(obj, str):
+        return obj
+    raise ValueError(f"{path} = {obj!r} ({type(obj).__name__}) is not JSON-able")
+
+
+def _safe_name(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.\-]+", "_", name)
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Write via a temp file in the same directory + rename: readers never see half a file."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _csv_text(header: list, rows) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def _fmt(v) -> str | object:
+    return repr(float(v)) if isinstance(v, (float, np.floating)) else v
+
+
+def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path]:
+    """Write ``summary.json``, ``<group>.csv`` per series group and ``table_<name>.csv``.
+
+    summary.json = {"scenario", "config", **result.summary, "tables", "files"}.
+    CSV: first column ``time_s``, one column per series key (full precision).
+    Everything is serialised before anything is written; every file is replaced atomically.
+
+    Returns:
+        {file name: path} of the files written. Raises ValueError if ``out_dir`` cannot be created or written,
+        or if the summary is not JSON-able.
+    """
+    out = Path(out_dir)
+    clash = sorted(set(result.summary) & set(_RESERVED))
+    if clash:
+        raise ValueError(f"summary key(s) {clash} are reserved in {SUMMARY_FILE}")
+    files: dict[str, str] = {}
+    texts: dict[str, str] = {}
+    for group, keys in result.groups().items():
+        t = result.time_of(keys[0])
+        cols = [result.series[k] for k in keys]
+        rows = ([_fmt(t[i])] + [_fmt(c[i]) for c in cols] for i in range(t.size))
+        fname = f"{_safe_name(group)}.csv"
+        texts[fname] = _csv_text(["time_s", *keys], rows)
+        files[f"series/{group}"] = fname
+    for name, (header, rows) in result.tables.items():
+        fname = f"table_{_safe_name(name)}.csv"
+        texts[fname] = _csv_text(list(header), ([_fmt(v) for v in r] for r in rows))
+        files[f"table/{name}"] = fname
+    doc = {
+        "scenario": result.name,
+        "config": to_jsonable(result.config, path="config"),
+        **to_jsonable(result.summary),
+        "tables": {n: {"header": list(h), "rows": to_jsonable(r, path=f"tables.{n}")}
+                   for n, (h, r) in result.tables.items()},
+        "files": files,
+    }
+    texts[SUMMARY_FILE] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {str(out)!r} is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"--out {str(out)!r} cannot be created: {err.strerror or err}") from None
+    written = {}
+    try:
+        # series and tables first, summary last: a complete summary.json means a complete run
+        for fname in sorted(texts, key=lambda n: n == SUMMARY_FILE):
+            _atomic_write(out / fname, texts[fname])
+            written[fname] = out / fname
+    except OSError as err:
+        raise ValueError(f"--out {str(out)!r} cannot be written: {err.strerror or err}") from None
+    return written

@@ -1,0 +1,169 @@
+"""Shared command-line plumbing of every scenario: arguments, run, write, log, print.
+
+A scenario module exposes::
+
+    CONFIG                      # frozen config dataclass type (defaults built in)
+    DEFAULT_ROBOTS              # tuple of preset names run when --robot is not given
+    run(config, *, robot, seed, progress=None) -> ScenarioResult
+    format_table(result) -> str
+    add_arguments(parser)       # calls add_common_arguments(parser, ...)
+    main(args) -> int           # return run_scenario(module, args)
+
+and ends with ``if __name__ == "__main__": sys.exit(script_main(sys.modules[__name__]))``,
+so ``python -m scenarios.X`` builds the very parser ``ctwin X`` builds.
+
+``progress(fraction, message)`` is a callable the scenario calls as often as it likes;
+it prints a line to stderr at most every few seconds (nothing with ``--quiet``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .config import describe_config, load_config, parse_override
+from .recording import DEFAULT_CONNECT_URL, close_recording, default_blueprint, log_result, open_recording
+from .results import ScenarioResult, write_outputs
+
+__all__ = ["add_common_arguments", "run_scenario", "execute", "script_main", "Progress",
+           "command_name"]
+
+
+class Progress:
+    """Throttled progress to stderr: ``progress(fraction in [0, 1], message)``."""
+
+    def __init__(self, label: str, *, quiet: bool = False, interval: float = 3.0,
+                 stream=None) -> None:
+        self.label = label
+        self.quiet = quiet
+        self.interval = float(interval)
+        self.stream = stream
+        self._t0 = time.monotonic()
+        self._last = self._t0
+
+    def __call__(self, fraction: float, message: str = "") -> None:
+        now = time.monotonic()
+        if self.quiet or now - self._last < self.interval:
+            return
+        self._last = now
+        self.write(f"{100 * min(max(float(fraction), 0.0), 1.0):5.1f} % {message}".rstrip())
+
+    def write(self, text: str) -> None:
+        """Unthrottled line (still silent with quiet)."""
+        if not self.quiet:
+            print(f"[{self.label} {time.monotonic() - self._t0:6.1f} s] {text}",
+                  file=self.stream or sys.stderr, flush=True)
+
+
+def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
+                         default_robots: tuple[str, ...] = ("paper-7disc",)) -> None:
+    """--robot, --config, --set, --out, --rrd, --spawn, --connect, --seed, --quiet; the
+    config keys (with defaults, units and ranges) are listed in the epilog."""
+    parser.add_argument("--robot", nargs="+", default=list(default_robots), metavar="R",
+                        help="robot preset name(s) or .toml path(s); each is run in turn "
+                             f"(default: {' '.join(default_robots)})")
+    parser.add_argument("--config", metavar="FILE", help="scenario config TOML (keys below)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one config key (TOML value), after --config; repeatable")
+    parser.add_argument("--out", metavar="DIR",
+                        help="write summary.json and CSV time series here "
+                             "(one sub-directory per robot when several are run)")
+    parser.add_argument("--rrd", metavar="PATH",
+                        help="save a rerun recording (PATH-<robot>.rrd when several robots)")
+    parser.add_argument("--spawn", action="store_true", help="spawn a rerun viewer and stream to it")
+    parser.add_argument("--connect", nargs="?", const=DEFAULT_CONNECT_URL, metavar="URL",
+                        help=f"stream to a running rerun viewer (default URL {DEFAULT_CONNECT_URL})")
+    parser.add_argument("--seed", type=int, default=0, metavar="N",
+                        help="seed of every random generator (sensor noise ...); default 0")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    if config_cls is not None:
+        parser.formatter_class = argparse.RawDescriptionHelpFormatter
+        parser.epilog = "config keys (TOML file or --set KEY=VALUE):\n" + "\n".join(
+            f"  {line}" for line in describe_config(config_cls))
+
+
+def _per_robot_path(path: Path, robot_name: str, multi: bool) -> Path:
+    return path.with_name(f"{path.stem}-{robot_name}{path.suffix}") if multi else path
+
+
+def execute(module, args) -> list[ScenarioResult]:
+    """Load config and robots, run the scenario per robot, write outputs, log to rerun,
+    print tables. Returns the results (one per robot)."""
+    from models import load_robot
+
+    overrides = dict(parse_override(s) for s in args.set)
+    config = load_config(module.CONFIG, args.config, overrides)
+    robots = [load_robot(r) for r in args.robot]
+    names = [r.name for r in robots]
+    if len(set(names)) != len(names):
+        raise ValueError(f"--robot {args.robot}: each robot may be given once (names {names})")
+    multi = len(robots) > 1
+    if args.rrd is not None:
+        rrd = Path(args.rrd)
+        if not rrd.parent.is_dir():
+            raise ValueError(f"--rrd {args.rrd!r}: directory {str(rrd.parent)!r} does not exist")
+    label = command_name(module)
+    results = []
+    for robot in robots:
+        progress = Progress(f"{label} {robot.name}", quiet=args.quiet)
+        t0 = time.perf_counter()
+        result = module.run(config, robot=robot, seed=args.seed, progress=progress)
+        t_run = time.perf_counter() - t0
+        if args.out is not None:
+            out = Path(args.out) / robot.name if multi else Path(args.out)
+            write_outputs(result, out)
+            progress.write(f"wrote {out}")
+        t_log = 0.0
+        if args.rrd is not None or args.spawn or args.connect:
+            t1 = time.perf_counter()
+            rec = open_recording(
+                rrd=_per_robot_path(Path(args.rrd), robot.name, multi) if args.rrd else None,
+                spawn=args.spawn, connect=args.connect, name=f"{result.name} {robot.name}",
+                blueprint=default_blueprint(result.series))
+            try:
+                log_result(result, rec, disc_radius=robot.disc_radius,
+                           disc_thickness=robot.disc_thickness)
+            finally:
+                close_recording(rec)
+            t_log = time.perf_counter() - t1
+        progress.write(f"run {t_run:.2f} s, rerun logging {t_log:.2f} s")
+        print(module.format_table(result), flush=True)
+        results.append(result)
+    return results
+
+
+def run_scenario(module, args) -> int:
+    """``execute`` for a ``main(args)``; returns the exit code 0."""
+    execute(module, args)
+    return 0
+
+
+def command_name(module) -> str:
+    """The ``ctwin`` sub-command of a scenario module (its module name if not registered)."""
+    from .cli import COMMANDS
+
+    spec = getattr(module, "__spec__", None)
+    modname = spec.name if spec is not None else module.__name__
+    for name, (mod, _) in COMMANDS.items():
+        if mod == modname:
+            return name
+    return modname.rsplit(".", 1)[-1].replace("_", "-")
+
+
+def script_main(module, argv: list[str] | None = None) -> int:
+    """``python -m scenarios.X``: the same parser as ``ctwin X``; bad input -> one line
+    on stderr and exit code 2."""
+    name = command_name(module)
+    parser = argparse.ArgumentParser(prog=f"ctwin {name}", description=(module.__doc__ or name).strip())
+    module.add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return int(module.main(args) or 0)
+    except ValueError as err:
+        print(f"ctwin {name}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"ctwin {name}: interrupted", file=sys.stderr)
+        return 130
