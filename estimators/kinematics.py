@@ -26,6 +26,8 @@ __all__ = [
 #: phi_j = 2π(j−1)/3, angular position of cable j in the base frame, rad.
 CABLE_PHASES = np.array([0.0, 2 * math.pi / 3, 4 * math.pi / 3])
 _SERIES_X = 1.0  # |x| below which (x − sin x)/x³ uses its Taylor series
+# (x − sin x)/x³ = Σ_k (−1)^k x^{2k}/(2k+3)!, k = 9..0 (Horner order); last term x^18/21! ~ 2e-20
+_S1_COEF = tuple((-1) ** k / math.factorial(2 * k + 3) for k in range(9, -1, -1))
 
 
 # ---- stable shape functions (x = beta * sigma) ------------------------------------------
@@ -51,8 +53,8 @@ def _s1(x):
     xs = np.where(small, x, 0.0)
     x2 = xs * xs
     series = np.zeros_like(x2)
-    for k in range(9, -1, -1):  # Horner, last term x^18/21! ~ 2e-20
-        series = series * x2 + (-1) ** k / math.factorial(2 * k + 3)
+    for c in _S1_COEF:
+        series = series * x2 + c
     xl = np.where(small, 1.0, x)
     return np.where(small, series, (xl - np.sin(xl)) / xl**3)
 
@@ -71,8 +73,8 @@ def _s1_s(x: float) -> float:
     if abs(x) >= _SERIES_X:
         return (x - math.sin(x)) / x**3
     x2, acc = x * x, 0.0
-    for k in range(9, -1, -1):
-        acc = acc * x2 + (-1) ** k / math.factorial(2 * k + 3)
+    for c in _S1_COEF:
+        acc = acc * x2 + c
     return acc
 
 
@@ -80,6 +82,13 @@ def _s1_s(x: float) -> float:
 def as_q(q, name: str = "q") -> np.ndarray:
     """q as a float array (..., 3), finite, Lc > 0; else ValueError naming ``name``."""
     q = np.asarray(q, dtype=float)
+    if q.shape == (3,):  # single-pose fast path (numpy reductions cost µs)
+        b, g, lc = q.tolist()
+        if not (math.isfinite(b) and math.isfinite(g) and math.isfinite(lc)):
+            raise ValueError(f"{name} = {q} contains NaN or inf; allowed: finite [beta rad, gamma rad, Lc m]")
+        if lc <= 0.0:
+            raise ValueError(f"{name}: Lc = {lc!r} m is out of range: must be > 0")
+        return q
     if q.ndim == 0 or q.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (3,) or (..., 3) = [beta, gamma, Lc], got {q.shape}")
     if not np.all(np.isfinite(q)):
@@ -134,13 +143,13 @@ def _jacobian_scalar(b: float, g: float, lc: float) -> np.ndarray:
     df2 = b * _s1_s(b) - f1
     sb, vb = math.sin(b), 2 * math.sin(0.5 * b) ** 2
     return np.array([
-        [lc * df1 * cg, -lc * f1 * sg, f1 * cg],
-        [lc * df1 * sg, lc * f1 * cg, f1 * sg],
-        [lc * df2, 0.0, _sinc_s(b)],
-        [-sg, -sb * cg, 0.0],
-        [cg, -sb * sg, 0.0],
-        [0.0, vb, 0.0],
-    ])
+        lc * df1 * cg, -lc * f1 * sg, f1 * cg,
+        lc * df1 * sg, lc * f1 * cg, f1 * sg,
+        lc * df2, 0.0, _sinc_s(b),
+        -sg, -sb * cg, 0.0,
+        cg, -sb * sg, 0.0,
+        0.0, vb, 0.0,
+    ]).reshape(6, 3)
 
 
 def jacobian(q) -> np.ndarray:
@@ -151,7 +160,7 @@ def jacobian(q) -> np.ndarray:
     """
     q = as_q(q)
     if q.ndim == 1:
-        return _jacobian_scalar(float(q[0]), float(q[1]), float(q[2]))
+        return _jacobian_scalar(*q.tolist())
     b, g, lc = q[..., 0], q[..., 1], q[..., 2]
     cg, sg = np.cos(g), np.sin(g)
     f1, df1, df2, f2 = _f1(b), _df1(b), _df2(b), _sinc(b)
