@@ -1,0 +1,265 @@
+"""MJCF generator: the robot as a MuJoCo joint chain, built with ``mujoco.MjSpec``.
+
+Frame: base disc at the origin, z along the undeformed backbone, gravity −z; cable j at
+angle 2π(j−1)/3 from +x at pitch radius d. Stable names (used by ``twin``):
+
+* bodies ``e1..eN`` (elements), ``disc1..discn`` (disc n = end disc), ``weight1..3``;
+* joints ``e{i}_axial`` (slide z), ``e{i}_bend_x``, ``e{i}_bend_y``, ``e{i}_twist``,
+  ``weight{j}_z`` (vertical slide of hanger j);
+* sites ``disc{m}_c{j}`` (m = 0 base .. n), ``tip`` (end-disc centre), ``weight{j}_hook``;
+* tendons ``cable{j}``: hook → base routing site → every disc → end-disc anchor, a stiff
+  spring Es·As/L that only pulls (deadband below its rest length): the rope holding the
+  weight; tension = stiffness·stretch + damping·rate;
+* actuators ``cable{j}``: a pull-only tension source at the cable's free end (force −ctrl on
+  the hanger slide, ctrl ∈ [0, max_tension]), in series with the hanging weight;
+* sensors ``tip_pos``, ``tip_quat`` (end-disc pose), ``cable{j}_length`` (m), ``cable{j}_speed`` (m/s).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .mjcf_layout import MAX_TIMESTEP, ChainLayout, cable_angle, default_elements_per_section
+from .params import RobotParams
+from .presets import load_robot
+
+__all__ = ["DEFAULTS", "WEIGHT_DROP", "EMPTY_HANGER_MASS", "build_spec", "robot_xml", "scene_xml",
+           "model_dir", "write_model_files", "cable_rest_length", "cable_stiffness", "MAX_TIMESTEP"]
+
+# Generator defaults (chosen in docs/twin.md: convergence study, stability, benchmark).
+DEFAULTS = {
+    "elements_per_section": None,   # None: ceil(12 / n)
+    "timestep": 1e-3,               # s, at most 1e-3 (rope–weight mode, docs/twin.md)
+    "gravity_on_robot": False,
+    "hanging_masses": (0.0, 0.0, 0.0),  # kg
+    "max_tension": 50.0,            # N
+    "damping_time": 5e-4,           # s: bending/torsion damping = damping_time · stiffness
+    "axial_damping_time": 2e-3,     # s: axial damping = axial_damping_time · E·A/le
+    "armature_time": 2e-3,          # s: hinge armature = armature_time² · stiffness
+}
+WEIGHT_DROP = 0.2          # m, hooks hang this far below the base routing sites
+EMPTY_HANGER_MASS = 1e-9   # kg, compile-time mass of an empty hanger (MuJoCo refuses 0)
+WEIGHT_ARMATURE = 1e-6     # kg, keeps a hanger's slide regular when its mass is set to 0
+MODELS_DIR = Path(__file__).resolve().parent
+
+_NO_CONTACT = {"contype": 0, "conaffinity": 0}
+_RGBA = {"rod": [0.75, 0.75, 0.78, 1], "disc": [0.2, 0.45, 0.8, 1], "weight": [0.55, 0.35, 0.2, 1],
+         "cable": [0.9, 0.5, 0.1, 1], "tip": [1, 0, 0, 1]}
+
+
+def _number(name: str, value, lo: float, hi: float, *, lo_open: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ValueError(f"{name} = {value!r} must be a number")
+    v = float(value)
+    if not (math.isfinite(v) and ((lo < v) if lo_open else (lo <= v)) and v <= hi):
+        raise ValueError(f"{name} = {value!r} is out of range: allowed {'(' if lo_open else '['}{lo}, {hi}]")
+    return v
+
+
+def _check_options(r: RobotParams, opts: dict) -> dict:
+    unknown = sorted(set(opts) - set(DEFAULTS))
+    if unknown:
+        raise ValueError(f"unknown generator option(s) {unknown}; allowed {sorted(DEFAULTS)}")
+    o = {**DEFAULTS, **opts}
+    if o["elements_per_section"] is None:
+        o["elements_per_section"] = default_elements_per_section(r.n_sections)
+    o["timestep"] = _number("timestep", o["timestep"], 1e-5, MAX_TIMESTEP)
+    if not isinstance(o["gravity_on_robot"], (bool, np.bool_)):
+        raise ValueError(f"gravity_on_robot = {o['gravity_on_robot']!r} must be True or False")
+    hm = o["hanging_masses"]
+    if isinstance(hm, str) or np.shape(hm) != (3,):
+        raise ValueError(f"hanging_masses = {hm!r} must be three masses (kg) for cables 1..3")
+    o["hanging_masses"] = [_number(f"hanging_masses[{j}]", m, 0.0, 10.0) for j, m in enumerate(hm)]
+    o["max_tension"] = _number("max_tension", o["max_tension"], 0.0, 1e4, lo_open=True)
+    for name in ("damping_time", "axial_damping_time", "armature_time"):
+        o[name] = _number(name, o[name], 0.0, 1.0)
+    return o
+
+
+def build_spec(robot: str | RobotParams, **options) -> mujoco.MjSpec:
+    """The robot with its hangers (no floor, light or camera) as an ``MjSpec``.
+
+    Args:
+        robot: preset name, TOML path or :class:`RobotParams`.
+        **options: any of :data:`DEFAULTS` (SI): ``elements_per_section`` k (None: ceil(12/n)),
+            ``timestep`` s, ``gravity_on_robot``, ``hanging_masses`` (3,) kg, ``max_tension``
+            N, ``damping_time``, ``axial_damping_time``, ``armature_time`` s.
+
+    Raises:
+        ValueError: unknown option or a value outside its range (the message names it).
+    """
+    r = load_robot(robot)
+    o = _check_options(r, options)
+    lay = ChainLayout(r, o["elements_per_section"])
+    spec = mujoco.MjSpec()
+    spec.modelname = r.name
+    spec.compiler.autolimits = True
+    opt = spec.option
+    opt.timestep = o["timestep"]
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST   # joint damping implicit
+    opt.solver = mujoco.mjtSolver.mjSOL_PGS                    # only friction rows, if any
+    opt.gravity = [0.0, 0.0, -9.81]
+    opt.disableflags = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    spec.stat.center = [0.0, 0.0, 0.5 * (r.length - WEIGHT_DROP)]
+    spec.stat.extent = r.length + WEIGHT_DROP
+    _add_base(spec, r, lay)
+    _add_chain(spec, r, lay, o)
+    _add_weights(spec, r, o)
+    _add_cables(spec, r, o)
+    _add_sensors(spec)
+    return spec
+
+
+def robot_xml(robot: str | RobotParams, **options) -> str:
+    """MJCF text of :func:`build_spec` (``models/<robot>/robot.xml`` holds the defaults)."""
+    return build_spec(robot, **options).to_xml()
+
+
+def scene_xml(robot: str | RobotParams) -> str:
+    """Menagerie-style scene: includes ``robot.xml``, adds floor, light and a camera."""
+    r = load_robot(robot)
+    floor = -(WEIGHT_DROP + 0.1)
+    look = 0.5 * (r.length - WEIGHT_DROP)
+    return f"""<mujoco model="{r.name} scene">
+  <include file="robot.xml"/>
+
+  <visual>
+    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
+    <global azimuth="120" elevation="-20"/>
+  </visual>
+
+  <asset>
+    <texture type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512" height="3072"/>
+    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.2 0.3 0.4"
+      rgb2="0.1 0.2 0.3" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.2"/>
+  </asset>
+
+  <worldbody>
+    <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>
+    <geom name="floor" pos="0 0 {floor:g}" size="0 0 0.05" type="plane" material="groundplane"
+      contype="0" conaffinity="0"/>
+    <camera name="side" pos="{1.2 * r.length:g} {-1.2 * r.length:g} {look:g}" xyaxes="1 1 0 0 0 1"/>
+  </worldbody>
+</mujoco>
+"""
+
+
+def model_dir(robot: str | RobotParams) -> Path:
+    """``models/<robot name>/``."""
+    return MODELS_DIR / load_robot(robot).name
+
+
+def write_model_files(robot: str | RobotParams, directory: str | Path | None = None) -> tuple[Path, Path]:
+    """Write ``robot.xml`` (default options) and ``scene.xml``; returns both paths."""
+    out = Path(directory) if directory is not None else model_dir(robot)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = out / "robot.xml", out / "scene.xml"
+    paths[0].write_text(robot_xml(robot), encoding="utf-8")
+    paths[1].write_text(scene_xml(robot), encoding="utf-8")
+    return paths
+
+
+# ---- pieces -------------------------------------------------------------------------------
+def _disc(body, r: RobotParams, m: int, *, mass: float | None) -> None:
+    kw = {"mass": mass} if mass is not None else {}
+    body.add_geom(name=f"disc{m}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                  size=[r.disc_radius, 0.5 * r.disc_thickness, 0], rgba=_RGBA["disc"], **_NO_CONTACT, **kw)
+    for j in (1, 2, 3):
+        a = cable_angle(j)
+        body.add_site(name=f"disc{m}_c{j}", pos=[r.pitch_radius * math.cos(a), r.pitch_radius * math.sin(a), 0],
+                      size=[0.6 * r.cable_diameter, 0, 0], rgba=_RGBA["cable"])
+
+
+def _rod(body, r: RobotParams, name: str, length: float, *, mass: float | None) -> None:
+    kw = {"mass": mass} if mass is not None else {}
+    body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.5 * r.backbone_diameter, 0, 0],
+                  fromto=[0, 0, 0, 0, 0, length], rgba=_RGBA["rod"], **_NO_CONTACT, **kw)
+
+
+def _add_base(spec: mujoco.MjSpec, r: RobotParams, lay: ChainLayout) -> None:
+    _disc(spec.worldbody, r, 0, mass=None)
+    _rod(spec.worldbody, r, "rod0", 0.5 * lay.element_length, mass=None)
+
+
+def _add_chain(spec: mujoco.MjSpec, r: RobotParams, lay: ChainLayout, o: dict) -> None:
+    le, n_el = lay.element_length, lay.n_elements
+    gravcomp = 0.0 if o["gravity_on_robot"] else 1.0
+    kb, kt, ka = lay.bending_stiffness, lay.torsion_stiffness, lay.axial_stiffness
+    ta, td = o["armature_time"], o["damping_time"]
+    hinge = mujoco.mjtJoint.mjJNT_HINGE
+    disc_of = {lay.disc_element(j): j for j in range(1, r.n_sections + 1)}
+    parent = spec.worldbody
+    for i in range(1, n_el + 1):
+        # joint i at s_i = (i − ½)·le: links le, first and last le/2
+        body = parent.add_body(name=f"e{i}", pos=[0, 0, 0.5 * le if i == 1 else le], gravcomp=gravcomp)
+        # axial E·A/le; bending (E·Ip + 3·Es·Is)/le; torsion G·J/le; damping c = τ_d·k, armature τ_a²·k
+        body.add_joint(name=f"e{i}_axial", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1], stiffness=ka,
+                       damping=o["axial_damping_time"] * ka)
+        for name, axis, k in (("bend_x", [1, 0, 0], kb), ("bend_y", [0, 1, 0], kb), ("twist", [0, 0, 1], kt)):
+            body.add_joint(name=f"e{i}_{name}", type=hinge, axis=axis, stiffness=k, damping=td * k,
+                           armature=ta * ta * k)
+        link = 0.5 * le if i == n_el else le
+        _rod(body, r, f"rod{i}", link, mass=lay.line_density * link)
+        if i in disc_of:
+            j = disc_of[i]
+            disc = body.add_body(name=f"disc{j}", pos=[0, 0, 0.5 * le], gravcomp=gravcomp)
+            _disc(disc, r, j, mass=r.disc_mass)
+            if j == r.n_sections:
+                disc.add_site(name="tip", size=[0.002, 0, 0], rgba=_RGBA["tip"])
+        parent = body
+
+
+def _add_weights(spec: mujoco.MjSpec, r: RobotParams, o: dict) -> None:
+    for j in (1, 2, 3):
+        a = cable_angle(j)
+        body = spec.worldbody.add_body(
+            name=f"weight{j}", pos=[r.pitch_radius * math.cos(a), r.pitch_radius * math.sin(a), -WEIGHT_DROP])
+        body.add_joint(name=f"weight{j}_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1],
+                       armature=WEIGHT_ARMATURE)
+        body.add_geom(name=f"weight{j}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.008, 0.015, 0],
+                      pos=[0, 0, -0.015], mass=max(o["hanging_masses"][j - 1], EMPTY_HANGER_MASS),
+                      rgba=_RGBA["weight"], **_NO_CONTACT)
+        body.add_site(name=f"weight{j}_hook", size=[0.002, 0, 0], rgba=_RGBA["weight"])
+
+
+def cable_rest_length(r: RobotParams) -> float:
+    """Hook-to-anchor length of a cable in the straight, unloaded robot, m."""
+    return WEIGHT_DROP + r.length
+
+
+def cable_stiffness(r: RobotParams) -> float:
+    """Es·As / rest length, N/m: the secondary backbone as the (stiff) rope of its weight."""
+    return r.cable_youngs_modulus * r.cable_area / cable_rest_length(r)
+
+
+def _add_cables(spec: mujoco.MjSpec, r: RobotParams, o: dict) -> None:
+    k, rest = cable_stiffness(r), cable_rest_length(r)
+    for j in (1, 2, 3):
+        # hook → base routing site → every disc → end-disc anchor. Spring Es·As/L only when
+        # longer than at rest (deadband [0, L]: a rope can pull, not push); damping τ_ax·k
+        cable = spec.add_tendon(name=f"cable{j}", width=0.5 * r.cable_diameter, rgba=_RGBA["cable"],
+                                stiffness=[k, 0, 0], damping=[o["axial_damping_time"] * k, 0, 0],
+                                springlength=[0.0, rest])
+        cable.wrap_site(f"weight{j}_hook")
+        for m in range(r.n_sections + 1):
+            cable.wrap_site(f"disc{m}_c{j}")
+        # pull-only tension source at the free end: force −ctrl on the hanger, ctrl ∈ [0, Fmax]
+        spec.add_actuator(name=f"cable{j}", target=f"weight{j}_z", trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          gear=[-1, 0, 0, 0, 0, 0], ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                          ctrlrange=[0.0, o["max_tension"]])
+
+
+def _add_sensors(spec: mujoco.MjSpec) -> None:
+    site, tendon = mujoco.mjtObj.mjOBJ_SITE, mujoco.mjtObj.mjOBJ_TENDON
+    spec.add_sensor(name="tip_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=site, objname="tip")
+    spec.add_sensor(name="tip_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT, objtype=site, objname="tip")
+    for j in (1, 2, 3):
+        spec.add_sensor(name=f"cable{j}_length", type=mujoco.mjtSensor.mjSENS_TENDONPOS, objtype=tendon,
+                        objname=f"cable{j}")
+        spec.add_sensor(name=f"cable{j}_speed", type=mujoco.mjtSensor.mjSENS_TENDONVEL, objtype=tendon,
+                        objname=f"cable{j}")

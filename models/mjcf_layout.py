@@ -1,0 +1,105 @@
+"""Discretisation of the backbone into a joint chain: geometry and joint constants (no MuJoCo).
+
+The rod of length L0 is cut into N = n·k elements of length le = L0/N. A joint sits at the
+mid-point of every element, s_i = (i − ½)·le, i = 1..N, so the rigid links between joints
+have length le and the first and last links le/2. Bending every joint by θ = κ·le puts the
+link i along the arc's chord direction i·κ·le and the tip tangent exactly on the arc's;
+the tip position is off the arc by O(le²) only (midpoint rule), instead of the (n+1)/n
+overestimate of a chain with its joints at the element bases.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .params import RobotParams
+
+__all__ = ["ChainLayout", "cable_angle", "TARGET_ELEMENTS", "MAX_TIMESTEP", "default_elements_per_section"]
+
+#: Largest timestep, s. Above it the rope–weight mode (√(Es·As/(L·m)) ≈ 870 rad/s for 500 g)
+#: is not resolved and the pull-only rope spring rectifies it into a wrong mean tension.
+MAX_TIMESTEP = 1e-3
+
+#: Elements in the whole backbone the default k aims at (docs/twin.md, convergence study).
+TARGET_ELEMENTS = 12
+
+
+def default_elements_per_section(n_sections: int) -> int:
+    """Default k = ceil(12 / n), about 12 elements per backbone (3 discs: 6, 7 discs: 2)."""
+    return max(1, math.ceil(TARGET_ELEMENTS / n_sections))
+
+
+def cable_angle(cable: int) -> float:
+    """Angle of cable j = 1, 2, 3 from +x about the backbone: 2π(j − 1)/3, rad."""
+    if cable not in (1, 2, 3):
+        raise ValueError(f"cable = {cable!r} is out of range: must be 1, 2 or 3")
+    return 2.0 * math.pi * (cable - 1) / 3.0
+
+
+@dataclass(frozen=True)
+class ChainLayout:
+    """Joint chain of a robot cut into ``elements_per_section`` elements per section.
+
+    Attributes:
+        robot: the robot.
+        elements_per_section: k >= 1.
+    """
+
+    robot: RobotParams
+    elements_per_section: int
+
+    def __post_init__(self) -> None:
+        k = self.elements_per_section
+        if not isinstance(k, int) or isinstance(k, bool) or not 1 <= k <= 64:
+            raise ValueError(f"elements_per_section = {k!r} is out of range: must be an integer in [1, 64]")
+
+    @property
+    def n_elements(self) -> int:
+        """N = n·k."""
+        return self.robot.n_sections * self.elements_per_section
+
+    @property
+    def element_length(self) -> float:
+        """le = L0 / N, m."""
+        return self.robot.length / self.n_elements
+
+    def joint_arclength(self, i: int) -> float:
+        """s_i = (i − ½)·le of joint i = 1..N in the undeformed rod, m."""
+        return (i - 0.5) * self.element_length
+
+    def disc_element(self, j: int) -> int:
+        """Element whose body carries disc j = 1..n (at +le/2 from its joint): j·k."""
+        return j * self.elements_per_section
+
+    # ---- joint constants (each joint stands for one element of length le) -------------
+    @property
+    def bending_stiffness(self) -> float:
+        """(E·Ip + 3·Es·Is)/le, N·m/rad, per bending hinge (secondary backbones lumped)."""
+        r = self.robot
+        return (r.backbone_youngs_modulus * r.backbone_second_moment
+                + 3.0 * r.cable_youngs_modulus * r.cable_second_moment) / self.element_length
+
+    @property
+    def backbone_bending_stiffness(self) -> float:
+        """E·Ip/le, N·m/rad: the NiTi part of :attr:`bending_stiffness`."""
+        r = self.robot
+        return r.backbone_youngs_modulus * r.backbone_second_moment / self.element_length
+
+    @property
+    def torsion_stiffness(self) -> float:
+        """G·Jp/le, N·m/rad (primary backbone only)."""
+        r = self.robot
+        return r.backbone_shear_modulus * r.backbone_polar_moment / self.element_length
+
+    @property
+    def axial_stiffness(self) -> float:
+        """E·Ap/le, N/m (primary backbone only, as eq 10)."""
+        r = self.robot
+        return r.backbone_youngs_modulus * r.backbone_area / self.element_length
+
+    @property
+    def line_density(self) -> float:
+        """ρp·Ap + 3·ρs·As, kg/m: backbone plus the three secondary backbones, lumped on the axis."""
+        r = self.robot
+        return r.backbone_density * r.backbone_area + 3.0 * r.cable_density * r.cable_area

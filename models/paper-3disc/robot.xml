@@ -1,0 +1,173 @@
+<mujoco model="paper-3disc">
+  <compiler angle="radian"/>
+
+  <option timestep="0.001" integrator="implicitfast" solver="PGS">
+    <flag contact="disable"/>
+  </option>
+
+  <statistic extent="0.54" center="0 0 0.07"/>
+
+  <worldbody>
+    <geom name="disc0" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1"/>
+    <geom name="rod0" size="0.0015 0.00708333" pos="0 0 0.00708333" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1"/>
+    <site name="disc0_c1" size="0.00072" pos="0.025 0 0" rgba="0.9 0.5 0.1 1"/>
+    <site name="disc0_c2" size="0.00072" pos="-0.0125 0.0216506 0" rgba="0.9 0.5 0.1 1"/>
+    <site name="disc0_c3" size="0.00072" pos="-0.0125 -0.0216506 0" rgba="0.9 0.5 0.1 1"/>
+    <body name="e1" pos="0 0 0.0141667" gravcomp="1">
+      <joint name="e1_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+      <joint name="e1_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+      <joint name="e1_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+      <joint name="e1_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+      <geom name="rod1" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+      <body name="e2" pos="0 0 0.0283333" gravcomp="1">
+        <joint name="e2_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+        <joint name="e2_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+        <joint name="e2_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+        <joint name="e2_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+        <geom name="rod2" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+        <body name="e3" pos="0 0 0.0283333" gravcomp="1">
+          <joint name="e3_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+          <joint name="e3_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+          <joint name="e3_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+          <joint name="e3_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+          <geom name="rod3" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+          <body name="e4" pos="0 0 0.0283333" gravcomp="1">
+            <joint name="e4_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+            <joint name="e4_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+            <joint name="e4_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+            <joint name="e4_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+            <geom name="rod4" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+            <body name="e5" pos="0 0 0.0283333" gravcomp="1">
+              <joint name="e5_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+              <joint name="e5_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+              <joint name="e5_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+              <joint name="e5_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+              <geom name="rod5" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+              <body name="e6" pos="0 0 0.0283333" gravcomp="1">
+                <joint name="e6_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+                <joint name="e6_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+                <joint name="e6_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+                <joint name="e6_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                <geom name="rod6" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+                <body name="disc1" pos="0 0 0.0141667" gravcomp="1">
+                  <geom name="disc1" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1" mass="0.005"/>
+                  <site name="disc1_c1" size="0.00072" pos="0.025 0 0" rgba="0.9 0.5 0.1 1"/>
+                  <site name="disc1_c2" size="0.00072" pos="-0.0125 0.0216506 0" rgba="0.9 0.5 0.1 1"/>
+                  <site name="disc1_c3" size="0.00072" pos="-0.0125 -0.0216506 0" rgba="0.9 0.5 0.1 1"/>
+                </body>
+                <body name="e7" pos="0 0 0.0283333" gravcomp="1">
+                  <joint name="e7_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+                  <joint name="e7_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+                  <joint name="e7_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+                  <joint name="e7_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                  <geom name="rod7" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+                  <body name="e8" pos="0 0 0.0283333" gravcomp="1">
+                    <joint name="e8_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+                    <joint name="e8_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+                    <joint name="e8_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+                    <joint name="e8_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                    <geom name="rod8" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+                    <body name="e9" pos="0 0 0.0283333" gravcomp="1">
+                      <joint name="e9_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+                      <joint name="e9_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+                      <joint name="e9_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+                      <joint name="e9_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                      <geom name="rod9" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+                      <body name="e10" pos="0 0 0.0283333" gravcomp="1">
+                        <joint name="e10_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+                        <joint name="e10_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+                        <joint name="e10_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+                        <joint name="e10_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                        <geom name="rod10" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+                        <body name="e11" pos="0 0 0.0283333" gravcomp="1">
+                          <joint name="e11_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+                          <joint name="e11_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+                          <joint name="e11_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+                          <joint name="e11_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                          <geom name="rod11" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
+                          <body name="e12" pos="0 0 0.0283333" gravcomp="1">
+                            <joint name="e12_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
+                            <joint name="e12_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
+                            <joint name="e12_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
+                            <joint name="e12_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                            <geom name="rod12" size="0.0015 0.00708333" pos="0 0 0.00708333" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00103042"/>
+                            <body name="disc2" pos="0 0 0.0141667" gravcomp="1">
+                              <geom name="disc2" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1" mass="0.005"/>
+                              <site name="disc2_c1" size="0.00072" pos="0.025 0 0" rgba="0.9 0.5 0.1 1"/>
+                              <site name="disc2_c2" size="0.00072" pos="-0.0125 0.0216506 0" rgba="0.9 0.5 0.1 1"/>
+                              <site name="disc2_c3" size="0.00072" pos="-0.0125 -0.0216506 0" rgba="0.9 0.5 0.1 1"/>
+                              <site name="tip" size="0.002" rgba="1 0 0 1"/>
+                            </body>
+                          </body>
+                        </body>
+                      </body>
+                    </body>
+                  </body>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+    <body name="weight1" pos="0.025 0 -0.2">
+      <joint name="weight1_z" type="slide" armature="1e-06"/>
+      <geom name="weight1" size="0.008 0.015" pos="0 0 -0.015" type="cylinder" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1" mass="1e-09"/>
+      <site name="weight1_hook" size="0.002" rgba="0.55 0.35 0.2 1"/>
+    </body>
+    <body name="weight2" pos="-0.0125 0.0216506 -0.2">
+      <joint name="weight2_z" type="slide" armature="1e-06"/>
+      <geom name="weight2" size="0.008 0.015" pos="0 0 -0.015" type="cylinder" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1" mass="1e-09"/>
+      <site name="weight2_hook" size="0.002" rgba="0.55 0.35 0.2 1"/>
+    </body>
+    <body name="weight3" pos="-0.0125 -0.0216506 -0.2">
+      <joint name="weight3_z" type="slide" armature="1e-06"/>
+      <geom name="weight3" size="0.008 0.015" pos="0 0 -0.015" type="cylinder" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1" mass="1e-09"/>
+      <site name="weight3_hook" size="0.002" rgba="0.55 0.35 0.2 1"/>
+    </body>
+  </worldbody>
+
+  <tendon>
+    <spatial name="cable1" width="0.0006" stiffness="404218" damping="808.437" rgba="0.9 0.5 0.1 1" springlength="0 0.54">
+      <site site="weight1_hook"/>
+      <site site="disc0_c1"/>
+      <site site="disc1_c1"/>
+      <site site="disc2_c1"/>
+    </spatial>
+    <spatial name="cable2" width="0.0006" stiffness="404218" damping="808.437" rgba="0.9 0.5 0.1 1" springlength="0 0.54">
+      <site site="weight2_hook"/>
+      <site site="disc0_c2"/>
+      <site site="disc1_c2"/>
+      <site site="disc2_c2"/>
+    </spatial>
+    <spatial name="cable3" width="0.0006" stiffness="404218" damping="808.437" rgba="0.9 0.5 0.1 1" springlength="0 0.54">
+      <site site="weight3_hook"/>
+      <site site="disc0_c3"/>
+      <site site="disc1_c3"/>
+      <site site="disc2_c3"/>
+    </spatial>
+  </tendon>
+
+  <actuator>
+    <general name="cable1" joint="weight1_z" ctrlrange="0 50" ctrllimited="true" gear="-1"/>
+    <general name="cable2" joint="weight2_z" ctrlrange="0 50" ctrllimited="true" gear="-1"/>
+    <general name="cable3" joint="weight3_z" ctrlrange="0 50" ctrllimited="true" gear="-1"/>
+  </actuator>
+
+  <sensor>
+    <framepos objtype="site" objname="tip" name="tip_pos"/>
+    <framequat objtype="site" objname="tip" name="tip_quat"/>
+
+    <tendonpos tendon="cable1" name="cable1_length"/>
+
+    <tendonvel tendon="cable1" name="cable1_speed"/>
+
+    <tendonpos tendon="cable2" name="cable2_length"/>
+
+    <tendonvel tendon="cable2" name="cable2_speed"/>
+
+    <tendonpos tendon="cable3" name="cable3_length"/>
+
+    <tendonvel tendon="cable3" name="cable3_speed"/>
+  </sensor>
+</mujoco>

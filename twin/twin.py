@@ -1,0 +1,298 @@
+"""The digital twin: the MuJoCo robot, its loads and its lab, behind one small API.
+
+Units SI; base frame = MuJoCo world frame (base disc at the origin, z along the straight
+backbone). Model elements are found by name once (``model.joint("e3_bend_x")``…) and
+their addresses kept for the per-step work.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from estimators.measurement import Measurement, Truth
+from models import RobotParams, load_robot
+from models.mjcf import build_spec, cable_rest_length, cable_stiffness
+from models.mjcf_layout import ChainLayout
+
+from .errors import SimulationDiverged, diagnose, warning_counts
+from .friction import capstan_friction, wrap_angles
+from .material import BendingMaterial
+from .options import TwinOptions
+from .sensors import Lab, bend_from_rotation
+
+__all__ = ["Twin"]
+
+_CHUNK = 500  # steps between divergence checks (a failure is then replayed step by step)
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def _vector(name: str, value, n: int, lo: float, hi: float) -> np.ndarray:
+    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else np.zeros(0)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} = {value!r} must have shape ({n},)")
+    for i, v in enumerate(arr):
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise ValueError(f"{name}[{i}] = {v!r} is out of range: allowed [{lo}, {hi}]")
+    return arr
+
+
+class Twin:
+    """MuJoCo twin of one robot. Build with :meth:`from_robot`.
+
+    Attributes:
+        robot: :class:`RobotParams`. options: :class:`TwinOptions`. layout: :class:`ChainLayout`.
+        model, data: the MuJoCo model and data (read them; drive the twin through the methods).
+    """
+
+    def __init__(self, robot: RobotParams, options: TwinOptions) -> None:
+        self.robot, self.options = robot, options
+        gen = options.generator_options(robot.n_sections)
+        self.layout = ChainLayout(robot, gen["elements_per_section"])
+        self.model = build_spec(robot, **gen).compile()
+        self.data = mujoco.MjData(self.model)
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)  # keep a blown-up state
+        m, n_el = self.model, self.layout.n_elements
+        e = range(1, n_el + 1)
+        self._bend_q = np.array([[m.joint(f"e{i}_bend_{a}").qposadr[0] for a in "xy"] for i in e])
+        self._bend_v = np.array([[m.joint(f"e{i}_bend_{a}").dofadr[0] for a in "xy"] for i in e])
+        self._hinge_v = np.array([m.joint(f"e{i}_{a}").dofadr[0] for i in e for a in ("bend_x", "bend_y", "twist")])
+        self._axial_q = np.array([m.joint(f"e{i}_axial").qposadr[0] for i in e])
+        self._axial_v = np.array([m.joint(f"e{i}_axial").dofadr[0] for i in e])
+        self._hanger_v = np.array([m.joint(f"weight{j}_z").dofadr[0] for j in (1, 2, 3)])
+        self._weight_body = np.array([m.body(f"weight{j}").id for j in (1, 2, 3)])
+        self._cable = np.array([m.tendon(f"cable{j}").id for j in (1, 2, 3)])
+        self._actuator = np.array([m.actuator(f"cable{j}").id for j in (1, 2, 3)])
+        self._route = np.array([[m.site(f"weight{j}_hook").id] + [m.site(f"disc{k}_c{j}").id
+                                for k in range(robot.n_sections + 1)] for j in (1, 2, 3)])
+        self._elements = np.array([m.body(f"e{i}").id for i in e])
+        self._discs = np.array([m.body(f"disc{k}").id for k in range(1, robot.n_sections + 1)])
+        self._tip_body, self._tip_site = self._discs[-1], m.site("tip").id
+        self._rest, self._k_rope = cable_rest_length(robot), cable_stiffness(robot)
+        self._c_rope = m.tendon_damping[self._cable].copy()
+        self._material = None
+        if options.material != "linear":
+            self._material = BendingMaterial(
+                options.material, n_elements=n_el, element_length=self.layout.element_length,
+                second_moment=robot.backbone_second_moment, youngs_modulus=robot.backbone_youngs_modulus,
+                martensite_modulus=robot.backbone_martensite_modulus, hysteresis=options.hysteresis)
+        self._mu = robot.friction_coefficient if options.friction else 0.0
+        self._per_step = self._material is not None or self._mu > 0.0
+        self._lab = Lab(position_noise=options.mocap_position_noise,
+                        orientation_noise=options.mocap_orientation_noise, tension_noise=options.tension_noise)
+        self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
+        self.reset()
+
+    @classmethod
+    def from_robot(cls, robot: str | RobotParams, **options) -> "Twin":
+        """Twin of a preset name, TOML path or :class:`RobotParams`; ``options`` as :class:`TwinOptions`."""
+        return cls(load_robot(robot), TwinOptions.from_kwargs(**options))
+
+    # ---- state and inputs -----------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return float(self.data.time)
+
+    def reset(self, seed: int | None = None) -> None:
+        """Straight robot at rest, t = 0, the options' hanging masses, no tension, no wrench.
+
+        ``seed`` (int >= 0) reseeds the noise generator (default: ``options.seed``).
+        """
+        if seed is not None and (not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0):
+            raise ValueError(f"seed = {seed!r} is out of range: allowed an integer >= 0")
+        mujoco.mj_resetData(self.model, self.data)
+        self.rng = np.random.default_rng(self.options.seed if seed is None else int(seed))
+        self._wrench = np.zeros(6)
+        self._next_sample = 0
+        self.model.dof_frictionloss[self._hanger_v] = 0.0
+        if self._material is not None:
+            self._material.reset()
+        self.set_hanging_masses(self.options.hanging_masses)
+
+    def set_tensions(self, tensions) -> None:
+        """Actuator pull (3,) N on cables 1..3 at their free ends, each in [0, max_tension].
+
+        It adds to the hanging weights' pull: at rest cable j carries tensions[j] + m_j·g.
+        """
+        t = _vector("tensions", tensions, 3, 0.0, self.options.max_tension)
+        self.data.ctrl[self._actuator] = t
+
+    def set_hanging_masses(self, masses) -> None:
+        """Masses (3,) kg in [0, 10] hung on cables 1..3 (gravity acts on them)."""
+        mass = _vector("hanging_masses", masses, 3, 0.0, 10.0)
+        self.model.body_mass[self._weight_body] = mass
+        mujoco.mj_setConst(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def hanging_masses(self) -> np.ndarray:
+        """(3,) kg."""
+        return self.model.body_mass[self._weight_body].copy()
+
+    def set_tip_wrench(self, wrench) -> None:
+        """External wrench (6,) [force N, moment N·m] at the end-disc centre, base frame (|·| ≤ 1e3)."""
+        w = _vector("wrench", wrench, 6, -1e3, 1e3)
+        self._wrench = w.copy()
+        self.data.xfrc_applied[self._tip_body] = w   # the end-disc body's CoM is its centre
+
+    # ---- time stepping --------------------------------------------------------------------
+    def step(self, n: int = 1) -> None:
+        """Advance n >= 1 steps. Raises :class:`SimulationDiverged` on a MuJoCo warning or NaN."""
+        if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
+            raise ValueError(f"n = {n!r} is out of range: allowed an integer >= 1")
+        done = 0
+        while done < n:
+            chunk = min(int(n) - done, _CHUNK)
+            self._advance(chunk)
+            done += chunk
+
+    def _advance(self, n: int) -> None:
+        m, d = self.model, self.data
+        before, saved = warning_counts(d), self._checkpoint()
+        if self._per_step:
+            for _ in range(n):
+                self._pre_step()
+                mujoco.mj_step(m, d)
+        else:
+            mujoco.mj_step(m, d, nstep=n)
+        if diagnose(m, d, before) is None:
+            return
+        self._restore(saved)   # replay to find the failing step (deterministic)
+        for _ in range(n):
+            t, before = self.time, warning_counts(d)
+            self._pre_step()
+            mujoco.mj_step(m, d)
+            bad = diagnose(m, d, before)
+            if bad is not None:
+                raise SimulationDiverged(t, bad[1], bad[0])
+        raise SimulationDiverged(saved[0], "", "divergence not reproduced on replay")
+
+    def _checkpoint(self) -> tuple:
+        mujoco.mj_getState(self.model, self.data, self._state, _STATE)
+        mat = None if self._material is None else self._material.get_state()
+        d = self.data
+        return (self.time, self._state.copy(), mat, d.site_xpos.copy(), d.ten_length.copy(), d.ten_velocity.copy())
+
+    def _restore(self, saved: tuple) -> None:
+        d = self.data
+        mujoco.mj_setState(self.model, d, saved[1], _STATE)
+        if self._material is not None:
+            self._material.set_state(saved[2])
+        d.site_xpos[:], d.ten_length[:], d.ten_velocity[:] = saved[3], saved[4], saved[5]
+
+    def _pre_step(self) -> None:
+        d = self.data
+        if self._material is not None:
+            # eq 44–46 per joint (+ hysteresis), as generalized torques on the bending hinges
+            d.qfrc_applied[self._bend_v] = self._material.correction(d.qpos[self._bend_q])
+        if self._mu > 0.0:
+            # eq 24–25: capstan friction f = F(e^{μη} − 1) on each cable's sliding
+            eta = wrap_angles(d.site_xpos[self._route])
+            self.model.dof_frictionloss[self._hanger_v] = capstan_friction(self._tensions(), eta, self._mu)
+
+    def run(self, duration: float, *, callback=None) -> list[Measurement]:
+        """Simulate ``duration`` s, sampling the lab at the mocap rate (samples at k/rate s).
+
+        ``callback(twin, measurement)``, if given, runs after every sample (it may change
+        tensions, weights or the wrench). Returns the measurements, in time order.
+        """
+        if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 <= duration <= 1e6:
+            raise ValueError(f"duration = {duration!r} is out of range: allowed [0, 1e6] s")
+        h, period = self.model.opt.timestep, 1.0 / self.options.mocap_rate
+        end = round((self.time + duration) / h)  # in steps
+        self._next_sample = max(self._next_sample, math.ceil(self.time / period - 1e-9))
+        samples = []
+        while True:
+            due = math.ceil(self._next_sample * period / h - 1e-9)  # step index of the next sample
+            now = round(self.time / h)
+            if due > end:
+                break
+            if due > now:
+                self.step(due - now)
+            sample = self.measure()
+            samples.append(sample)
+            self._next_sample += 1
+            if callback is not None:
+                callback(self, sample)
+        now = round(self.time / h)
+        if end > now:
+            self.step(end - now)
+        return samples
+
+    def settle(self, *, tol: float = 1e-7, max_time: float = 20.0, damping_time: float = 0.05) -> float:
+        """Run until at rest: returns the simulated time it took, s.
+
+        Bending/torsion damping is raised to ``damping_time``·stiffness meanwhile (damping
+        does not move an equilibrium); at rest every backbone point and hanging weight moves
+        slower than ``tol`` m/s. RuntimeError if that takes longer than ``max_time`` s.
+        """
+        m, d = self.model, self.data
+        for name, v, lo, hi in (("tol", tol, 1e-15, 1.0), ("max_time", max_time, 0.0, 1e4),
+                                ("damping_time", damping_time, 0.0, 10.0)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
+                raise ValueError(f"{name} = {v!r} is out of range: allowed [{lo}, {hi}]")
+        start, saved = self.time, m.dof_damping[self._hinge_v].copy()
+        m.dof_damping[self._hinge_v] = damping_time * m.jnt_stiffness[m.dof_jntid[self._hinge_v]]
+        try:
+            while True:
+                self.step(max(1, round(0.02 / m.opt.timestep)))
+                if self._speed() < tol:
+                    return self.time - start
+                if self.time - start > max_time:
+                    raise RuntimeError(f"settle: not at rest after {max_time} s (speed {self._speed():.3g} m/s)")
+        finally:
+            m.dof_damping[self._hinge_v] = saved
+
+    def _speed(self) -> float:
+        d = self.data
+        hinge = np.max(np.abs(d.qvel[self._hinge_v])) * self.robot.length
+        axial = np.max(np.abs(d.qvel[self._axial_v]))
+        loaded = self.model.body_mass[self._weight_body] > 0
+        weights = np.max(np.abs(d.qvel[self._hanger_v][loaded]), initial=0.0)
+        return float(max(hinge, axial, weights))
+
+    # ---- readouts -------------------------------------------------------------------------
+    def _tensions(self) -> np.ndarray:
+        d = self.data
+        stretch = np.maximum(d.ten_length[self._cable] - self._rest, 0.0)
+        return self._k_rope * stretch + self._c_rope * d.ten_velocity[self._cable]
+
+    def _sync(self) -> None:
+        mujoco.mj_forward(self.model, self.data)   # derived quantities at the current state
+
+    def truth(self) -> Truth:
+        """Ground truth now: q (β, γ from the end disc; Lc = L0 + Σ axial), wrench, tensions, tip pose."""
+        self._sync()
+        d = self.data
+        p = d.site_xpos[self._tip_site].copy()
+        r = d.site_xmat[self._tip_site].reshape(3, 3).copy()
+        beta, gamma = bend_from_rotation(r)
+        lc = self.robot.length + float(np.sum(d.qpos[self._axial_q]))
+        return Truth(q=np.array([beta, gamma, lc]), wrench=self._wrench.copy(), tensions=self._tensions(),
+                     tip_position=p, tip_rotation=r)
+
+    def measure(self) -> Measurement:
+        """One noisy lab sample now (mocap pose, gauges, q from position and orientation) with truth."""
+        return self._lab.measure(self.rng, self.time, self.truth())
+
+    def backbone_points(self) -> np.ndarray:
+        """(N + 2, 3) m: base centre, the N joints, end-disc centre."""
+        self._sync()
+        d = self.data
+        return np.vstack([np.zeros(3), d.xpos[self._elements], d.site_xpos[self._tip_site]])
+
+    def disc_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Disc centres (n + 1, 3) m and orientations (n + 1, 3, 3), base disc first."""
+        self._sync()
+        d = self.data
+        pos = np.vstack([np.zeros(3), d.xpos[self._discs]])
+        rot = np.concatenate([np.eye(3)[None], d.xmat[self._discs].reshape(-1, 3, 3)])
+        return pos, rot
+
+    def cable_paths(self) -> list[np.ndarray]:
+        """Per cable (n + 2, 3) m: hanger hook, base hole, every disc hole up to the anchor."""
+        self._sync()
+        return [self.data.site_xpos[row].copy() for row in self._route]
