@@ -14,6 +14,7 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {}
+COMMANDS["model"] = ("scenarios.model_report", "analytic static beta under calibration weights (eq 42-46)")
 
 
 def build_parser() -> argparse.ArgumentParser:
