@@ -62,11 +62,11 @@ def assemble(e, shape):
     bb, gg, ll, bg, bl, gl = e
     if not shape:
         return np.array([bb, bg, bl, bg, gg, gl, bl, gl, ll], dtype=float).reshape(3, 3)
-    out = np.empty(shape + (3, 3))
+    out = np.empty((3, 3) + shape)  # contiguous writes; returned as a (..., 3, 3) view
     for (i, j), v in zip(((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)), e):
-        out[..., i, j] = v
-        out[..., j, i] = v
-    return out
+        out[i, j] = v
+        out[j, i] = v
+    return np.moveaxis(out, (0, 1), (-2, -1))
 
 
 class InertiaModel:
@@ -106,7 +106,7 @@ class InertiaModel:
     def _drive_sums(self, gamma):
         """Σ_j w_j {c, s, c², s², cs} of α_j = γ − φ_j."""
         c1, s1 = _cos_sin(gamma)
-        c2, s2 = _cos_sin(2 * gamma)
+        c2, s2 = (c1 - s1) * (c1 + s1), 2 * s1 * c1
         z1, z2 = self.z1, self.z2
         wc, ws = c1 * z1.real - s1 * z1.imag, s1 * z1.real + c1 * z1.imag
         w2c, w2s = c2 * z2.real - s2 * z2.imag, s2 * z2.real + c2 * z2.imag
@@ -207,6 +207,17 @@ class InertiaModel:
         if not derivatives:
             return m, None
         return m, ([a + b for a, b in zip(db[0], dd[0])], dd[1], db[1])
+
+    @staticmethod
+    def _quadratic(e, bd, gd, ld):
+        """½ q̇ᵀ E q̇ for symmetric entries e = (bb, gg, LL, bg, bL, gL)."""
+        bb, gg, ll, bg, bl, gl = e
+        return 0.5 * (bb * bd * bd + gg * gd * gd + ll * ld * ld) + bg * bd * gd + bl * bd * ld + gl * gd * ld
+
+    def rate_terms(self, beta, gamma, lc, bd, gd, ld):
+        """Cᵀq̇ = ½ q̇ᵀ (∂M/∂q_k) q̇ for k = β, γ, Lc (three entries, no 3×3×3 assembly)."""
+        _, (db, dg, dl) = self.entries(beta, gamma, lc, derivatives=True)
+        return [self._quadratic(e, bd, gd, ld) for e in (db, dg, dl)]
 
     def mass_matrix(self, beta, gamma, lc):
         shape = np.shape(beta)

@@ -94,15 +94,21 @@ class FormBank:
         self._plan = [(p - self._pmin, 0 if kind == "1" else 2 * m - (kind == "c"))
                       for p, kind, m in basis]
         self._nterm = order // 2 + 1
+        is_odd = np.any(odd != 0, axis=0)
+        self._parity = np.where(is_odd, odd, even)
+        self._odd_rows = np.flatnonzero(is_odd)
 
     # ---- evaluation ---------------------------------------------------------------------
-    def _closed_rows(self, x, cos, sin, inv):
-        """Basis values x^p t(m x) as a list (one entry per basis function)."""
-        trig = {}
-        for m in range(1, self._mmax + 1):
-            trig["c", m], trig["s", m] = cos(m * x), sin(m * x)
+    def _closed_rows(self, x):
+        """Basis values x^p t(m x) (numpy), one row per basis function."""
+        c, s = np.cos(x), np.sin(x)
+        trig = {("c", 1): c, ("s", 1): s}
+        if self._mmax >= 2:  # double angle: cheaper than two more trig calls
+            trig["c", 2], trig["s", 2] = (c - s) * (c + s), 2 * s * c
+        for m in range(3, self._mmax + 1):
+            trig["c", m], trig["s", m] = np.cos(m * x), np.sin(m * x)
         powers, up, down = {0: 1.0}, 1.0, 1.0
-        ix = inv(x)
+        ix = 1.0 / x
         for p in range(1, self._pmax + 1):
             up = up * x
             powers[p] = up
@@ -137,17 +143,19 @@ class FormBank:
         x = x.ravel()
         small = np.abs(x) < self.switch
         xc = np.where(small, self.switch, x)  # keep the closed form away from 0
-        rows = self._closed_rows(xc, np.cos, np.sin, np.reciprocal)
-        basis = np.empty((len(rows), x.size))
-        for k, r in enumerate(rows):
+        basis = np.empty((len(self._basis), x.size))
+        for k, r in enumerate(self._closed_rows(xc)):
             basis[k] = r
         out = self._closed.T @ basis
         if np.any(small):
-            xs = x[small]
+            idx = np.flatnonzero(small)
+            xs = x[idx]
             x2 = xs * xs
             pw = np.empty((self._nterm, xs.size))
             pw[0] = 1.0
             for k in range(1, self._nterm):
                 pw[k] = pw[k - 1] * x2
-            out[:, small] = self._even.T @ pw + xs * (self._odd.T @ pw)
+            series = self._parity.T @ pw  # even forms: Σ a_k x^2k; odd forms: x Σ b_k x^2k
+            series[self._odd_rows] *= xs
+            out[:, idx] = series
         return out.reshape((-1,) + shape)

@@ -281,8 +281,9 @@ class AnalyticModel:
     def momentum_rate_terms(self, q, qd, *, check: bool = True):
         """Cᵀ q̇ = ½ q̇ᵀ (∂M/∂q_i) q̇, (..., 3): the EFOGM drift term (discrepancy 5)."""
         q, qd = self._q_qd(q, qd, check)
-        _, dm = self.mass_matrix_derivative(q, check=False)
-        return 0.5 * np.einsum("...kij,...i,...j->...k", dm, qd, qd)
+        bd, gd, ld = self._split(qd)
+        r = self._inertia.rate_terms(*self._split(q), bd, gd, ld)
+        return np.array(r, dtype=float) if q.shape == (3,) else np.stack(r, axis=-1)
 
     def friction_force(self, q, qd, tensions, *, check: bool = True):
         """Q_f (..., 3): cable–hole friction, eq 24–27 in a dimensionally consistent form.
