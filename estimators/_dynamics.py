@@ -32,7 +32,7 @@ def friction(model, q, qd, f_tot, dmat):
 
 
 def _drive_coriolis(w, d, b, ca, sa, bd, gd):
-    """Σ_j w_j ΔL̈_j,vel D_j with ΔL̈_j,vel = q̇ᵀ ∇²ΔL_j q̇ = −2 d sα_j β̇γ̇ − d β cα_j γ̇² (eq 21 term).
+    """Σ_j w_j ΔL̈_j,vel D_j, ΔL̈_j,vel = q̇ᵀ ∇²ΔL_j q̇ = −2d sα_j β̇γ̇ − dβ cα_j γ̇² (eq 21 term).
 
     d/dt ∂T/∂q̇ − ∂T/∂q of T = ½ Σ w_j ΔL̇_j² is Σ_j w_j ΔL̈_j D_j; written this way its γ-row
     carries the explicit factor β (D_j,γ = −dβ sα_j), so dividing by β is exact.

@@ -268,8 +268,9 @@ class AnalyticModel:
         return _mv(self.mass_matrix(q, check=False), qd)
 
     def coriolis_matrix(self, q, qd, *, check: bool = True):
-        """C (..., 3, 3) from the Christoffel symbols of M: C_ij = ½ Σ_k (∂_k M_ij + ∂_j M_ik − ∂_i M_jk) q̇_k.
+        """C (..., 3, 3) from the Christoffel symbols of M.
 
+        C_ij = ½ Σ_k (∂_k M_ij + ∂_j M_ik − ∂_i M_jk) q̇_k.
         Ṁ − 2C is skew-symmetric and Ṁ = C + Cᵀ.
         """
         q, qd = self._q_qd(q, qd, check)
@@ -349,8 +350,16 @@ class AnalyticModel:
             raise ValueError("t_eval must be a 1-D increasing array of >= 2 times (s)")
         q0 = kin.as_q(q0, "q0")
         qd0 = _array("qd0", qd0, 3)
-        f_of: Callable = tensions if callable(tensions) else (lambda _t, f=_array("tensions", tensions, 3, nonneg=True): f)
-        w_of: Callable = wrench if callable(wrench) or wrench is None else (lambda _t, w=_array("wrench", wrench, 6): w)
+        if callable(tensions):
+            f_of: Callable = tensions
+        else:
+            f_const = _array("tensions", tensions, 3, nonneg=True)
+            f_of = lambda _t: f_const  # noqa: E731
+        if callable(wrench) or wrench is None:
+            w_of = wrench
+        else:
+            w_const = _array("wrench", wrench, 6)
+            w_of = lambda _t: w_const  # noqa: E731
         _array("tensions(t0)", f_of(t_eval[0]), 3, nonneg=True)
 
         t, q, qd, nfev = _dynamics.integrate(self, t_eval, q0, qd0, f_of, w_of, rtol=rtol, atol=atol,

@@ -82,7 +82,8 @@ def test_arc_geometry():
     tangent = np.gradient(pts, s, axis=0, edge_order=2) / q[2]
     np.testing.assert_allclose(rots[:, :, 2], tangent, atol=2e-3)  # disc axis = tangent (FD)
     np.testing.assert_allclose(rots[-1], kin.tip_rotation(q), atol=1e-15)
-    np.testing.assert_allclose(np.einsum("kij,kil->kjl", rots, rots), np.broadcast_to(np.eye(3), rots.shape), atol=1e-14)
+    np.testing.assert_allclose(np.einsum("kij,kil->kjl", rots, rots), np.broadcast_to(np.eye(3), rots.shape),
+                               atol=1e-14)
 
 
 def test_rotation_is_product_of_elementary_rotations():
