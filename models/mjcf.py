@@ -3,16 +3,18 @@
 Frame: base disc at the origin, z along the undeformed backbone, gravity −z; cable j at
 angle 2π(j−1)/3 from +x at pitch radius d. Stable names (used by ``twin``):
 
-* bodies ``e1..eN`` (elements), ``disc1..discn`` (disc n = end disc), ``weight1..3``;
-* joints ``e{i}_axial`` (slide z), ``e{i}_bend_x``, ``e{i}_bend_y``, ``e{i}_twist``,
-  ``weight{j}_z`` (vertical slide of hanger j);
-* sites ``disc{m}_c{j}`` (m = 0 base .. n), ``tip`` (end-disc centre), ``weight{j}_hook``;
-* tendons ``cable{j}``: hook → base routing site → every disc → end-disc anchor, a stiff
-  spring Es·As/L that only pulls (deadband below its rest length): the rope holding the
-  weight; tension = stiffness·stretch + damping·rate;
-* actuators ``cable{j}``: a pull-only tension source at the cable's free end (force −ctrl on
-  the hanger slide, ctrl ∈ [0, max_tension]), in series with the hanging weight;
+* bodies ``e1..eN`` (elements), ``disc1..discn`` (disc n = end disc, CoM at its centre);
+* joints ``e{i}_axial`` (slide z), ``e{i}_bend_x``, ``e{i}_bend_y``, ``e{i}_twist``;
+* sites ``disc{m}_c{j}`` (m = 0 base .. n), ``tip`` (end-disc centre);
+* tendons ``cable{j}``: base routing site → every disc → end-disc anchor, length l_j (the
+  secondary backbone inside the robot). A weight m_j hanging on an inextensible rope over
+  the base routing site moves with −l̇_j: it is the tendon's armature m_j (kinetic energy
+  ½·m_j·l̇_j²) plus the constant pull m_j·g of actuator ``weight{j}``;
+* actuators ``cable{j}``: pull-only tension source, tendon force gear·ctrl with gear −1 and
+  ctrl ∈ [0, max_tension]; ``weight{j}``: affine bias m_j·g, no control;
 * sensors ``tip_pos``, ``tip_quat`` (end-disc pose), ``cable{j}_length`` (m), ``cable{j}_speed`` (m/s).
+
+The tension of cable j at the base is ctrl_j + m_j·(g + l̈_j).
 """
 
 from __future__ import annotations
@@ -27,13 +29,13 @@ from .mjcf_layout import MAX_TIMESTEP, ChainLayout, cable_angle, default_element
 from .params import RobotParams
 from .presets import load_robot
 
-__all__ = ["DEFAULTS", "WEIGHT_DROP", "EMPTY_HANGER_MASS", "build_spec", "robot_xml", "scene_xml",
-           "model_dir", "write_model_files", "cable_rest_length", "cable_stiffness", "MAX_TIMESTEP"]
+__all__ = ["DEFAULTS", "WEIGHT_DROP", "build_spec", "robot_xml", "scene_xml",
+           "model_dir", "write_model_files", "MAX_TIMESTEP"]
 
 # Generator defaults (chosen in docs/twin.md: convergence study, stability, benchmark).
 DEFAULTS = {
     "elements_per_section": None,   # None: ceil(12 / n)
-    "timestep": 1e-3,               # s, at most 1e-3 (rope–weight mode, docs/twin.md)
+    "timestep": 2e-3,               # s, at most MAX_TIMESTEP
     "gravity_on_robot": False,
     "hanging_masses": (0.0, 0.0, 0.0),  # kg
     "max_tension": 50.0,            # N
@@ -41,13 +43,11 @@ DEFAULTS = {
     "axial_damping_time": 2e-3,     # s: axial damping = axial_damping_time · E·A/le
     "armature_time": 2e-3,          # s: hinge armature = armature_time² · stiffness
 }
-WEIGHT_DROP = 0.2          # m, hooks hang this far below the base routing sites
-EMPTY_HANGER_MASS = 1e-9   # kg, compile-time mass of an empty hanger (MuJoCo refuses 0)
-WEIGHT_ARMATURE = 1e-6     # kg, keeps a hanger's slide regular when its mass is set to 0
+WEIGHT_DROP = 0.2          # m, where the drawings put an unloaded weight below the base
 MODELS_DIR = Path(__file__).resolve().parent
 
 _NO_CONTACT = {"contype": 0, "conaffinity": 0}
-_RGBA = {"rod": [0.75, 0.75, 0.78, 1], "disc": [0.2, 0.45, 0.8, 1], "weight": [0.55, 0.35, 0.2, 1],
+_RGBA = {"rod": [0.75, 0.75, 0.78, 1], "disc": [0.2, 0.45, 0.8, 1],
          "cable": [0.9, 0.5, 0.1, 1], "tip": [1, 0, 0, 1]}
 
 
@@ -81,7 +81,7 @@ def _check_options(r: RobotParams, opts: dict) -> dict:
 
 
 def build_spec(robot: str | RobotParams, **options) -> mujoco.MjSpec:
-    """The robot with its hangers (no floor, light or camera) as an ``MjSpec``.
+    """The robot with its cables and weights (no floor, light or camera) as an ``MjSpec``.
 
     Args:
         robot: preset name, TOML path or :class:`RobotParams`.
@@ -101,14 +101,13 @@ def build_spec(robot: str | RobotParams, **options) -> mujoco.MjSpec:
     opt = spec.option
     opt.timestep = o["timestep"]
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST   # joint damping implicit
-    opt.solver = mujoco.mjtSolver.mjSOL_PGS                    # only friction rows, if any
+    opt.solver = mujoco.mjtSolver.mjSOL_PGS                    # only cable-friction rows, if any
     opt.gravity = [0.0, 0.0, -9.81]
     opt.disableflags = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     spec.stat.center = [0.0, 0.0, 0.5 * (r.length - WEIGHT_DROP)]
     spec.stat.extent = r.length + WEIGHT_DROP
     _add_base(spec, r, lay)
     _add_chain(spec, r, lay, o)
-    _add_weights(spec, r, o)
     _add_cables(spec, r, o)
     _add_sensors(spec)
     return spec
@@ -214,44 +213,23 @@ def _add_chain(spec: mujoco.MjSpec, r: RobotParams, lay: ChainLayout, o: dict) -
         parent = body
 
 
-def _add_weights(spec: mujoco.MjSpec, r: RobotParams, o: dict) -> None:
-    for j in (1, 2, 3):
-        a = cable_angle(j)
-        body = spec.worldbody.add_body(
-            name=f"weight{j}", pos=[r.pitch_radius * math.cos(a), r.pitch_radius * math.sin(a), -WEIGHT_DROP])
-        body.add_joint(name=f"weight{j}_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1],
-                       armature=WEIGHT_ARMATURE)
-        body.add_geom(name=f"weight{j}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.008, 0.015, 0],
-                      pos=[0, 0, -0.015], mass=max(o["hanging_masses"][j - 1], EMPTY_HANGER_MASS),
-                      rgba=_RGBA["weight"], **_NO_CONTACT)
-        body.add_site(name=f"weight{j}_hook", size=[0.002, 0, 0], rgba=_RGBA["weight"])
-
-
-def cable_rest_length(r: RobotParams) -> float:
-    """Hook-to-anchor length of a cable in the straight, unloaded robot, m."""
-    return WEIGHT_DROP + r.length
-
-
-def cable_stiffness(r: RobotParams) -> float:
-    """Es·As / rest length, N/m: the secondary backbone as the (stiff) rope of its weight."""
-    return r.cable_youngs_modulus * r.cable_area / cable_rest_length(r)
-
-
 def _add_cables(spec: mujoco.MjSpec, r: RobotParams, o: dict) -> None:
-    k, rest = cable_stiffness(r), cable_rest_length(r)
+    g = float(np.linalg.norm(spec.option.gravity))
     for j in (1, 2, 3):
-        # hook → base routing site → every disc → end-disc anchor. Spring Es·As/L only when
-        # longer than at rest (deadband [0, L]: a rope can pull, not push); damping τ_ax·k
-        cable = spec.add_tendon(name=f"cable{j}", width=0.5 * r.cable_diameter, rgba=_RGBA["cable"],
-                                stiffness=[k, 0, 0], damping=[o["axial_damping_time"] * k, 0, 0],
-                                springlength=[0.0, rest])
-        cable.wrap_site(f"weight{j}_hook")
-        for m in range(r.n_sections + 1):
-            cable.wrap_site(f"disc{m}_c{j}")
-        # pull-only tension source at the free end: force −ctrl on the hanger, ctrl ∈ [0, Fmax]
-        spec.add_actuator(name=f"cable{j}", target=f"weight{j}_z", trntype=mujoco.mjtTrn.mjTRN_JOINT,
+        m = o["hanging_masses"][j - 1]
+        # T = ½ m l̇² of the weight on its inextensible rope: tendon armature m
+        cable = spec.add_tendon(name=f"cable{j}", width=0.5 * r.cable_diameter, rgba=_RGBA["cable"], armature=m)
+        for k in range(r.n_sections + 1):
+            cable.wrap_site(f"disc{k}_c{j}")
+        # a cable can only pull: tendon force gear·ctrl, gear −1, ctrl ∈ [0, Fmax]
+        spec.add_actuator(name=f"cable{j}", target=f"cable{j}", trntype=mujoco.mjtTrn.mjTRN_TENDON,
                           gear=[-1, 0, 0, 0, 0, 0], ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
                           ctrlrange=[0.0, o["max_tension"]])
+        # the weight's pull m·g: gain 0, affine bias m·g
+        w = spec.add_actuator(name=f"weight{j}", target=f"cable{j}", trntype=mujoco.mjtTrn.mjTRN_TENDON,
+                              gear=[-1, 0, 0, 0, 0, 0])
+        w.gaintype, w.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_AFFINE
+        w.gainprm[0], w.biasprm[0] = 0.0, m * g
 
 
 def _add_sensors(spec: mujoco.MjSpec) -> None:

@@ -17,9 +17,9 @@ from .params import RobotParams
 
 __all__ = ["ChainLayout", "cable_angle", "TARGET_ELEMENTS", "MAX_TIMESTEP", "default_elements_per_section"]
 
-#: Largest timestep, s. Above it the rope–weight mode (√(Es·As/(L·m)) ≈ 870 rad/s for 500 g)
-#: is not resolved and the pull-only rope spring rectifies it into a wrong mean tension.
-MAX_TIMESTEP = 1e-3
+#: Largest allowed timestep, s: the default armature and axial damping times (2 ms) keep the
+#: element modes stable up to about 3 ms (docs/twin.md, stability).
+MAX_TIMESTEP = 2e-3
 
 #: Elements in the whole backbone the default k aims at (docs/twin.md, convergence study).
 TARGET_ELEMENTS = 12

@@ -34,7 +34,7 @@ class TwinOptions:
 
     Attributes:
         elements_per_section: k rigid elements per section (None: ceil(12/n)).
-        timestep: s, in [1e-5, 1e-3] (the rope–weight mode limits it, docs/twin.md).
+        timestep: s, in [1e-5, 2e-3] (docs/twin.md, stability).
         gravity_on_robot: gravity on the robot's own bodies (off: gravity compensation).
         friction: cable–disc friction as tendon frictionloss from the capstan term.
         material: NiTi bending law: "linear" (E = Ea), "eq44", "eq45", "eq46".
@@ -53,7 +53,7 @@ class TwinOptions:
     """
 
     elements_per_section: int | None = None
-    timestep: float = 1e-3
+    timestep: float = 2e-3
     gravity_on_robot: bool = False
     friction: bool = False
     material: str = "linear"

@@ -14,7 +14,7 @@ import numpy as np
 
 from estimators.measurement import Measurement, Truth
 from models import RobotParams, load_robot
-from models.mjcf import build_spec, cable_rest_length, cable_stiffness
+from models.mjcf import WEIGHT_DROP, build_spec
 from models.mjcf_layout import ChainLayout
 
 from .errors import SimulationDiverged, diagnose, warning_counts
@@ -61,17 +61,15 @@ class Twin:
         self._hinge_v = np.array([m.joint(f"e{i}_{a}").dofadr[0] for i in e for a in ("bend_x", "bend_y", "twist")])
         self._axial_q = np.array([m.joint(f"e{i}_axial").qposadr[0] for i in e])
         self._axial_v = np.array([m.joint(f"e{i}_axial").dofadr[0] for i in e])
-        self._hanger_v = np.array([m.joint(f"weight{j}_z").dofadr[0] for j in (1, 2, 3)])
-        self._weight_body = np.array([m.body(f"weight{j}").id for j in (1, 2, 3)])
         self._cable = np.array([m.tendon(f"cable{j}").id for j in (1, 2, 3)])
         self._actuator = np.array([m.actuator(f"cable{j}").id for j in (1, 2, 3)])
-        self._route = np.array([[m.site(f"weight{j}_hook").id] + [m.site(f"disc{k}_c{j}").id
-                                for k in range(robot.n_sections + 1)] for j in (1, 2, 3)])
+        self._weight = np.array([m.actuator(f"weight{j}").id for j in (1, 2, 3)])
+        self._route = np.array([[m.site(f"disc{k}_c{j}").id for k in range(robot.n_sections + 1)] for j in (1, 2, 3)])
         self._elements = np.array([m.body(f"e{i}").id for i in e])
         self._discs = np.array([m.body(f"disc{k}").id for k in range(1, robot.n_sections + 1)])
         self._tip_body, self._tip_site = self._discs[-1], m.site("tip").id
-        self._rest, self._k_rope = cable_rest_length(robot), cable_stiffness(robot)
-        self._c_rope = m.tendon_damping[self._cable].copy()
+        self._g = float(np.linalg.norm(m.opt.gravity))
+        self._entry = np.array([0.0, 0.0, -1.0])  # cables enter the base holes from below
         self._material = None
         if options.material != "linear":
             self._material = BendingMaterial(
@@ -107,7 +105,7 @@ class Twin:
         self.rng = np.random.default_rng(self.options.seed if seed is None else int(seed))
         self._wrench = np.zeros(6)
         self._next_sample = 0
-        self.model.dof_frictionloss[self._hanger_v] = 0.0
+        self.model.tendon_frictionloss[self._cable] = 0.0
         if self._material is not None:
             self._material.reset()
         self.set_hanging_masses(self.options.hanging_masses)
@@ -121,16 +119,17 @@ class Twin:
         self.data.ctrl[self._actuator] = t
 
     def set_hanging_masses(self, masses) -> None:
-        """Masses (3,) kg in [0, 10] hung on cables 1..3 (gravity acts on them)."""
+        """Masses (3,) kg in [0, 10] hung on cables 1..3: inertia m (tendon armature), pull m·g."""
         mass = _vector("hanging_masses", masses, 3, 0.0, 10.0)
-        self.model.body_mass[self._weight_body] = mass
+        self.model.tendon_armature[self._cable] = mass
+        self.model.actuator_biasprm[self._weight, 0] = mass * self._g
         mujoco.mj_setConst(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
 
     @property
     def hanging_masses(self) -> np.ndarray:
         """(3,) kg."""
-        return self.model.body_mass[self._weight_body].copy()
+        return self.model.tendon_armature[self._cable].copy()
 
     def set_tip_wrench(self, wrench) -> None:
         """External wrench (6,) [force N, moment N·m] at the end-disc centre, base frame (|·| ≤ 1e3)."""
@@ -190,8 +189,9 @@ class Twin:
             d.qfrc_applied[self._bend_v] = self._material.correction(d.qpos[self._bend_q])
         if self._mu > 0.0:
             # eq 24–25: capstan friction f = F(e^{μη} − 1) on each cable's sliding
-            eta = wrap_angles(d.site_xpos[self._route])
-            self.model.dof_frictionloss[self._hanger_v] = capstan_friction(self._tensions(), eta, self._mu)
+            eta = wrap_angles(self._paths())
+            static = d.ctrl[self._actuator] + self.hanging_masses * self._g
+            self.model.tendon_frictionloss[self._cable] = capstan_friction(static, eta, self._mu)
 
     def run(self, duration: float, *, callback=None) -> list[Measurement]:
         """Simulate ``duration`` s, sampling the lab at the mocap rate (samples at k/rate s).
@@ -250,15 +250,41 @@ class Twin:
         d = self.data
         hinge = np.max(np.abs(d.qvel[self._hinge_v])) * self.robot.length
         axial = np.max(np.abs(d.qvel[self._axial_v]))
-        loaded = self.model.body_mass[self._weight_body] > 0
-        weights = np.max(np.abs(d.qvel[self._hanger_v][loaded]), initial=0.0)
-        return float(max(hinge, axial, weights))
+        return float(max(hinge, axial))
 
     # ---- readouts -------------------------------------------------------------------------
+    def _paths(self) -> np.ndarray:
+        """(3, n + 2, 3) m: a point below each base hole, then the holes up to the anchor."""
+        holes = self.data.site_xpos[self._route]
+        return np.concatenate([holes[:, :1] + self._entry, holes], axis=1)
+
     def _tensions(self) -> np.ndarray:
-        d = self.data
-        stretch = np.maximum(d.ten_length[self._cable] - self._rest, 0.0)
-        return self._k_rope * stretch + self._c_rope * d.ten_velocity[self._cable]
+        """Tension (3,) N of each cable at the base: ctrl + m·(g + l̈) (rope inextensible)."""
+        return self.data.ctrl[self._actuator] + self.hanging_masses * (self._g + self._cable_acceleration())
+
+    def _cable_acceleration(self) -> np.ndarray:
+        """l̈ (3,) m/s² of the cable lengths, from the holes' accelerations (needs a synced state)."""
+        m, d = self.model, self.data
+        loaded = self.hanging_masses > 0
+        out = np.zeros(3)
+        if not np.any(loaded):
+            return out
+        mujoco.mj_rnePostConstraint(m, d)
+        buf = np.zeros(6)
+        for j in np.flatnonzero(loaded):
+            kin = []
+            for site in self._route[j]:
+                mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, int(site), buf, 0)
+                v = buf[3:].copy()
+                mujoco.mj_objectAcceleration(m, d, mujoco.mjtObj.mjOBJ_SITE, int(site), buf, 0)
+                kin.append((d.site_xpos[site], v, buf[3:].copy()))
+            for (p0, v0, a0), (p1, v1, a1) in zip(kin[:-1], kin[1:]):
+                dp, dv, da = p1 - p0, v1 - v0, a1 - a0
+                ell = np.linalg.norm(dp)
+                u = dp / ell
+                # l = Σ|Δp|:  l̈ = Σ [u·Δa + (|Δv|² − (u·Δv)²)/|Δp|]
+                out[j] += u @ da + (dv @ dv - (u @ dv) ** 2) / ell
+        return out
 
     def _sync(self) -> None:
         mujoco.mj_forward(self.model, self.data)   # derived quantities at the current state
@@ -293,6 +319,13 @@ class Twin:
         return pos, rot
 
     def cable_paths(self) -> list[np.ndarray]:
-        """Per cable (n + 2, 3) m: hanger hook, base hole, every disc hole up to the anchor."""
+        """Per cable (n + 2, 3) m: its weight's hook below the base, then every hole to the anchor.
+
+        The hook hangs ``WEIGHT_DROP`` below the base hole when the robot is straight and
+        moves with the cable: z = −WEIGHT_DROP − (L0 − l_j).
+        """
         self._sync()
-        return [self.data.site_xpos[row].copy() for row in self._route]
+        holes = self.data.site_xpos[self._route]
+        drop = WEIGHT_DROP + self.robot.length - self.data.ten_length[self._cable]
+        hooks = holes[:, 0] - drop[:, None] * np.array([0.0, 0.0, 1.0])
+        return [np.vstack([hooks[j], holes[j]]) for j in range(3)]

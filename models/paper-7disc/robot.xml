@@ -1,7 +1,7 @@
 <mujoco model="paper-7disc">
   <compiler angle="radian"/>
 
-  <option timestep="0.001" integrator="implicitfast" solver="PGS">
+  <option integrator="implicitfast" solver="PGS">
     <flag contact="disable"/>
   </option>
 
@@ -134,26 +134,10 @@
         </body>
       </body>
     </body>
-    <body name="weight1" pos="0.025 0 -0.2">
-      <joint name="weight1_z" type="slide" armature="1e-06"/>
-      <geom name="weight1" size="0.008 0.015" pos="0 0 -0.015" type="cylinder" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1" mass="1e-09"/>
-      <site name="weight1_hook" size="0.002" rgba="0.55 0.35 0.2 1"/>
-    </body>
-    <body name="weight2" pos="-0.0125 0.0216506 -0.2">
-      <joint name="weight2_z" type="slide" armature="1e-06"/>
-      <geom name="weight2" size="0.008 0.015" pos="0 0 -0.015" type="cylinder" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1" mass="1e-09"/>
-      <site name="weight2_hook" size="0.002" rgba="0.55 0.35 0.2 1"/>
-    </body>
-    <body name="weight3" pos="-0.0125 -0.0216506 -0.2">
-      <joint name="weight3_z" type="slide" armature="1e-06"/>
-      <geom name="weight3" size="0.008 0.015" pos="0 0 -0.015" type="cylinder" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1" mass="1e-09"/>
-      <site name="weight3_hook" size="0.002" rgba="0.55 0.35 0.2 1"/>
-    </body>
   </worldbody>
 
   <tendon>
-    <spatial name="cable1" width="0.0006" stiffness="382944" damping="765.887" rgba="0.9 0.5 0.1 1" springlength="0 0.57">
-      <site site="weight1_hook"/>
+    <spatial name="cable1" width="0.0006" rgba="0.9 0.5 0.1 1" springlength="0.37">
       <site site="disc0_c1"/>
       <site site="disc1_c1"/>
       <site site="disc2_c1"/>
@@ -162,8 +146,7 @@
       <site site="disc5_c1"/>
       <site site="disc6_c1"/>
     </spatial>
-    <spatial name="cable2" width="0.0006" stiffness="382944" damping="765.887" rgba="0.9 0.5 0.1 1" springlength="0 0.57">
-      <site site="weight2_hook"/>
+    <spatial name="cable2" width="0.0006" rgba="0.9 0.5 0.1 1" springlength="0.37">
       <site site="disc0_c2"/>
       <site site="disc1_c2"/>
       <site site="disc2_c2"/>
@@ -172,8 +155,7 @@
       <site site="disc5_c2"/>
       <site site="disc6_c2"/>
     </spatial>
-    <spatial name="cable3" width="0.0006" stiffness="382944" damping="765.887" rgba="0.9 0.5 0.1 1" springlength="0 0.57">
-      <site site="weight3_hook"/>
+    <spatial name="cable3" width="0.0006" rgba="0.9 0.5 0.1 1" springlength="0.37">
       <site site="disc0_c3"/>
       <site site="disc1_c3"/>
       <site site="disc2_c3"/>
@@ -185,9 +167,12 @@
   </tendon>
 
   <actuator>
-    <general name="cable1" joint="weight1_z" ctrlrange="0 50" ctrllimited="true" gear="-1"/>
-    <general name="cable2" joint="weight2_z" ctrlrange="0 50" ctrllimited="true" gear="-1"/>
-    <general name="cable3" joint="weight3_z" ctrlrange="0 50" ctrllimited="true" gear="-1"/>
+    <general name="cable1" tendon="cable1" ctrlrange="0 50" ctrllimited="true" gear="-1"/>
+    <general name="weight1" tendon="cable1" gear="-1" biastype="affine" gainprm="0"/>
+    <general name="cable2" tendon="cable2" ctrlrange="0 50" ctrllimited="true" gear="-1"/>
+    <general name="weight2" tendon="cable2" gear="-1" biastype="affine" gainprm="0"/>
+    <general name="cable3" tendon="cable3" ctrlrange="0 50" ctrllimited="true" gear="-1"/>
+    <general name="weight3" tendon="cable3" gear="-1" biastype="affine" gainprm="0"/>
   </actuator>
 
   <sensor>
