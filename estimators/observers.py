@@ -16,8 +16,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
 
+from ._recurrence import first_order_recurrence
 from .lc_modes import LC_MODES, LcSelector
 from .measurement import Measurement, MeasurementLog
 from .projection import PAPER_PRIOR, Prior, project_wrench
@@ -54,7 +54,7 @@ class EstimateLog:
 
 
 def _check_tensions(tensions: np.ndarray) -> None:
-    if np.any(tensions < 0):
+    if tensions.min() < 0:
         raise ValueError(f"tensions must be >= 0 (a cable can only pull), got {tensions}")
 
 
@@ -85,7 +85,7 @@ class _Observer:
         _check_tensions(measurement.tensions)
         q = self.lc.q(measurement)
         tau = self._tau(measurement.time, q, measurement.tensions)
-        wrench = self._wrench(q[None], tau[None])[0]
+        wrench = self._wrench(q, tau)
         return Estimate(time=measurement.time, wrench=wrench, tau=tau, q=q)
 
     def batch(self, log: MeasurementLog) -> EstimateLog:
@@ -97,11 +97,11 @@ class _Observer:
 
     def _static_tau(self, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
         # eq 33 (sign per discrepancy 2): τ̂e = K(q) − D(q) F
-        return self.model.stiffness_force(q) - np.einsum(
-            "...ij,...j->...i", self.model.actuation_matrix(q), tensions)
+        return self.model.stiffness_force(q, check=False) - np.einsum(
+            "...ij,...j->...i", self.model.actuation_matrix(q, check=False), tensions)
 
     def _wrench(self, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        return project_wrench(self.model.jacobian(q), tau, self.prior)  # eq 31
+        return project_wrench(self.model.jacobian(q, check=False), tau, self.prior)  # eq 31
 
 
 class EIFS(_Observer):
@@ -134,7 +134,7 @@ class IFS(EIFS):
     name = "IFS"
 
     def _wrench(self, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        jac = self.model.jacobian(q)[..., :, :2]
+        jac = self.model.jacobian(q, check=False)[..., :, :2]
         return project_wrench(jac, tau[..., :2], _IFS_PRIOR)
 
 
@@ -176,10 +176,10 @@ class EFOGM(_Observer):
     def _drift(self, q, qd, tensions):
         """p (..., 3) and u (..., 3) = Cᵀq̇ − K − Q_f + D F."""
         m = self.model
-        p = np.einsum("...ij,...j->...i", m.mass_matrix(q), qd)
-        u = m.momentum_rate_terms(q, qd) - self._static_tau(q, tensions)
+        p = np.einsum("...ij,...j->...i", m.mass_matrix(q, check=False), qd)
+        u = m.momentum_rate_terms(q, qd, check=False) - self._static_tau(q, tensions)
         if self.friction:
-            u = u - m.friction_force(q, qd, tensions)
+            u = u - m.friction_force(q, qd, tensions, check=False)
         return p, u
 
     def _tau(self, t: float, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
@@ -202,11 +202,7 @@ class EFOGM(_Observer):
         dt = np.diff(time)
         w = (p[1:] - p[:-1]) / dt[:, None] - 0.5 * (u[1:] + u[:-1])
         a = np.exp(-self.gain * dt)
-        if np.ptp(a) <= 1e-14:  # uniform sampling (up to float rounding of the times)
-            r[1:] = lfilter([1 - a[0]], [1, -a[0]], w, axis=0)
-        else:
-            for k in range(1, len(time)):
-                r[k] = a[k - 1] * r[k - 1] + (1 - a[k - 1]) * w[k - 1]
+        r[1:] = first_order_recurrence(a, (1 - a)[:, None] * w, np.zeros(3))
         return r
 
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import lapack
 
 __all__ = ["Prior", "PAPER_PRIOR", "project_wrench", "project_reference"]
 
@@ -72,6 +73,17 @@ class Prior:
         se, wse = _as_prior_arrays(self.selection, self.target)
         object.__setattr__(self, "selection", se)
         object.__setattr__(self, "target", wse)
+        object.__setattr__(self, "_templates", {})
+
+    def kkt_template(self, m: int, delta: float, rho: float) -> tuple[np.ndarray, np.ndarray]:
+        """(6+m, 6+m) KKT matrix with the constant blocks filled, and Se·Wse (6,) (cached)."""
+        key = (m, delta, rho)
+        if key not in self._templates:
+            kkt = np.zeros((6 + m, 6 + m))
+            kkt[:6, :6] = self.selection + delta * np.eye(6)
+            kkt[6:, 6:] = -rho * np.eye(m)
+            self._templates[key] = (kkt, self.selection @ self.target)
+        return self._templates[key]
 
 
 # The paper's experiments (§4.2): Fy = 0 and no moments; Fx, Fz free.
@@ -90,6 +102,8 @@ def project_wrench(jac_ep: np.ndarray, tau: np.ndarray, prior: Prior = PAPER_PRI
     Returns:
         (..., 6) F̂e = [F (N), M (N·m)], base frame, with J_epᵀ F̂e = τ̂e (rows kept).
     """
+    if np.ndim(jac_ep) == 2:
+        return _project_one(jac_ep, tau, prior, delta, rho)
     jt = np.swapaxes(jac_ep, -1, -2)  # eq 28: τe = J_epᵀ Fe, J = J_epᵀ (..., 3, 6)
     norms = np.linalg.norm(jt, axis=-1)  # (..., 3)
     keep = norms > ROW_FLOOR * norms.max(axis=-1, keepdims=True)
@@ -106,6 +120,28 @@ def project_wrench(jac_ep: np.ndarray, tau: np.ndarray, prior: Prior = PAPER_PRI
     rhs[..., :6] = prior.selection @ prior.target
     rhs[..., 6:] = ts
     return np.linalg.solve(kkt, rhs[..., None])[..., :6, 0]
+
+
+def _project_one(jac_ep, tau, prior, delta, rho):
+    """project_wrench for one sample (6, m), (m,): the same arithmetic, less overhead."""
+    jt = jac_ep.T
+    norms = np.sqrt((jt * jt).sum(axis=1))
+    if norms.min() > ROW_FLOOR * norms.max():
+        scale = 1.0 / norms
+    else:
+        keep = norms > ROW_FLOOR * norms.max()
+        scale = np.where(keep, 1.0 / np.where(keep, norms, 1.0), 0.0)
+    js = jt * scale[:, None]
+    m = js.shape[0]
+    template, top = prior.kkt_template(m, delta, rho)
+    kkt = template.copy()
+    kkt[:6, 6:] = js.T
+    kkt[6:, :6] = js
+    rhs = np.concatenate([top, tau * scale])
+    *_, x, info = lapack.dgesv(kkt, rhs)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"eq 31 KKT system singular (LAPACK info {info})")
+    return x[:6]
 
 
 def project_reference(jac_ep: np.ndarray, tau: np.ndarray, prior: Prior = PAPER_PRIOR) -> np.ndarray:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import lfilter
+from ._recurrence import first_order_recurrence
 
 __all__ = ["VelocityFilter", "velocity_batch"]
 
@@ -71,9 +71,5 @@ def velocity_batch(time: np.ndarray, q: np.ndarray, cutoff_hz: float = 10.0) -> 
         raise ValueError("time must be strictly increasing")
     v = _wrapped_difference(q[1:].copy(), q[:-1]) / dt[:, None]
     a = np.exp(-2 * math.pi * cutoff_hz * dt)
-    if np.ptp(a) <= 1e-14:  # uniform sampling (up to float rounding of the times)
-        qd[1:] = lfilter([1 - a[0]], [1, -a[0]], v, axis=0)
-    else:
-        for k in range(1, n):
-            qd[k] = a[k - 1] * qd[k - 1] + (1 - a[k - 1]) * v[k - 1]
+    qd[1:] = first_order_recurrence(a, (1 - a)[:, None] * v, np.zeros(3))
     return qd

@@ -1,0 +1,21 @@
+"""``ctwin bench {twin,estimators}``: benchmarks that print JSON (medians over repeats)."""
+
+from __future__ import annotations
+
+import importlib
+
+__all__ = ["add_arguments", "main"]
+
+TARGETS = {"twin": "scenarios.bench_twin", "estimators": "scenarios.bench_estimators"}
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("target", choices=sorted(TARGETS), help="what to benchmark")
+    parser.add_argument("--repeats", type=int, default=5, help="timed repeats (median reported)")
+    parser.add_argument("--quick", action="store_true", help="smaller problem sizes (smoke test)")
+
+
+def main(args) -> int:
+    if args.repeats < 1:
+        raise ValueError(f"--repeats = {args.repeats} is out of range: must be >= 1")
+    return importlib.import_module(TARGETS[args.target]).main(args)
