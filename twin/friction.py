@@ -5,17 +5,25 @@ against F_j on the other (capstan law), so its sliding is resisted by
 
     f_j = F_j (e^{μ η_j} − 1)                                            (eq 24–25)
 
-opposing the sliding (paper-notes discrepancy 7). With an inextensible rope the cable slides
-through the holes exactly as fast as its free end moves, so the twin applies f_j as the
-``frictionloss`` (dry friction) of hanger j's slide, re-sized every step from the current
-tension and route.
+opposing the sliding l̇_j of cable j through its holes (paper-notes discrepancy 7), re-sized
+every step from the current pull and route.
+
+Dry friction is solved per step at velocity level (:class:`CableFriction`), not with
+MuJoCo's ``frictionloss``: MuJoCo solves constraint forces with the mass matrix M while
+``implicitfast`` integrates with M + h·D, and the stiff axial joints' damping D makes the
+two disagree so much that a frictionloss constraint never sticks (measured: loading and
+unloading equilibria identical to 5 digits with μ = 0.1). Here the step's own matrix
+H = M + h·D is used: with l̇_free the cable speeds after a friction-free step and
+A = h·J·H⁻¹·Jᵀ, the forces f (|f_j| ≤ f_max,j) make l̇_free + A·f = 0 where they can
+(stick) and saturate otherwise (slip), by projected Gauss–Seidel on the 3×3 problem.
 """
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
-__all__ = ["wrap_angles", "capstan_friction"]
+__all__ = ["wrap_angles", "capstan_friction", "CableFriction"]
 
 
 def wrap_angles(paths: np.ndarray) -> np.ndarray:
@@ -34,3 +42,34 @@ def capstan_friction(tensions, wrap, mu: float) -> np.ndarray:
     """f = F (e^{μη} − 1), (C,) N, for tensions F (C,) N ≥ 0 (negatives count as 0) and η (C,) rad."""
     f = np.maximum(np.asarray(tensions, dtype=float), 0.0)
     return f * np.expm1(mu * np.asarray(wrap, dtype=float))
+
+
+class CableFriction:
+    """Velocity-level dry friction on the cable tendons of ``model`` (ids ``cables``)."""
+
+    def __init__(self, model: mujoco.MjModel, cables: np.ndarray) -> None:
+        self._cables = np.asarray(cables)
+        self._m_full = np.zeros((model.nv, model.nv))
+
+    def forces(self, model: mujoco.MjModel, data: mujoco.MjData, f_max: np.ndarray,
+               *, sweeps: int = 20) -> np.ndarray:
+        """Generalized friction force (nv,) for the coming step; call after ``mj_step1``.
+
+        ``data.qfrc_applied`` must already hold every other applied force.
+        """
+        mujoco.mj_fwdActuation(model, data)
+        mujoco.mj_fwdAcceleration(model, data)                         # qfrc_smooth
+        h = model.opt.timestep
+        mujoco.mj_fullM(model, data, self._m_full)
+        hmat = self._m_full + np.diag(h * model.dof_damping)           # implicitfast: M + h·D
+        jac = data.ten_J.reshape(model.ntendon, model.nv)[self._cables]  # (3, nv)
+        sol = np.linalg.solve(hmat, np.column_stack([data.qfrc_smooth, jac.T]))
+        l_free = jac @ (data.qvel + h * sol[:, 0])                     # cable speeds without friction
+        a = h * jac @ sol[:, 1:]                                       # A = h J H⁻¹ Jᵀ
+        f = np.zeros(len(self._cables))
+        for _ in range(sweeps):                                        # box-constrained l̇_free + A f = 0
+            for j in range(len(f)):
+                if f_max[j] > 0.0:
+                    r = l_free[j] + a[j] @ f
+                    f[j] = np.clip(f[j] - r / a[j, j], -f_max[j], f_max[j])
+        return jac.T @ f

@@ -18,7 +18,7 @@ from models.mjcf import WEIGHT_DROP, build_spec
 from models.mjcf_layout import ChainLayout
 
 from .errors import SimulationDiverged, diagnose, warning_counts
-from .friction import capstan_friction, wrap_angles
+from .friction import CableFriction, capstan_friction, wrap_angles
 from .material import BendingMaterial
 from .options import TwinOptions
 from .sensors import Lab, bend_from_rotation
@@ -77,6 +77,7 @@ class Twin:
                 second_moment=robot.backbone_second_moment, youngs_modulus=robot.backbone_youngs_modulus,
                 martensite_modulus=robot.backbone_martensite_modulus, hysteresis=options.hysteresis)
         self._mu = robot.friction_coefficient if options.friction else 0.0
+        self._friction = CableFriction(m, self._cable) if self._mu > 0.0 else None
         self._per_step = self._material is not None or self._mu > 0.0
         self._lab = Lab(position_noise=options.mocap_position_noise,
                         orientation_noise=options.mocap_orientation_noise, tension_noise=options.tension_noise)
@@ -105,7 +106,6 @@ class Twin:
         self.rng = np.random.default_rng(self.options.seed if seed is None else int(seed))
         self._wrench = np.zeros(6)
         self._next_sample = 0
-        self.model.tendon_frictionloss[self._cable] = 0.0
         if self._material is not None:
             self._material.reset()
         self.set_hanging_masses(self.options.hanging_masses)
@@ -153,8 +153,7 @@ class Twin:
         before, saved = warning_counts(d), self._checkpoint()
         if self._per_step:
             for _ in range(n):
-                self._pre_step()
-                mujoco.mj_step(m, d)
+                self._one_step()
         else:
             mujoco.mj_step(m, d, nstep=n)
         if diagnose(m, d, before) is None:
@@ -162,8 +161,7 @@ class Twin:
         self._restore(saved)   # replay to find the failing step (deterministic)
         for _ in range(n):
             t, before = self.time, warning_counts(d)
-            self._pre_step()
-            mujoco.mj_step(m, d)
+            self._one_step()
             bad = diagnose(m, d, before)
             if bad is not None:
                 raise SimulationDiverged(t, bad[1], bad[0])
@@ -182,16 +180,23 @@ class Twin:
             self._material.set_state(saved[2])
         d.site_xpos[:], d.ten_length[:], d.ten_velocity[:] = saved[3], saved[4], saved[5]
 
-    def _pre_step(self) -> None:
-        d = self.data
+    def _one_step(self) -> None:
+        m, d = self.model, self.data
+        if self._friction is None:
+            if self._material is not None:
+                d.qfrc_applied[self._bend_v] = self._material.correction(d.qpos[self._bend_q])
+            mujoco.mj_step(m, d)
+            return
+        mujoco.mj_step1(m, d)
+        d.qfrc_applied[:] = 0.0
         if self._material is not None:
             # eq 44–46 per joint (+ hysteresis), as generalized torques on the bending hinges
             d.qfrc_applied[self._bend_v] = self._material.correction(d.qpos[self._bend_q])
-        if self._mu > 0.0:
-            # eq 24–25: capstan friction f = F(e^{μη} − 1) on each cable's sliding
-            eta = wrap_angles(self._paths())
-            static = d.ctrl[self._actuator] + self.hanging_masses * self._g
-            self.model.tendon_frictionloss[self._cable] = capstan_friction(static, eta, self._mu)
+        # eq 24–25: capstan friction f = F(e^{μη} − 1), F the pull ctrl + m·g, on each cable's sliding
+        eta = wrap_angles(self._paths())
+        f_max = capstan_friction(d.ctrl[self._actuator] + self.hanging_masses * self._g, eta, self._mu)
+        d.qfrc_applied[:] += self._friction.forces(m, d, f_max)
+        mujoco.mj_step2(m, d)
 
     def run(self, duration: float, *, callback=None) -> list[Measurement]:
         """Simulate ``duration`` s, sampling the lab at the mocap rate (samples at k/rate s).
