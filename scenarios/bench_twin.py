@@ -1,0 +1,80 @@
+"""Benchmark the digital twin: steps per second and real-time factor, both presets, default settings.
+
+Single thread, no lab sampling or logging: ``Twin.step`` only, from rest under a 500 g weight
+on cable 1 (the paper's force-sensing load). Each repeat simulates ``--duration`` seconds;
+the JSON reports the median over ``--repeats``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import time
+
+__all__ = ["add_arguments", "main", "bench_one"]
+
+PRESETS = ("paper-7disc", "paper-3disc")
+TARGET_REAL_TIME = 50.0  # issue 3: paper-7disc at >= 50x real time
+
+
+def add_arguments(parser) -> None:
+    if not any(a.dest == "repeats" for a in parser._actions):
+        parser.add_argument("--repeats", type=int, default=5, help="timed repeats (median reported)")
+    if not any(a.dest == "quick" for a in parser._actions):
+        parser.add_argument("--quick", action="store_true", help="short runs (smoke test)")
+    parser.add_argument("--duration", type=float, default=2.0, help="simulated seconds per repeat")
+    parser.add_argument("--variants", action="store_true",
+                        help="also time friction=True and material='eq46' (per-step Python work)")
+
+
+def bench_one(robot: str, *, duration: float, repeats: int, **options) -> dict:
+    """Median steps/s and real-time factor of ``repeats`` runs of ``duration`` s."""
+    from twin import Twin
+
+    twin = Twin.from_robot(robot, hanging_masses=(0.5, 0.0, 0.0), **options)
+    h = twin.model.opt.timestep
+    n = max(1, round(duration / h))
+    rates = []
+    for _ in range(repeats):
+        twin.reset()
+        t0 = time.perf_counter()
+        twin.step(n)
+        rates.append(n / (time.perf_counter() - t0))
+    rate = statistics.median(rates)
+    return {"robot": robot, "options": options, "timestep_s": h, "elements": twin.layout.n_elements,
+            "nv": twin.model.nv, "steps": n, "repeats": repeats, "steps_per_s": round(rate, 1),
+            "real_time_factor": round(rate * h, 2), "min_real_time_factor": round(min(rates) * h, 2)}
+
+
+def main(args) -> int:
+    repeats = int(getattr(args, "repeats", 5))
+    duration = float(getattr(args, "duration", 2.0))
+    if getattr(args, "quick", False):
+        duration = min(duration, 0.2)
+    if repeats < 1:
+        raise ValueError(f"--repeats = {repeats} is out of range: must be >= 1")
+    if not 0.0 < duration <= 600.0:
+        raise ValueError(f"--duration = {duration} is out of range: allowed (0, 600] s")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    runs = [bench_one(r, duration=duration, repeats=repeats) for r in PRESETS]
+    if getattr(args, "variants", False):
+        for extra in ({"friction": True}, {"material": "eq46"}):
+            runs += [bench_one(r, duration=duration, repeats=repeats, **extra) for r in PRESETS]
+    seven = next(r for r in runs if r["robot"] == "paper-7disc" and not r["options"])
+    print(json.dumps({
+        "benchmark": "twin", "threads": 1, "machine": platform.processor() or platform.machine(),
+        "python": platform.python_version(), "runs": runs,
+        "target": {"robot": "paper-7disc", "real_time_factor": TARGET_REAL_TIME,
+                   "met": seven["real_time_factor"] >= TARGET_REAL_TIME},
+    }, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    import argparse
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_arguments(p)
+    raise SystemExit(main(p.parse_args()))

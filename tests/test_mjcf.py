@@ -1,0 +1,109 @@
+"""MJCF generator: committed files, scenes, chain geometry and joint constants against closed forms."""
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from models import load_robot
+from models.mjcf import build_spec, model_dir, robot_xml, scene_xml
+from models.mjcf_layout import ChainLayout, default_elements_per_section
+
+PRESETS = ["paper-3disc", "paper-7disc"]
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("robot", PRESETS)
+def test_committed_xml_is_generator_output(robot):
+    d = model_dir(robot)
+    assert (d / "robot.xml").read_text(encoding="utf-8") == robot_xml(robot)
+    assert (d / "scene.xml").read_text(encoding="utf-8") == scene_xml(robot)
+
+
+@pytest.mark.parametrize("robot", PRESETS)
+def test_scene_steps_one_second_without_warning(robot):
+    model = mujoco.MjModel.from_xml_path(str(model_dir(robot) / "scene.xml"))
+    data = mujoco.MjData(model)
+    data.ctrl[model.actuator("cable1").id] = 5.0   # load it, so something happens
+    mujoco.mj_step(model, data, nstep=round(1.0 / model.opt.timestep))
+    assert [w.number for w in data.warning] == [0] * len(data.warning)
+    assert np.all(np.isfinite(data.qpos))
+    z = data.site("tip").xmat.reshape(3, 3)[:, 2]
+    assert z[0] > 0.01   # cable 1 (at +x) bent the robot toward +x
+
+
+def test_models_package_imports_without_mujoco():
+    code = ("import sys; sys.modules['mujoco'] = None; import models; "
+            "from models.mjcf_layout import ChainLayout; print(models.load_robot('paper-7disc').n_discs)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "7"
+
+
+@pytest.mark.parametrize("robot, k", [("paper-7disc", 1), ("paper-7disc", 2), ("paper-3disc", 6)])
+def test_constant_curvature_joint_angles_put_tip_on_the_arc(robot, k):
+    """Bending every hinge by κ·le: tip tangent exact, tip position off the arc by O(1/N²)."""
+    r = load_robot(robot)
+    model = build_spec(robot, elements_per_section=k).compile()
+    data = mujoco.MjData(model)
+    lay = ChainLayout(r, k)
+    beta = 0.8
+    for i in range(1, lay.n_elements + 1):
+        data.joint(f"e{i}_bend_y").qpos[0] = beta / lay.n_elements   # rotation about y bends toward +x
+    mujoco.mj_kinematics(model, data)
+    arc = r.length / beta * np.array([1 - math.cos(beta), 0.0, math.sin(beta)])   # eq 1, γ = 0
+    tip, rot = data.site("tip").xpos, data.site("tip").xmat.reshape(3, 3)
+    assert rot[:, 2] == pytest.approx([math.sin(beta), 0.0, math.cos(beta)], abs=1e-12)
+    err = np.linalg.norm(tip - arc) / r.length
+    # midpoint chain, θ = β/N: z_tip = le/2 + le·Σ_{i<N} cos iθ + le/2·cos Nθ
+    #   = L0 (1 − β²/6 − β²/(12 N²)) + O(β⁴): second order in 1/N, coefficient 1/12
+    expected = beta**2 / (12 * lay.n_elements**2)
+    assert err == pytest.approx(expected, rel=0.05)
+
+
+@pytest.mark.parametrize("robot", PRESETS)
+def test_joint_constants_are_the_beam_values(robot):
+    r = load_robot(robot)
+    model = build_spec(robot).compile()
+    k = default_elements_per_section(r.n_sections)
+    le = r.length / (r.n_sections * k)
+    ei = r.backbone_youngs_modulus * r.backbone_second_moment + 3 * r.cable_youngs_modulus * r.cable_second_moment
+    gj = r.backbone_youngs_modulus / (2 * (1 + r.backbone_poisson_ratio)) * math.pi * r.backbone_diameter**4 / 32
+    ea = r.backbone_youngs_modulus * math.pi * r.backbone_diameter**2 / 4
+    assert model.joint("e1_bend_x").stiffness[0] == pytest.approx(ei / le, rel=1e-12)
+    assert model.joint("e3_twist").stiffness[0] == pytest.approx(gj / le, rel=1e-12)
+    assert model.joint("e2_axial").stiffness[0] == pytest.approx(ea / le, rel=1e-12)
+    # series of N springs = the whole rod: L0/(EA) and L0/(EI)
+    n = r.n_sections * k
+    assert n / model.joint("e1_axial").stiffness[0] == pytest.approx(r.length / ea, rel=1e-12)
+    # robot mass: backbone + 3 secondary backbones + n discs (the base half-link is fixed)
+    moving = sum(model.body(f"e{i}").mass[0] for i in range(1, n + 1)) + r.n_sections * r.disc_mass
+    lin = r.backbone_density * r.backbone_area + 3 * r.cable_density * r.cable_area
+    assert moving == pytest.approx(lin * (r.length - le / 2) + r.n_sections * r.disc_mass, rel=1e-9)
+
+
+@pytest.mark.parametrize("robot", PRESETS)
+def test_cable_routing_sites(robot):
+    r = load_robot(robot)
+    model = build_spec(robot).compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    for j in (1, 2, 3):
+        a = 2 * math.pi * (j - 1) / 3
+        for m in range(r.n_sections + 1):
+            p = data.site(f"disc{m}_c{j}").xpos
+            assert p == pytest.approx([r.pitch_radius * math.cos(a), r.pitch_radius * math.sin(a),
+                                       m * r.length / r.n_sections], abs=1e-12)
+    mujoco.mj_tendon(model, data)
+    assert data.tendon("cable2").length[0] == pytest.approx(r.length, abs=1e-12)
+
+
+@pytest.mark.parametrize("name, value", [("elements_per_section", 0), ("timestep", 5e-3), ("timestep", -1.0),
+                                         ("hanging_masses", (1.0, 2.0)), ("hanging_masses", (0, 0, -1)),
+                                         ("max_tension", 0.0), ("armature_time", float("nan")), ("bogus", 1)])
+def test_bad_generator_option_names_the_field(name, value):
+    with pytest.raises(ValueError, match=name.split("[")[0]):
+        build_spec("paper-7disc", **{name: value})
