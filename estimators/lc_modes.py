@@ -74,7 +74,8 @@ class LcSelector:
 
     def _nominal(self, tensions: np.ndarray) -> float:
         if self._constant_lc is None:
-            self._constant_lc = float(self.model.solve_static(tensions)[2])
+            # gauge noise may read a slack cable slightly negative: at rest it pulls 0
+            self._constant_lc = float(self.model.solve_static(np.clip(tensions, 0.0, None))[2])
         return self._constant_lc
 
     def q(self, m: Measurement) -> np.ndarray:

@@ -53,9 +53,10 @@ class EstimateLog:
     q: np.ndarray
 
 
-def _check_tensions(tensions: np.ndarray) -> None:
-    if tensions.min() < 0:
-        raise ValueError(f"tensions must be >= 0 (a cable can only pull), got {tensions}")
+def _check_tensions(tensions: np.ndarray, tolerance: float) -> None:
+    if tensions.min() < -tolerance:
+        raise ValueError(f"tensions must be >= 0 (a cable can only pull; gauge noise down to "
+                         f"-{tolerance} N is accepted), got min {tensions.min()!r} N")
 
 
 class _Observer:
@@ -63,14 +64,18 @@ class _Observer:
     lc_modes: tuple[str, ...] = LC_MODES
 
     def __init__(self, model, *, lc_mode: str = "constant", q_source: str = "position",
-                 prior: Prior = PAPER_PRIOR, nominal_lc: float | None = None) -> None:
+                 prior: Prior = PAPER_PRIOR, nominal_lc: float | None = None,
+                 tension_tolerance: float = 0.1) -> None:
         if lc_mode not in self.lc_modes:
             raise ValueError(f"lc_mode = {lc_mode!r} is not supported by {self.name}; "
                              f"choose one of {self.lc_modes}")
         if not isinstance(prior, Prior):
             raise ValueError(f"prior must be an estimators.Prior, got {type(prior).__name__}")
+        if not (isinstance(tension_tolerance, (int, float)) and 0 <= tension_tolerance < math.inf):
+            raise ValueError(f"tension_tolerance = {tension_tolerance!r} is out of range: must be finite, >= 0 N")
         self.model = model
         self.prior = prior
+        self.tension_tolerance = float(tension_tolerance)
         self.lc = LcSelector(model, lc_mode=lc_mode, q_source=q_source, nominal_lc=nominal_lc)
         self.reset()
 
@@ -82,14 +87,14 @@ class _Observer:
         self.lc.reset()
 
     def update(self, measurement: Measurement) -> Estimate:
-        _check_tensions(measurement.tensions)
+        _check_tensions(measurement.tensions, self.tension_tolerance)
         q = self.lc.q(measurement)
         tau = self._tau(measurement.time, q, measurement.tensions)
         wrench = self._wrench(q, tau)
         return Estimate(time=measurement.time, wrench=wrench, tau=tau, q=q)
 
     def batch(self, log: MeasurementLog) -> EstimateLog:
-        _check_tensions(log.tensions)
+        _check_tensions(log.tensions, self.tension_tolerance)
         self.reset()
         q = self.lc.q_batch(log)
         tau = self._tau_batch(log.time, q, log.tensions)
@@ -113,6 +118,8 @@ class EIFS(_Observer):
         q_source: position | orientation.
         prior: Se, Wse of eq 31 (default the paper's).
         nominal_lc: m, the ``constant`` mode's Lc (default: from the first sample).
+        tension_tolerance: N; gauge readings down to −tolerance (noise on a slack cable)
+            are used as they are, lower ones raise ValueError.
     """
 
     name = "EIFS"

@@ -14,6 +14,9 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {}
+COMMANDS["x-push"] = ("scenarios.x_push", "paper Fig 4-6: 500 g on cable 1, push along +X, estimators' MAE (main job)")
+COMMANDS["push"] = ("scenarios.push", "tip push in any direction (3D), all estimators")
+COMMANDS["bench"] = ("scenarios.bench", "benchmarks (JSON): twin, estimators")
 COMMANDS["model"] = ("scenarios.model_report", "analytic static beta under calibration weights (eq 42-46)")
 
 

@@ -155,6 +155,7 @@ def test_bad_input(model):
     q = model.solve_static(np.array([2.0, 0, 0]))
     with pytest.raises(ValueError, match="tensions must be >= 0"):
         EIFS(model).update(sample(0.0, q, np.array([-1.0, 0, 0])))
+    EIFS(model).update(sample(0.0, q, np.array([2.0, -0.05, 0])))  # gauge noise on a slack cable
     with pytest.raises(ValueError, match="lc_mode"):
         EIFS(model, lc_mode="bogus")
     with pytest.raises(ValueError, match="q_source"):

@@ -1,0 +1,47 @@
+"""push: a tip force in any direction (3D, Fz included) — the estimators' full capability.
+
+The x-push experiment with a configurable direction (default [1, 1, 1]/√3) and the
+prior "force" (no moments; Fx, Fy, Fz all free) in eq 31, since the paper's prior
+Fy = 0 is wrong for a general push. Same outputs as ``x-push``.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+
+from .push_run import PRIORS, PushConfig, run_push
+from .results import ScenarioResult
+from .scenario_cli import add_common_arguments, run_scenario, script_main
+from .x_push import format_table
+
+__all__ = ["CONFIG", "PushAnyConfig", "DEFAULT_ROBOTS", "run", "format_table", "add_arguments", "main"]
+
+DEFAULT_ROBOTS = ("paper-7disc",)
+
+
+@dataclass(frozen=True)
+class PushAnyConfig(PushConfig):
+    direction: tuple[float, ...] = field(default=(1.0, 1.0, 1.0), metadata={
+        "help": "push direction [x, y, z] (normalised), base frame", "range": (-1e3, 1e3)})
+    prior: str = field(default="force", metadata={
+        "help": "eq 31 prior: force (no moments) or paper (Fy = 0, no moments)", "choices": tuple(PRIORS)})
+
+
+CONFIG = PushAnyConfig
+
+
+def run(config: PushAnyConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
+    return run_push(config, robot=robot, seed=seed, progress=progress, name="push")
+
+
+def add_arguments(parser) -> None:
+    add_common_arguments(parser, config_cls=CONFIG, default_robots=DEFAULT_ROBOTS)
+
+
+def main(args) -> int:
+    return run_scenario(sys.modules[__name__], args)
+
+
+if __name__ == "__main__":
+    sys.exit(script_main(sys.modules[__name__]))

@@ -1,0 +1,227 @@
+"""The push experiment shared by ``x-push`` (paper Fig 4–6) and ``push`` (any direction).
+
+A weight hangs on one cable; once the twin is at rest, a force of fixed direction is
+applied at the end-disc centre and ramped 0 → F_max (optionally held and ramped back to
+0). The lab samples at the mocap rate; every estimator × Lc mode runs on those samples;
+the analytic model's dynamic simulation runs alongside with the same weight and push.
+MAE of each estimate against the true tip force is reported per axis and for |ΔF|.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .results import Frame, FrameSampler, ScenarioResult
+
+__all__ = ["PushConfig", "push_profile", "run_push", "PRIORS", "AXES"]
+
+AXES = ("x", "y", "z")
+# eq 31 priors: "paper" = Se diag(0,1,0,1,1,1), Wse [1,0,1,0,0,0] (Fy = 0, no moments);
+# "force" = no moments only (a pure tip force of any direction)
+PRIORS = {"paper": (np.array([0.0, 1, 0, 1, 1, 1]), np.array([1.0, 0, 1, 0, 0, 0])),
+          "force": (np.array([0.0, 0, 0, 1, 1, 1]), np.zeros(6))}
+_AUTO_LAW = {3: "eq45", 7: "eq46"}  # the paper's with-external-force corrections
+
+
+def _m(default, help_text, *, unit=None, range_=None, choices=None):
+    meta = {"help": help_text}
+    if unit:
+        meta["unit"] = unit
+    if range_:
+        meta["range"] = range_
+    if choices:
+        meta["choices"] = choices
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class PushConfig:
+    direction: tuple[float, ...] = _m((1.0, 0.0, 0.0), "push direction [x, y, z] (normalised), base frame",
+                                      range_=(-1e3, 1e3))
+    force_max_N: float = _m(1.5, "peak push force", unit="N", range_=(0.0, 20.0))
+    preroll_s: float = _m(1.0, "samples before the push starts", unit="s", range_=(0.0, 60.0))
+    ramp_s: float = _m(20.0, "ramp 0 -> force_max", unit="s", range_=(0.05, 3600.0))
+    hold_s: float = _m(1.0, "hold at force_max", unit="s", range_=(0.0, 3600.0))
+    unload: bool = _m(False, "ramp back to 0 over ramp_s after the hold")
+    hanging_mass_kg: float = _m(0.5, "weight on `cable`", unit="kg", range_=(0.0, 5.0))
+    cable: int = _m(1, "cable carrying the weight", range_=(1, 3))
+    material: str = _m("auto", "twin NiTi bending law (auto: eq45 for 3 discs, eq46 for 7)",
+                       choices=("linear", "eq44", "eq45", "eq46", "auto"))
+    hysteresis: bool = _m(False, "twin loading/unloading hysteresis")
+    friction: bool = _m(True, "twin cable-disc friction (capstan)")
+    gravity_on_robot: bool = _m(False, "gravity on the robot's own bodies")
+    mocap_rate: float = _m(120.0, "mocap and estimator rate", unit="Hz", range_=(1.0, 500.0))
+    mocap_position_noise: float = _m(0.2e-3, "mocap position noise sigma", unit="m", range_=(0.0, 0.01))
+    mocap_orientation_noise: float = _m(5e-3, "mocap orientation noise sigma", unit="rad", range_=(0.0, 0.5))
+    tension_noise: float = _m(0.01, "tension gauge noise sigma", unit="N", range_=(0.0, 10.0))
+    estimators: tuple[str, ...] = _m(("IFS", "EIFS", "EFOGM"), "observers to run",
+                                     choices=("IFS", "EIFS", "EFOGM"))
+    lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "oracle"), "Lc modes to run",
+                                   choices=("constant", "measured", "model", "oracle"))
+    modulus: str = _m("auto", "estimators' modulus law (auto: the twin's material; constant if linear)",
+                      choices=("constant", "eq44", "eq45", "eq46", "auto"))
+    q_source: str = _m("orientation", "beta, gamma from the end-disc orientation or (as the paper) from "
+                       "the tip position; see docs/estimators.md", choices=("position", "orientation"))
+    prior: str = _m("paper", "eq 31 prior: paper (Fy = 0, no moments) or force (no moments)",
+                    choices=tuple(PRIORS))
+    kp: float = _m(12.0, "EFOGM gain Kp", unit="1/s", range_=(1e-3, 1e4))
+    velocity_cutoff_hz: float = _m(10.0, "EFOGM q-dot filter cut-off", unit="Hz", range_=(0.01, 1000.0))
+    estimator_friction: bool = _m(True, "EFOGM includes the friction term Q_f")
+    simulate_model: bool = _m(True, "run the analytic model's dynamic simulation alongside")
+    model_disc_mass: bool = _m(False, "analytic simulation includes the disc masses")
+    frame_interval_s: float = _m(0.25, "3D snapshot interval", unit="s", range_=(0.001, 100.0))
+
+    def __post_init__(self) -> None:
+        _unit(self.direction)
+        if not self.estimators:
+            raise ValueError("config key 'estimators' must name at least one estimator")
+        if not self.lc_modes:
+            raise ValueError("config key 'lc_modes' must name at least one Lc mode")
+
+
+def push_profile(config: PushConfig, t: np.ndarray) -> np.ndarray:
+    """Push magnitude (N,) N at times t (N,) s after the pre-roll start."""
+    t = np.asarray(t, dtype=float) - config.preroll_s
+    up = np.clip(t / config.ramp_s, 0.0, 1.0)
+    f = config.force_max_N * up
+    if config.unload:
+        down = np.clip((t - config.ramp_s - config.hold_s) / config.ramp_s, 0.0, 1.0)
+        f = f * (1.0 - down)
+    return f
+
+
+def _duration(config: PushConfig) -> float:
+    return config.preroll_s + config.ramp_s + config.hold_s + (config.ramp_s if config.unload else 0.0)
+
+
+def _unit(direction) -> np.ndarray:
+    d = np.asarray(direction, dtype=float)
+    if d.shape != (3,) or not np.linalg.norm(d) > 1e-9:
+        raise ValueError(f"config key 'direction' = {tuple(direction)!r} must be a non-zero 3-vector [x, y, z]")
+    return d / np.linalg.norm(d)
+
+
+def _twin_material(value: str, robot) -> str:
+    return _AUTO_LAW.get(robot.n_discs, "eq46") if value == "auto" else value
+
+
+def _twin_run(config, robot, seed, progress, direction):
+    """Settle with the weight, then push; returns (log, frames, t0)."""
+    from estimators import MeasurementLog
+    from twin import Twin
+
+    material = _twin_material(config.material, robot)
+    masses = np.zeros(3)
+    masses[config.cable - 1] = config.hanging_mass_kg
+    twin = Twin.from_robot(robot, material=material, hysteresis=config.hysteresis,
+                           friction=config.friction, gravity_on_robot=config.gravity_on_robot,
+                           mocap_rate=config.mocap_rate, mocap_position_noise=config.mocap_position_noise,
+                           mocap_orientation_noise=config.mocap_orientation_noise,
+                           tension_noise=config.tension_noise, hanging_masses=tuple(masses), seed=seed)
+    twin.settle()
+    t0, total = twin.time, _duration(config)
+    sampler, frames = FrameSampler(config.frame_interval_s), []
+
+    def on_sample(tw, m):
+        t = m.time - t0
+        progress(t / total, f"t = {t:.1f} s")
+        if sampler.due(t):
+            frames.append(Frame.from_twin(tw, forces={"true": (m.truth.tip_position, m.truth.wrench[:3])}))
+        # the push for the next interval, evaluated at its midpoint
+        f = push_profile(config, np.array([t + 0.5 / config.mocap_rate]))[0]
+        tw.set_tip_wrench(np.concatenate([f * direction, np.zeros(3)]))
+
+    samples = twin.run(total, callback=on_sample)
+    return MeasurementLog.from_measurements(samples), frames, t0, material
+
+
+def _simulate(config, robot, law, direction, t_rel):
+    """The analytic model's dynamics with the same weight and push: q (N, 3)."""
+    from estimators import AnalyticModel
+
+    masses = np.zeros(3)
+    masses[config.cable - 1] = config.hanging_mass_kg
+    model = AnalyticModel(robot, modulus=law, hanging_masses=masses, include_disc_mass=config.model_disc_mass,
+                          friction=config.friction)
+    q0 = model.solve_static(np.zeros(3))
+
+    def wrench(t):
+        f = push_profile(config, np.array([t]))[0]
+        return np.concatenate([f * direction, np.zeros(3)])
+
+    traj = model.simulate(t_rel, q0, np.zeros(3), np.zeros(3), wrench, rtol=1e-6, atol=1e-9, method="LSODA")
+    return traj.q
+
+
+def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) -> ScenarioResult:
+    """Run one push experiment on ``robot`` (RobotParams); see the module doc."""
+    from estimators import AnalyticModel
+    from estimators.observers import ESTIMATORS
+    from estimators.projection import Prior
+
+    from .config import config_to_dict
+
+    progress = progress or (lambda *_: None)
+    direction = _unit(config.direction)
+    log, frames, t0, material = _twin_run(config, robot, seed, progress, direction)
+    t = log.time - t0
+    law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
+    model = AnalyticModel(robot, modulus=law, friction=config.friction)
+    se, wse = PRIORS[config.prior]
+    prior = Prior(selection=se, target=wse)
+
+    true_f = log.true_wrench[:, :3]
+    series = {}
+    for k, name_q in enumerate(("beta", "gamma", "Lc")):
+        series[f"q/{name_q}/true"] = log.true_q[:, k]
+        series[f"q/{name_q}/measured"] = log.q_position[:, k]
+    for j in range(3):
+        series[f"tension/{j + 1}/true"] = log.true_tensions[:, j]
+        series[f"tension/{j + 1}/measured"] = log.tensions[:, j]
+    for a, ax in enumerate(AXES):
+        series[f"force/{ax}/true"] = true_f[:, a]
+
+    mae: dict = {}
+    estimates = {}
+    for est_name in config.estimators:
+        cls = ESTIMATORS[est_name]
+        for mode in config.lc_modes:
+            if mode not in cls.lc_modes:
+                continue
+            kwargs = {"lc_mode": mode, "q_source": config.q_source, "prior": prior}
+            if est_name == "EFOGM":
+                kwargs.update(gain=config.kp, velocity_cutoff_hz=config.velocity_cutoff_hz,
+                              friction=config.estimator_friction)
+            out = cls(model, **kwargs).batch(log)
+            err = out.wrench[:, :3] - true_f
+            label = f"{est_name}/{mode}"
+            estimates[label] = out.wrench[:, :3]
+            mae.setdefault(est_name, {})[mode] = {
+                **{ax: float(np.mean(np.abs(err[:, a]))) for a, ax in enumerate(AXES)},
+                "norm": float(np.mean(np.linalg.norm(err, axis=1)))}
+            for a, ax in enumerate(AXES):
+                series[f"force/{ax}/{label}"] = out.wrench[:, a]
+                series[f"error/{ax}/{label}"] = err[:, a]
+            if est_name == "EIFS" or (est_name == "EFOGM" and "EIFS" not in config.estimators):
+                series[f"q/Lc/{mode}"] = out.q[:, 2]
+    for fr in frames:
+        k = int(np.argmin(np.abs(t - (fr.time - t0))))
+        fr.time -= t0
+        for label, f in estimates.items():
+            fr.forces[label] = (fr.tip_position, f[k])
+    if config.simulate_model:
+        progress(1.0, "analytic dynamic simulation")
+        q_sim = _simulate(config, robot, law, direction, t)
+        for k, name_q in enumerate(("beta", "gamma", "Lc")):
+            series[f"q/{name_q}/analytic"] = q_sim[:, k]
+
+    summary = {"robot": robot.name, "direction": direction.tolist(), "twin_material": material,
+               "estimator_modulus": law, "prior": config.prior, "n_samples": len(t),
+               "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
+               "mae_N": mae}
+    header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
+    rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
+    return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
+                          time=t, series=series, frames=frames, summary=summary, tables={"mae": (header, rows)})

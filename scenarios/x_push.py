@@ -1,0 +1,68 @@
+"""x-push (paper Fig 4–6, the main job): 7-disc robot, 500 g on cable 1, push along +X.
+
+The twin settles under the weight; a horizontal force along +X at the end-disc centre is
+ramped slowly 0 → 1.5 N (profile configurable, optional unloading). IFS, EIFS and EFOGM
+(Kp = 12, the paper's prior Fy = 0 and no moments) run at the mocap rate with every Lc
+mode; the analytic model's dynamic simulation runs alongside. Printed: the mean absolute
+error per estimator × Lc mode (Fx, Fy, Fz, |ΔF|) beside the paper's (EIFS 0.1903 /
+0.0866 N, EFOGM 0.1908 / 0.0293 N with constant / real-time Lc).
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+from .push_run import PushConfig, run_push
+from .results import ScenarioResult, format_text_table
+from .scenario_cli import add_common_arguments, run_scenario, script_main
+
+__all__ = ["CONFIG", "XPushConfig", "DEFAULT_ROBOTS", "PAPER_MAE_N", "run", "format_table",
+           "add_arguments", "main"]
+
+DEFAULT_ROBOTS = ("paper-7disc",)
+# §4.2: MAE of the force estimate, N; the paper's "real-time Lc" came from its dynamic
+# model fed with the measured forces — closest here to the `oracle` mode (docs/estimators.md)
+PAPER_MAE_N = {"EIFS": {"constant": 0.1903, "real-time": 0.0866},
+               "EFOGM": {"constant": 0.1908, "real-time": 0.0293}}
+
+
+@dataclass(frozen=True)
+class XPushConfig(PushConfig):
+    """The push config with the paper's x-push defaults (direction +X, prior "paper")."""
+
+
+CONFIG = XPushConfig
+
+
+def run(config: XPushConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
+    result = run_push(config, robot=robot, seed=seed, progress=progress, name="x-push")
+    result.summary["paper_mae_N"] = PAPER_MAE_N
+    return result
+
+
+def format_table(result: ScenarioResult) -> str:
+    s = result.summary
+    header = ["estimator", "Lc mode", "MAE Fx", "MAE Fy", "MAE Fz", "MAE |ΔF|", "paper"]
+    rows = []
+    for est, modes in s["mae_N"].items():
+        for mode, v in modes.items():
+            paper = s.get("paper_mae_N", {}).get(est, {})
+            ref = paper.get("constant" if mode == "constant" else "real-time") if mode in ("constant", "oracle") else None
+            rows.append([est, mode, v["x"], v["y"], v["z"], v["norm"], ref])
+    title = (f"{result.name} — {s['robot']}, push {s['peak_force_N']:.2f} N along {s['direction']}, "
+             f"twin {s['twin_material']}, estimators' E law {s['estimator_modulus']} (MAE in N)")
+    notes = ["paper column: constant Lc ↔ 'constant'; the paper's real-time Lc ↔ 'oracle' (true Lc)"]
+    return format_text_table(header, rows, title=title, notes=notes)
+
+
+def add_arguments(parser) -> None:
+    add_common_arguments(parser, config_cls=CONFIG, default_robots=DEFAULT_ROBOTS)
+
+
+def main(args) -> int:
+    return run_scenario(sys.modules[__name__], args)
+
+
+if __name__ == "__main__":
+    sys.exit(script_main(sys.modules[__name__]))
