@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "to_jsonable",
+__all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "to_jsonable", "format_text_table",
            "SUMMARY_FILE"]
 
 SUMMARY_FILE = "summary.json"
@@ -70,6 +70,16 @@ class Frame:
         self.tip_rotation = _arr("tip_rotation", self.tip_rotation, (3, 3))
         self.forces = {str(k): (_arr(f"forces[{k}] origin", o, (3,)), _arr(f"forces[{k}] vector", v, (3,)))
                        for k, (o, v) in self.forces.items()}
+
+    @classmethod
+    def from_twin(cls, twin, *, forces: dict | None = None) -> "Frame":
+        """Snapshot of a ``twin.Twin`` now (true geometry, not the noisy lab readings)."""
+        truth = twin.truth()
+        centers, rotations = twin.disc_poses()
+        return cls(time=twin.time, backbone=twin.backbone_points(), disc_centers=centers,
+                   disc_rotations=rotations, cables=twin.cable_paths(),
+                   tip_position=truth.tip_position, tip_rotation=truth.tip_rotation,
+                   forces=forces or {})
 
 
 class FrameSampler:
@@ -252,3 +262,21 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
     except OSError as err:
         raise ValueError(f"--out {str(out)!r} cannot be written: {err.strerror or err}") from None
     return written
+
+
+def format_text_table(header, rows, *, title: str | None = None, float_format: str = "{:.4f}",
+                      notes=()) -> str:
+    """Aligned plain-text table (floats with ``float_format``, None as "n/a")."""
+    def cell(v):
+        if v is None:
+            return "n/a"
+        if isinstance(v, (float, np.floating)):
+            return float_format.format(v)
+        return str(v)
+
+    cells = [[cell(v) for v in r] for r in rows]
+    widths = [max([len(str(h))] + [len(r[i]) for r in cells]) for i, h in enumerate(header)]
+    line = "  ".join(str(h).rjust(w) for h, w in zip(header, widths))
+    out = ([title] if title else []) + [line, "-" * len(line)]
+    out += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in cells]
+    return "\n".join(out + list(notes))
