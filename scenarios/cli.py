@@ -16,8 +16,10 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 COMMANDS: dict[str, tuple[str, str]] = {}
 COMMANDS["x-push"] = ("scenarios.x_push", "paper Fig 4-6: 500 g on cable 1, push along +X, estimators' MAE (main job)")
 COMMANDS["push"] = ("scenarios.push", "tip push in any direction (3D), all estimators")
+COMMANDS["error-budget"] = ("scenarios.error_budget", "x-push error sources switched on one at a time, over seeds")
 COMMANDS["bench"] = ("scenarios.bench", "benchmarks (JSON): twin, estimators")
 COMMANDS["model"] = ("scenarios.model_report", "analytic static beta under calibration weights (eq 42-46)")
+COMMANDS["sweep"] = ("scenarios.sweep", "grid / random sweep of any scenario, parallel (local or Ray), resumable")
 
 
 def build_parser() -> argparse.ArgumentParser:

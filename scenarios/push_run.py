@@ -71,6 +71,7 @@ class PushConfig:
     estimator_friction: bool = _m(True, "EFOGM includes the friction term Q_f")
     simulate_model: bool = _m(True, "run the analytic model's dynamic simulation alongside")
     model_disc_mass: bool = _m(False, "analytic simulation includes the disc masses")
+    estimator_disc_mass: bool = _m(False, "estimators' model includes the disc masses (the paper's does not)")
     frame_interval_s: float = _m(0.25, "3D snapshot interval", unit="s", range_=(0.001, 100.0))
 
     def __post_init__(self) -> None:
@@ -168,7 +169,8 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     log, frames, t0, material = _twin_run(config, robot, seed, progress, direction)
     t = log.time - t0
     law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
-    model = AnalyticModel(robot, modulus=law, friction=config.friction)
+    model = AnalyticModel(robot, modulus=law, friction=config.friction,
+                          include_disc_mass=config.estimator_disc_mass)
     se, wse = PRIORS[config.prior]
     prior = Prior(selection=se, target=wse)
 

@@ -1,0 +1,180 @@
+"""error-budget: where the force-sensing error comes from, source by source.
+
+The x-push (with an unloading ramp, so hysteresis can show) is run on the *ideal* setup,
+with each error source switched on alone, and with all of them together, over several
+seeds. Ideal = linear NiTi twin, no friction, no lab noise, no gravity on the robot,
+estimators on orientation-based q with the true Lc and a model that includes the disc
+masses; what is left there is the inherent non-constant-curvature error. A source's
+contribution = MAE(ideal + source) − MAE(ideal), per estimator, |ΔF| MAE in N.
+
+Sources (twin side or estimator side):
+  axial_compression   estimators use constant Lc (nominal under the weight)
+  niti_modulus        twin NiTi bending law (eq 46 per joint), estimators eq 46
+  hysteresis          loading/unloading hysteresis on top of the NiTi law (its
+                      contribution is counted against niti_modulus alone)
+  friction            capstan cable–disc friction (twin and EFOGM's Q_f)
+  mocap_noise         σ 0.2 mm position, 5 mrad orientation
+  gauge_noise         σ 0.01 N per tension gauge
+  q_from_position     β, γ from the tip position (as the paper) instead of orientation
+  gravity             gravity on the robot's own bodies (the model has none)
+  disc_mass_ignored   estimators' model without the disc masses (as the paper)
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .push_run import PushConfig, run_push
+from .results import ScenarioResult, format_text_table
+from .scenario_cli import add_common_arguments, run_scenario, script_main
+
+__all__ = ["CONFIG", "ErrorBudgetConfig", "SOURCES", "DEFAULT_ROBOTS", "run", "format_table",
+           "add_arguments", "main"]
+
+DEFAULT_ROBOTS = ("paper-7disc",)
+
+_NO_NOISE = {"mocap_position_noise": 0.0, "mocap_orientation_noise": 0.0, "tension_noise": 0.0}
+IDEAL = {"material": "linear", "hysteresis": False, "friction": False, "gravity_on_robot": False,
+         "q_source": "orientation", "estimator_disc_mass": True, "modulus": "auto", **_NO_NOISE}
+# source -> (overrides on the ideal push, Lc mode read, baseline variant of its contribution)
+SOURCES = {
+    "axial_compression": ({}, "constant", "ideal"),
+    "niti_modulus": ({"material": "eq46"}, "oracle", "ideal"),
+    "hysteresis": ({"material": "eq46", "hysteresis": True}, "oracle", "niti_modulus"),
+    "friction": ({"friction": True}, "oracle", "ideal"),
+    "mocap_noise": ({"mocap_position_noise": 0.2e-3, "mocap_orientation_noise": 5e-3}, "oracle", "ideal"),
+    "gauge_noise": ({"tension_noise": 0.01}, "oracle", "ideal"),
+    "q_from_position": ({"q_source": "position"}, "oracle", "ideal"),
+    "gravity": ({"gravity_on_robot": True}, "oracle", "ideal"),
+    "disc_mass_ignored": ({"estimator_disc_mass": False}, "oracle", "ideal"),
+}
+
+
+@dataclass(frozen=True)
+class ErrorBudgetConfig:
+    sources: tuple[str, ...] = field(default=tuple(SOURCES), metadata={
+        "help": "error sources to switch on one at a time", "choices": tuple(SOURCES)})
+    seeds: int = field(default=3, metadata={"range": (1, 100), "help": "seeds per noisy variant"})
+    force_max_N: float = field(default=1.5, metadata={"range": (0.0, 20.0), "unit": "N"})
+    ramp_s: float = field(default=5.0, metadata={"range": (0.05, 3600.0), "unit": "s",
+                                                 "help": "loading (and unloading) ramp"})
+    hold_s: float = field(default=1.0, metadata={"range": (0.0, 3600.0), "unit": "s"})
+    unload: bool = field(default=True, metadata={"help": "ramp back to 0 (hysteresis shows only then)"})
+    kp: float = field(default=12.0, metadata={"range": (1e-3, 1e4), "unit": "1/s"})
+    workers: int = field(default=0, metadata={"range": (0, 256), "help": "processes (0: all cores)"})
+
+
+CONFIG = ErrorBudgetConfig
+
+
+def _variants(config: ErrorBudgetConfig) -> dict[str, tuple[dict, str]]:
+    """variant name -> (push overrides, Lc mode read)."""
+    out = {"ideal": ({}, "oracle")}
+    for name in config.sources:
+        overrides, mode, _ = SOURCES[name]
+        out[name] = (overrides, mode)
+    together = {}
+    for name in config.sources:
+        together.update(SOURCES[name][0])
+    modes = {SOURCES[n][1] for n in config.sources}
+    out["all"] = (together, "constant" if "constant" in modes else "oracle")
+    return out
+
+
+def _is_noisy(overrides: dict) -> bool:
+    merged = {**IDEAL, **overrides}
+    return any(merged[k] > 0 for k in _NO_NOISE)
+
+
+def _one(args):
+    """Worker: one (variant, seed) run → ({estimator: {mode: norm MAE}}, |ΔF|(t) per estimator)."""
+    push_kwargs, robot, seed, mode = args
+    result = run_push(PushConfig(**push_kwargs), robot=robot, seed=seed, name="error-budget")
+    mae = {e: {m: v["norm"] for m, v in modes.items()} for e, modes in result.summary["mae_N"].items()}
+    err = {e: np.linalg.norm([result.series[f"error/{ax}/{e}/{mode}"] for ax in "xyz"], axis=0)
+           for e in mae}
+    return mae, err, result.time
+
+
+def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
+    from .config import config_to_dict
+
+    progress = progress or (lambda *_: None)
+    base = {**IDEAL, "force_max_N": config.force_max_N, "ramp_s": config.ramp_s, "hold_s": config.hold_s,
+            "unload": config.unload, "kp": config.kp, "simulate_model": False,
+            "lc_modes": ("constant", "oracle"), "frame_interval_s": 100.0}
+    variants = _variants(config)
+    jobs, keys = [], []
+    for name, (overrides, mode) in variants.items():
+        seeds = range(seed, seed + config.seeds) if _is_noisy(overrides) else [seed]
+        for s in seeds:
+            jobs.append(({**base, **overrides}, robot, s, mode))
+            keys.append((name, s))
+    workers = config.workers or os.cpu_count() or 1
+    results = []
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        for k, out in enumerate(pool.map(_one, jobs)):
+            results.append(out)
+            progress((k + 1) / len(jobs), f"{keys[k][0]} seed {keys[k][1]}")
+
+    estimators = list(results[0][0])
+    mae: dict = {}
+    for (name, _), (m, _, _) in zip(keys, results):
+        mode = variants[name][1]
+        for e in estimators:
+            mae.setdefault(name, {}).setdefault(e, []).append(m[e][mode])
+    stats = {name: {e: {"mean": float(np.mean(v)), "std": float(np.std(v)), "n": len(v)}
+                    for e, v in per.items()} for name, per in mae.items()}
+    contribution = {}
+    for name in list(config.sources) + ["all"]:
+        ref = "ideal" if name == "all" else SOURCES[name][2]
+        if ref not in stats:
+            ref = "ideal"
+        contribution[name] = {e: stats[name][e]["mean"] - stats[ref][e]["mean"] for e in estimators}
+
+    # the variants settle for different times, so sample counts may differ by one
+    n = min(len(r[2]) for r in results)
+    t = results[0][2][:n]
+    series = {}
+    for (name, s), (_, err, _) in zip(keys, results):
+        if s == seed:
+            for e in estimators:
+                series[f"error/norm/{e}/{name}"] = err[e][:n]
+    header = ["variant", "Lc mode"] + [f"{e} MAE" for e in estimators] + [f"{e} contrib" for e in estimators]
+    rows = []
+    for name in stats:
+        row = [name, variants[name][1]]
+        row += [f"{stats[name][e]['mean']:.4f} ± {stats[name][e]['std']:.4f}" for e in estimators]
+        row += [None if name == "ideal" else contribution[name][e] for e in estimators]
+        rows.append(row)
+    summary = {"robot": robot.name, "ideal": IDEAL, "sources": {n: SOURCES[n][0] for n in config.sources},
+               "mae_norm_N": stats, "contribution_N": contribution, "seeds": config.seeds}
+    return ScenarioResult(name="error-budget", config={"scenario": config_to_dict(config), "robot": robot.name,
+                                                       "seed": seed},
+                          time=t, series=series, summary=summary, tables={"budget": (header, rows)})
+
+
+def format_table(result: ScenarioResult) -> str:
+    header, rows = result.tables["budget"]
+    title = (f"error budget — {result.summary['robot']}: |ΔF| MAE (N), mean ± std over seeds; "
+             "contribution = MAE − MAE(baseline)")
+    notes = ["baseline is 'ideal', except hysteresis (counted against niti_modulus)",
+             "ideal = linear twin, no friction/noise/gravity, q from orientation, true Lc, disc masses modelled"]
+    return format_text_table(header, rows, title=title, notes=notes)
+
+
+def add_arguments(parser) -> None:
+    add_common_arguments(parser, config_cls=CONFIG, default_robots=DEFAULT_ROBOTS)
+
+
+def main(args) -> int:
+    return run_scenario(sys.modules[__name__], args)
+
+
+if __name__ == "__main__":
+    sys.exit(script_main(sys.modules[__name__]))

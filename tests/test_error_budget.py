@@ -1,0 +1,45 @@
+"""error-budget: structure, exact zero contributions where the physics says so, seeds."""
+
+import numpy as np
+import pytest
+
+from models import load_robot
+from scenarios import error_budget
+from scenarios.config import load_config
+
+
+@pytest.fixture(scope="module")
+def result():
+    config = load_config(error_budget.CONFIG, None, {
+        "sources": ["axial_compression", "gauge_noise", "disc_mass_ignored"],
+        "seeds": 2, "ramp_s": 0.5, "hold_s": 0.2, "workers": 2})
+    return error_budget.run(config, robot=load_robot("paper-7disc"), seed=0)
+
+
+def test_variants_and_contributions(result):
+    s = result.summary
+    assert set(s["mae_norm_N"]) == {"ideal", "axial_compression", "gauge_noise", "disc_mass_ignored", "all"}
+    for name, per in s["contribution_N"].items():
+        for est, c in per.items():
+            assert c == pytest.approx(s["mae_norm_N"][name][est]["mean"] - s["mae_norm_N"]["ideal"][est]["mean"])
+
+
+def test_static_estimators_do_not_see_the_mass_matrix(result):
+    """IFS and EIFS are quasi-static: the disc masses in M cannot change them at all."""
+    c = result.summary["contribution_N"]["disc_mass_ignored"]
+    assert c["IFS"] == 0.0 and c["EIFS"] == 0.0
+
+
+def test_ifs_has_no_axial_row(result):
+    """IFS drops the Lc equation: constant vs true Lc changes its estimate only through the
+    kinematics (∂P/∂β ∝ Lc, a 1e-5 relative effect), EIFS/EFOGM through E·A/L0."""
+    c = result.summary["contribution_N"]["axial_compression"]
+    assert abs(c["IFS"]) < 1e-3
+    assert c["EIFS"] > 0.05 and c["EFOGM"] > 0.05
+
+
+def test_noise_runs_over_seeds_deterministic_runs_once(result):
+    stats = result.summary["mae_norm_N"]
+    assert stats["ideal"]["EIFS"]["n"] == 1 and stats["ideal"]["EIFS"]["std"] == 0.0
+    assert stats["gauge_noise"]["EIFS"]["n"] == 2 and stats["gauge_noise"]["EIFS"]["std"] > 0.0
+    assert np.all(np.isfinite(result.series["error/norm/EIFS/all"]))
