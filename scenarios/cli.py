@@ -19,6 +19,8 @@ COMMANDS["push"] = ("scenarios.push", "tip push in any direction (3D), all estim
 COMMANDS["error-budget"] = ("scenarios.error_budget", "x-push error sources switched on one at a time, over seeds")
 COMMANDS["bench"] = ("scenarios.bench", "benchmarks (JSON): twin, estimators")
 COMMANDS["model"] = ("scenarios.model_report", "analytic static beta under calibration weights (eq 42-46)")
+COMMANDS["hanging-weights"] = ("scenarios.hanging_weights", "paper Fig 2: calibration weights on cable 1, beta twin vs models")
+COMMANDS["step-response"] = ("scenarios.step_response", "paper eq 42-43: identify omega_n, zeta, G(s) from twin and model")
 COMMANDS["sweep"] = ("scenarios.sweep", "grid / random sweep of any scenario, parallel (local or Ray), resumable")
 
 

@@ -15,7 +15,7 @@ import json
 import math
 import os
 import re
-import tempfile
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -83,7 +83,8 @@ class Frame:
 
 
 class FrameSampler:
-    """Decides when to keep a 3D snapshot: at most one per ``interval`` s of sim time."""
+    """Decides when to keep a 3D snapshot: the first sample in each ``interval``-long slot
+    of sim time [k·interval, (k+1)·interval), so at most one per slot and no drift."""
 
     def __init__(self, interval: float) -> None:
         if not interval > 0:
@@ -92,10 +93,11 @@ class FrameSampler:
         self._next = -math.inf
 
     def due(self, t: float) -> bool:
-        """True (and re-armed) if ``t`` s is at least ``interval`` past the last kept frame."""
-        if t + 1e-12 < self._next:
+        """True (and re-armed for the next slot) if ``t`` s opens a new slot."""
+        slack = 1e-9 * self.interval
+        if t + slack < self._next:
             return False
-        self._next = t + self.interval
+        self._next = (math.floor((t + slack) / self.interval) + 1) * self.interval
         return True
 
 
@@ -186,9 +188,9 @@ def _safe_name(name: str) -> str:
 
 def _atomic_write(path: Path, text: str) -> None:
     """Write via a temp file in the same directory + rename: readers never see half a file."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = path.parent / f".{path.name}.{uuid.uuid4().hex}.tmp"  # O_EXCL, umask permissions
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+        with open(tmp, "x", encoding="utf-8", newline="") as fh:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())

@@ -106,6 +106,11 @@ def test_frame_sampler():
     s = FrameSampler(0.1)
     kept = [t for t in np.arange(0.0, 1.0001, 0.01) if s.due(t)]
     assert len(kept) == 11 and np.allclose(np.diff(kept), 0.1)
+    # samples at 120 Hz, slots of 0.02 s: one frame per slot, no drift (50 per second)
+    s = FrameSampler(0.02)
+    kept = [t for t in np.arange(0, 241) / 120 if s.due(t)]
+    assert len(kept) == 101 and np.all(np.diff(kept) > 0.0)
+    assert np.all(np.floor(np.array(kept) / 0.02 + 1e-9) == np.arange(101))
 
 
 def test_progress_throttled_and_quiet():
