@@ -6,8 +6,9 @@ runs the scenario, and returns a plain record. Exceptions inside a point become 
 ``failed`` record; a worker process that dies (segfault, OOM kill) fails only the point
 it was running: the points in flight with it are re-run one by one in fresh processes.
 
-Workers are single-threaded (OMP/OPENBLAS/MKL/... = 1, set before numpy loads) and ignore
-SIGINT: the driver alone handles Ctrl-C / SIGTERM and terminates them.
+Workers are single-threaded (OMP/OPENBLAS/MKL/... = 1, set before numpy loads; a sleeping
+watchdog thread ends them if the driver is killed) and ignore SIGINT: the driver alone
+handles Ctrl-C / SIGTERM and terminates them.
 
 This module imports no numpy at import time (spawned workers import it first).
 """
@@ -19,6 +20,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
 import time
 import traceback
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -87,9 +89,16 @@ def run_point(task: dict) -> dict:
     return rec
 
 
+def _exit_with_parent(ppid: int) -> None:
+    while os.getppid() == ppid:
+        time.sleep(0.5)
+    os._exit(1)  # the driver died (kill -9): nobody would record this point
+
+
 def _init_worker() -> None:
     os.environ.update(THREAD_ENV)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
 
 
 def run_serial(tasks: list[dict], *, on_done, workers: int = 1, address=None) -> None:

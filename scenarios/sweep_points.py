@@ -124,17 +124,18 @@ def resolve_scenario(scenario) -> ModuleType:
         name = str(scenario)
         candidates = [COMMANDS[name][0]] if name in COMMANDS else []
         candidates += [name, f"scenarios.{name.replace('-', '_')}"]
-        module = None
+        module, why = None, ""
         for cand in candidates:
             try:
                 module = importlib.import_module(cand)
                 break
             except ModuleNotFoundError as err:
-                if err.name is None or not cand.startswith(err.name):
+                if err.name is None or not (cand + ".").startswith(err.name + "."):
                     raise  # the module exists but one of its imports is missing
+                why = why or str(err)
         if module is None:
             raise ValueError(f"scenario {name!r} is neither a ctwin command "
-                             f"({sorted(COMMANDS)}) nor an importable module")
+                             f"({sorted(COMMANDS)}) nor an importable module ({why})")
     missing = [a for a in ("CONFIG", "run") if not hasattr(module, a)]
     if missing:
         raise ValueError(f"scenario {module.__name__!r} lacks {missing} (the scenario protocol)")
