@@ -30,7 +30,7 @@ from .results import ScenarioResult
 __all__ = [
     "TIMELINE", "APPLICATION_ID", "WORLD", "BACKBONE", "DISCS", "CABLES", "TIP", "FORCES",
     "TABLES", "SUMMARY", "GROUP_Q", "GROUP_TENSION", "GROUP_FORCE", "GROUP_ERROR",
-    "color_for", "quat_xyzw", "default_blueprint", "open_recording", "close_recording", "log_result",
+    "color_for", "quat_xyzw", "default_blueprint", "benchmark", "synthetic_result", "open_recording", "close_recording", "log_result",
 ]
 
 TIMELINE = "sim_time"
@@ -271,12 +271,20 @@ def synthetic_result(n: int = 2000, n_frames: int = 50, *, seed: int = 0) -> Sce
                           tables={"demo": (["a", "b"], [[1, 2.5], [3, 4.5]])})
 
 
-def _benchmark() -> None:
+def benchmark(sizes=((10_000, 200), (50_000, 400))) -> list[dict]:
+    """Wall time to log synthetic x-push-sized results to an .rrd (rerun import excluded).
+
+    Compare with a scenario's own run time (``run … s, rerun logging … s`` on stderr):
+    logging must stay below the run time (at most 2x slower in total).
+    """
     import tempfile
 
-    import rerun  # noqa: F401  (import time is not logging time)
+    t0 = _time.perf_counter()
+    import rerun  # noqa: F401
 
-    for n, n_frames in ((10_000, 200), (50_000, 400)):
+    import_s = _time.perf_counter() - t0
+    out = []
+    for n, n_frames in sizes:
         result = synthetic_result(n, n_frames)
         with tempfile.TemporaryDirectory() as tmp:
             t0 = _time.perf_counter()
@@ -286,9 +294,11 @@ def _benchmark() -> None:
             close_recording(rec)
             dt = _time.perf_counter() - t0
             size = (Path(tmp) / "bench.rrd").stat().st_size
-        print(f"{len(result.series)} series x {n} samples + {n_frames} frames: "
-              f"{dt:.3f} s to log, {size / 1e6:.1f} MB .rrd")
+        out.append({"series": len(result.series), "samples": n, "frames": n_frames,
+                    "log_s": round(dt, 4), "rrd_MB": round(size / 1e6, 2),
+                    "rerun_import_s": round(import_s, 3)})
+    return out
 
 
 if __name__ == "__main__":
-    _benchmark()
+    print(json.dumps(benchmark(), indent=2))

@@ -131,3 +131,12 @@ def test_bad_input_one_line():
     p = subprocess.run([sys.executable, "-m", "scenarios.hanging_weights", "--set", "cable=4"],
                        capture_output=True, text=True)
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "'cable' = 4" in p.stderr
+
+
+def test_seeded_and_deterministic():
+    cfg = config_from_dict(CONFIG, {"weights_g": [400.0], "measure_s": 0.1})
+    robot = load_robot("paper-7disc")
+    a, b, c = (run(cfg, robot=robot, seed=s) for s in (5, 5, 6))
+    assert np.array_equal(a.series["q/beta/measured"], b.series["q/beta/measured"])
+    assert not np.array_equal(a.series["q/beta/measured"], c.series["q/beta/measured"])
+    assert np.array_equal(a.series["q/beta/true"], c.series["q/beta/true"])  # noise only
