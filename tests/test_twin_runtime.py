@@ -155,3 +155,15 @@ def test_divergence_names_time_and_joint():
     assert 0.0 < e.time < 1000 * twin.model.opt.timestep
     assert e.joint in {twin.model.joint(i).name for i in range(twin.model.njnt)}
     assert e.warning.startswith("mjWARN_") and f"{e.time:.6f}" in str(e) and e.joint in str(e)
+
+
+def test_changing_weights_mid_run_keeps_the_state():
+    twin = Twin.from_robot("paper-7disc", hanging_masses=(0.5, 0, 0))
+    twin.settle()
+    q = twin.data.qpos.copy()
+    twin.set_hanging_masses([0.8, 0.0, 0.0])
+    assert np.array_equal(twin.data.qpos, q) and twin.hanging_masses.tolist() == [0.8, 0.0, 0.0]
+    twin.settle()
+    fresh = Twin.from_robot("paper-7disc", hanging_masses=(0.8, 0, 0))
+    fresh.settle()
+    assert twin.truth().q == pytest.approx(fresh.truth().q, rel=1e-6)

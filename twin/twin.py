@@ -123,7 +123,7 @@ class Twin:
         mass = _vector("hanging_masses", masses, 3, 0.0, 10.0)
         self.model.tendon_armature[self._cable] = mass
         self.model.actuator_biasprm[self._weight, 0] = mass * self._g
-        mujoco.mj_setConst(self.model, self.data)
+        mujoco.mj_setConst(self.model, mujoco.MjData(self.model))   # scratch data: it resets qpos
         mujoco.mj_forward(self.model, self.data)
 
     @property
