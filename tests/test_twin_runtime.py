@@ -136,7 +136,8 @@ def test_hysteresis_needs_a_nonlinear_material():
 
 def test_bad_inputs_at_the_api_boundary():
     twin = Twin.from_robot("paper-3disc")
-    for call, arg, name in ((twin.set_tensions, [-1.0, 0, 0], "tensions"), (twin.set_tensions, [0, 0, 51.0], "tensions"),
+    for call, arg, name in ((twin.set_tensions, [-1.0, 0, 0], "tensions"),
+                            (twin.set_tensions, [0, 0, 51.0], "tensions"),
                             (twin.set_tensions, [1.0, 2.0], "tensions"), (twin.set_tip_wrench, [np.nan] * 6, "wrench"),
                             (twin.set_hanging_masses, [0, -0.1, 0], "hanging_masses"), (twin.step, 0, "n"),
                             (twin.run, -1.0, "duration"), (twin.reset, -2, "seed")):
