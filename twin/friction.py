@@ -33,9 +33,9 @@ def wrap_angles(paths: np.ndarray) -> np.ndarray:
     over the base hole (entering from the hanging rope) and every intermediate disc.
     """
     seg = np.diff(np.asarray(paths, dtype=float), axis=1)                       # (C, M−1, 3)
-    seg /= np.linalg.norm(seg, axis=2, keepdims=True)
-    cos = np.clip(np.sum(seg[:, 1:] * seg[:, :-1], axis=2), -1.0, 1.0)
-    return np.sum(np.arccos(cos), axis=1)
+    seg /= np.sqrt(np.einsum("cmi,cmi->cm", seg, seg))[..., None]
+    cos = np.einsum("cmi,cmi->cm", seg[:, 1:], seg[:, :-1])
+    return np.arccos(np.clip(cos, -1.0, 1.0)).sum(axis=1)
 
 
 def capstan_friction(tensions, wrap, mu: float) -> np.ndarray:
@@ -49,7 +49,9 @@ class CableFriction:
 
     def __init__(self, model: mujoco.MjModel, cables: np.ndarray) -> None:
         self._cables = np.asarray(cables)
-        self._m_full = np.zeros((model.nv, model.nv))
+        self._diag = model.M_rowadr + model.M_rownnz - 1            # diagonal of M in its CSR rows
+        self._rhs = np.zeros((1 + len(self._cables), model.nv))
+        self._sol = np.zeros_like(self._rhs)
 
     def forces(self, model: mujoco.MjModel, data: mujoco.MjData, f_max: np.ndarray,
                *, sweeps: int = 20) -> np.ndarray:
@@ -60,16 +62,25 @@ class CableFriction:
         mujoco.mj_fwdActuation(model, data)
         mujoco.mj_fwdAcceleration(model, data)                         # qfrc_smooth
         h = model.opt.timestep
-        mujoco.mj_fullM(model, data, self._m_full)
-        hmat = self._m_full + np.diag(h * model.dof_damping)           # implicitfast: M + h·D
         jac = data.ten_J.reshape(model.ntendon, model.nv)[self._cables]  # (3, nv)
-        sol = np.linalg.solve(hmat, np.column_stack([data.qfrc_smooth, jac.T]))
-        l_free = jac @ (data.qvel + h * sol[:, 0])                     # cable speeds without friction
-        a = h * jac @ sol[:, 1:]                                       # A = h J H⁻¹ Jᵀ
-        f = np.zeros(len(self._cables))
+        self._rhs[0], self._rhs[1:] = data.qfrc_smooth, jac
+        diag = data.M[self._diag].copy()
+        data.M[self._diag] = diag + h * model.dof_damping               # implicitfast: H = M + h·D
+        mujoco.mj_factorM(model, data)
+        mujoco.mj_solveM(model, data, self._sol, self._rhs)            # H⁻¹ [qfrc_smooth, Jᵀ]
+        data.M[self._diag] = diag
+        mujoco.mj_factorM(model, data)                                 # M again, for mj_step2
+        l_free = (jac @ (data.qvel + h * self._sol[0])).tolist()       # cable speeds without friction
+        a = (h * jac @ self._sol[1:].T).tolist()                       # A = h J H⁻¹ Jᵀ
+        fm = [float(x) for x in f_max]
+        act = [j for j in range(len(fm)) if fm[j] > 0.0]
+        f = [0.0] * len(fm)
         for _ in range(sweeps):                                        # box-constrained l̇_free + A f = 0
-            for j in range(len(f)):
-                if f_max[j] > 0.0:
-                    r = l_free[j] + a[j] @ f
-                    f[j] = np.clip(f[j] - r / a[j, j], -f_max[j], f_max[j])
-        return jac.T @ f
+            change = 0.0
+            for j in act:
+                r = l_free[j] + sum(a[j][k] * f[k] for k in act)
+                new = min(max(f[j] - r / a[j][j], -fm[j]), fm[j])
+                change, f[j] = max(change, abs(new - f[j])), new
+            if change <= 1e-12 * (1.0 + max(fm)):
+                break
+        return jac.T @ np.array(f)
