@@ -82,6 +82,7 @@ class Twin:
         self._lab = Lab(position_noise=options.mocap_position_noise,
                         orientation_noise=options.mocap_orientation_noise, tension_noise=options.tension_noise)
         self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
+        self._scratch = mujoco.MjData(m)
         self.reset()
 
     @classmethod
@@ -123,7 +124,7 @@ class Twin:
         mass = _vector("hanging_masses", masses, 3, 0.0, 10.0)
         self.model.tendon_armature[self._cable] = mass
         self.model.actuator_biasprm[self._weight, 0] = mass * self._g
-        mujoco.mj_setConst(self.model, mujoco.MjData(self.model))   # scratch data: it resets qpos
+        mujoco.mj_setConst(self.model, self._scratch)   # on scratch data: it resets qpos
         mujoco.mj_forward(self.model, self.data)
 
     @property
@@ -268,27 +269,21 @@ class Twin:
         return self.data.ctrl[self._actuator] + self.hanging_masses * (self._g + self._cable_acceleration())
 
     def _cable_acceleration(self) -> np.ndarray:
-        """l̈ (3,) m/s² of the cable lengths, from the holes' accelerations (needs a synced state)."""
-        m, d = self.model, self.data
-        loaded = self.hanging_masses > 0
-        out = np.zeros(3)
-        if not np.any(loaded):
-            return out
-        mujoco.mj_rnePostConstraint(m, d)
-        buf = np.zeros(6)
-        for j in np.flatnonzero(loaded):
-            kin = []
-            for site in self._route[j]:
-                mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, int(site), buf, 0)
-                v = buf[3:].copy()
-                mujoco.mj_objectAcceleration(m, d, mujoco.mjtObj.mjOBJ_SITE, int(site), buf, 0)
-                kin.append((d.site_xpos[site], v, buf[3:].copy()))
-            for (p0, v0, a0), (p1, v1, a1) in zip(kin[:-1], kin[1:]):
-                dp, dv, da = p1 - p0, v1 - v0, a1 - a0
-                ell = np.linalg.norm(dp)
-                u = dp / ell
-                # l = Σ|Δp|:  l̈ = Σ [u·Δa + (|Δv|² − (u·Δv)²)/|Δp|]
-                out[j] += u @ da + (dv @ dv - (u @ dv) ** 2) / ell
+        """l̈ (3,) m/s² of the cable lengths at a synced state: J·q̈ + J̇·q̇.
+
+        J̇·q̇ by a central difference of J along the motion, [J(q + εq̇) − J(q − εq̇)]·q̇/(2ε),
+        on a scratch copy (ε = 1e-6 s).
+        """
+        m, d, s, eps = self.model, self.data, self._scratch, 1e-6
+        jac = d.ten_J.reshape(m.ntendon, m.nv)[self._cable]
+        out = jac @ d.qacc
+        for sign in (1.0, -1.0):
+            s.qpos[:] = d.qpos
+            mujoco.mj_integratePos(m, s.qpos, d.qvel, sign * eps)
+            mujoco.mj_kinematics(m, s)
+            mujoco.mj_comPos(m, s)
+            mujoco.mj_tendon(m, s)
+            out += sign / (2 * eps) * (s.ten_J.reshape(m.ntendon, m.nv)[self._cable] @ d.qvel)
         return out
 
     def _sync(self) -> None:
