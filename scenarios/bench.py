@@ -1,4 +1,4 @@
-"""``ctwin bench {twin,estimators}``: benchmarks that print JSON (medians over repeats)."""
+"""``ctwin bench {twin,estimators,sweep,recording}``: benchmarks that print JSON (medians over repeats)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import importlib
 __all__ = ["add_arguments", "main"]
 
 TARGETS = {"twin": "scenarios.bench_twin", "estimators": "scenarios.bench_estimators"}
+TARGETS["sweep"] = "scenarios.bench_sweep"
+TARGETS["recording"] = "scenarios.bench_recording"
 
 
 def add_arguments(parser) -> None:
