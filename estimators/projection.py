@@ -9,8 +9,13 @@ That is the equality-constrained least-squares problem
 
     min ½ (F − Wse)ᵀ Se (F − Wse)   s.t.   J F = τ̂e,
 
-whose KKT system is solved here (batched, ``np.linalg.solve``). Two regularisations
-make it well defined everywhere (docs/model.md, "Null-space projection"):
+solved in closed form for diagonal priors with two or three free components (the paper's,
+"no moments", IFS: :mod:`estimators._projection_closed`), otherwise — and for samples where
+the closed form is ill-posed — by its KKT system, one LAPACK gesv per sample (a single
+sample always takes this route: it is cheaper than numpy's per-call overhead of the
+closed form). The KKT matrix is solved as it is first (exact, so single and batched
+results agree to rounding); only where it is singular do two regularisations make it
+well defined (docs/model.md, "Null-space projection"):
 
 * each row of J (and of τ̂e) is scaled by its norm. The γ row of J_epᵀ and τ̂e both
   vanish like β as β → 0; scaling keeps their ratio, so poses near β = 0 are ordinary.
@@ -18,8 +23,7 @@ make it well defined everywhere (docs/model.md, "Null-space projection"):
   undefined) carries no information and is dropped (a zero row, zero right-hand side);
 * ``delta`` (added to Se) and ``rho`` (on the multipliers), both 1e-12 by default, turn a
   rank-deficient KKT matrix (a dropped row, or a prior that leaves part of the null
-  space unweighted) into the minimum-norm answer instead of an exception; on
-  well-posed problems they change F̂e by O(1e-12) relative.
+  space unweighted) into the minimum-norm answer instead of an exception.
 
 ``project_reference`` is eq 31 written literally with ``np.linalg.pinv``: the slow
 reference the fast path is tested against.
@@ -31,6 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import lapack
+
+from . import _projection_closed as _closed
 
 __all__ = ["Prior", "PAPER_PRIOR", "project_wrench", "project_reference"]
 
@@ -74,6 +80,13 @@ class Prior:
         object.__setattr__(self, "selection", se)
         object.__setattr__(self, "target", wse)
         object.__setattr__(self, "_templates", {})
+        object.__setattr__(self, "_closed", {})
+
+    def closed_form(self, m: int) -> bool:
+        """Whether eq 31 with m equations has a closed form for this prior (cached)."""
+        if m not in self._closed:
+            self._closed[m] = _closed.applicable(self, m)
+        return self._closed[m]
 
     def kkt_template(self, m: int, delta: float, rho: float) -> tuple[np.ndarray, np.ndarray]:
         """(6+m, 6+m) KKT matrix with the constant blocks filled, and Se·Wse (6,) (cached)."""
@@ -92,7 +105,8 @@ PAPER_PRIOR = Prior()
 
 def project_wrench(jac_ep: np.ndarray, tau: np.ndarray, prior: Prior = PAPER_PRIOR, *,
                    delta: float = 1e-12, rho: float = 1e-12) -> np.ndarray:
-    """Eq 31 by its KKT system.
+    """Eq 31: closed form for diagonal priors with 2–3 free components (batched, see
+    :mod:`estimators._projection_closed`), else (and where that is ill-posed) the KKT system.
 
     Args:
         jac_ep: (..., 6, m) J_ep, [ṗ; ω] = J_ep q̇ (m = 3; fewer columns = fewer
@@ -102,24 +116,29 @@ def project_wrench(jac_ep: np.ndarray, tau: np.ndarray, prior: Prior = PAPER_PRI
     Returns:
         (..., 6) F̂e = [F (N), M (N·m)], base frame, with J_epᵀ F̂e = τ̂e (rows kept).
     """
-    if np.ndim(jac_ep) == 2:
+    jac_ep = np.asarray(jac_ep, dtype=float)
+    tau = np.asarray(tau, dtype=float)
+    m = jac_ep.shape[-1]
+    if jac_ep.ndim == 2:  # one sample: the exact KKT solve costs less than numpy's overhead
         return _project_one(jac_ep, tau, prior, delta, rho)
-    jt = np.swapaxes(jac_ep, -1, -2)  # eq 28: τe = J_epᵀ Fe, J = J_epᵀ (..., 3, 6)
-    norms = np.linalg.norm(jt, axis=-1)  # (..., 3)
-    keep = norms > ROW_FLOOR * norms.max(axis=-1, keepdims=True)
-    scale = np.where(keep, 1.0 / np.where(keep, norms, 1.0), 0.0)
-    js = jt * scale[..., :, None]
-    ts = tau * scale
-    batch, m = js.shape[:-2], js.shape[-2]
-    kkt = np.zeros(batch + (6 + m, 6 + m))
-    kkt[..., :6, :6] = prior.selection + delta * np.eye(6)
-    kkt[..., :6, 6:] = np.swapaxes(js, -1, -2)
-    kkt[..., 6:, :6] = js
-    kkt[..., 6:, 6:] = -rho * np.eye(m)
-    rhs = np.zeros(batch + (6 + m,))
-    rhs[..., :6] = prior.selection @ prior.target
-    rhs[..., 6:] = ts
-    return np.linalg.solve(kkt, rhs[..., None])[..., :6, 0]
+    if prior.closed_form(m):
+        jt = np.swapaxes(jac_ep, -1, -2)  # eq 28: τe = J_epᵀ Fe
+        norms = np.sqrt(np.einsum("...ij,...ij->...i", jt, jt))
+        f, bad = _closed.solve(jt / np.where(norms > 0, norms, 1.0)[..., None],
+                               tau / np.where(norms > 0, norms, 1.0), prior)
+        if np.any(bad):
+            f[bad] = _project_kkt(jac_ep[bad], tau[bad], prior, delta, rho)
+        return f
+    return _project_kkt(jac_ep, tau, prior, delta, rho)
+
+
+def _project_kkt(jac_ep, tau, prior, delta, rho):
+    """The KKT route sample by sample (priors without a closed form, degenerate samples):
+    identical numbers to the single-sample call."""
+    flat_j = jac_ep.reshape((-1,) + jac_ep.shape[-2:])
+    flat_t = tau.reshape((-1, tau.shape[-1]))
+    out = np.array([_project_one(jk, tk, prior, delta, rho) for jk, tk in zip(flat_j, flat_t)])
+    return out.reshape(jac_ep.shape[:-2] + (6,))
 
 
 def _project_one(jac_ep, tau, prior, delta, rho):
@@ -133,15 +152,17 @@ def _project_one(jac_ep, tau, prior, delta, rho):
         scale = np.where(keep, 1.0 / np.where(keep, norms, 1.0), 0.0)
     js = jt * scale[:, None]
     m = js.shape[0]
-    template, top = prior.kkt_template(m, delta, rho)
-    kkt = template.copy()
-    kkt[:6, 6:] = js.T
-    kkt[6:, :6] = js
-    rhs = np.concatenate([top, tau * scale])
-    *_, x, info = lapack.dgesv(kkt, rhs)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"eq 31 KKT system singular (LAPACK info {info})")
-    return x[:6]
+    rhs = np.concatenate([prior.kkt_template(m, 0.0, 0.0)[1], tau * scale])
+    # unregularised first (exact, so it equals the batched closed form to rounding);
+    # the regularised system only where that one is singular
+    for d, r in ((0.0, 0.0), (delta, rho)):
+        kkt = prior.kkt_template(m, d, r)[0].copy()
+        kkt[:6, 6:] = js.T
+        kkt[6:, :6] = js
+        *_, x, info = lapack.dgesv(kkt, rhs)
+        if info == 0 and np.all(np.isfinite(x)) and (d or np.abs(x).max() < 1e12):
+            return x[:6]
+    raise np.linalg.LinAlgError(f"eq 31 KKT system singular (LAPACK info {info})")
 
 
 def project_reference(jac_ep: np.ndarray, tau: np.ndarray, prior: Prior = PAPER_PRIOR) -> np.ndarray:

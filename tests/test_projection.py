@@ -81,3 +81,32 @@ def test_underdetermined_prior_gives_finite_min_norm_answer():
 def test_bad_prior_raises(se, wse, words):
     with pytest.raises(ValueError, match=words):
         Prior(selection=se, target=wse)
+
+
+@pytest.mark.parametrize("prior, m", [
+    (PAPER_PRIOR, 3),                                                       # closed form, |U| = 2
+    (Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6)), 3),  # closed form, |U| = 3
+    (Prior(selection=np.diag([0.0, 0, 1, 1, 1, 1]), target=np.zeros(6)), 2),  # IFS, square 2x2
+    (Prior(selection=np.diag([0.0, 2, 0, 1, 3, 1]), target=np.arange(6.0)), 3),  # weighted, non-zero prior
+    (Prior(selection=np.eye(6) + 0.1, target=np.ones(6)), 3),               # not diagonal: KKT path
+])
+def test_every_path_equals_the_literal_formula(prior, m):
+    rng = np.random.default_rng(5)
+    jac = rng.normal(size=(40, 6, m))
+    tau = rng.normal(size=(40, m))
+    fast = project_wrench(jac, tau, prior)
+    for k in range(40):
+        ref = project_reference(jac[k], tau[k], prior)
+        np.testing.assert_allclose(fast[k], ref, rtol=1e-8, atol=1e-8 * np.abs(ref).max())
+        np.testing.assert_allclose(project_wrench(jac[k], tau[k], prior), fast[k], rtol=1e-12, atol=1e-12)
+
+
+def test_degenerate_samples_fall_back_to_kkt():
+    """A zero row (β = 0 exactly) makes the closed form ill-posed: the KKT answer is used."""
+    rng = np.random.default_rng(6)
+    jac = rng.normal(size=(3, 6, 3))
+    jac[1, :, 1] = 0.0
+    tau = jac.transpose(0, 2, 1) @ np.array([0.3, 0, 0.5, 0, 0, 0])
+    f = project_wrench(jac, tau)
+    assert np.all(np.isfinite(f))
+    np.testing.assert_allclose(f[1], project_wrench(jac[1], tau[1]), atol=1e-12)
