@@ -43,16 +43,18 @@ def run(config: XPushConfig, *, robot, seed: int = 0, progress=None) -> Scenario
 
 def format_table(result: ScenarioResult) -> str:
     s = result.summary
-    header = ["estimator", "Lc mode", "MAE Fx", "MAE Fy", "MAE Fz", "MAE |ΔF|", "paper"]
+    header = ["estimator", "Lc mode", "MAE Fx", "paper", "MAE Fy", "MAE Fz", "MAE |ΔF|"]
     rows = []
     for est, modes in s["mae_N"].items():
         for mode, v in modes.items():
             paper = s.get("paper_mae_N", {}).get(est, {})
             ref = paper.get("constant" if mode == "constant" else "real-time") if mode in ("constant", "oracle") else None
-            rows.append([est, mode, v["x"], v["y"], v["z"], v["norm"], ref])
+            rows.append([est, mode, v["x"], ref, v["y"], v["z"], v["norm"]])
     title = (f"{result.name} — {s['robot']}, push {s['peak_force_N']:.2f} N along {s['direction']}, "
              f"twin {s['twin_material']}, estimators' E law {s['estimator_modulus']} (MAE in N)")
-    notes = ["paper column: constant Lc ↔ 'constant'; the paper's real-time Lc ↔ 'oracle' (true Lc)"]
+    notes = ["paper: §4.2 MAE of the force estimate (the push is along X only, so read it against MAE Fx);",
+             "       its constant Lc ↔ 'constant', its real-time Lc (dynamic model fed the measured forces) ↔ 'oracle'",
+             "|ΔF|: mean Euclidean norm of the force-error vector"]
     return format_text_table(header, rows, title=title, notes=notes)
 
 
