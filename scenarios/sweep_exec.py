@@ -119,7 +119,8 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
 
 
 def _pool_pass(tasks: list[dict], workers: int, on_done) -> tuple[list[dict], list[dict]]:
-    """Run ``tasks`` on ``workers`` spawned processes, at most ``workers`` in flight.
+    """Run ``tasks`` on ``workers`` spawned processes, ``workers + 1`` in flight (a queued
+    task keeps every worker busy while the driver writes results).
 
     Returns (suspects, rest): if a worker died, the tasks in flight then (one of them
     killed it) and those not started; both empty otherwise."""
@@ -128,7 +129,7 @@ def _pool_pass(tasks: list[dict], workers: int, on_done) -> tuple[list[dict], li
     queue, running, suspects = list(reversed(tasks)), {}, []
     try:
         while (queue or running) and not suspects:
-            while queue and len(running) < workers:
+            while queue and len(running) < workers + 1:
                 task = queue.pop()
                 running[pool.submit(run_point, task)] = task
             done, _ = wait(running, return_when=FIRST_COMPLETED)

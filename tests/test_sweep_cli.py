@@ -84,7 +84,7 @@ def test_interrupted_sweep_resumes_without_recomputing(tmp_path, sig):
     assert 2 <= done < 8 and all(json.loads(f.read_text())["status"] == "ok" for f in files)
     time.sleep(0.5)  # no terminated worker keeps running points
     started = _runs(log)
-    assert started <= done + 2
+    assert started <= done + 3  # at most workers + 1 points in flight were cut short
     res = subprocess.run([*argv, "--resume"], cwd=ROOT, env=env, capture_output=True, timeout=60)
     assert res.returncode == 0, res.stderr.decode()
     assert f"8 points, {8 - done} run, {done} re-used, 0 failed" in res.stdout.decode()
