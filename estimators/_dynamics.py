@@ -31,16 +31,16 @@ def friction(model, q, qd, f_tot, dmat):
     return np.einsum("...ij,...j->...i", dmat, f * np.tanh(slide / model.friction_velocity))
 
 
-def _drive_coriolis(w, d, b, ca, sa, bd, gd):
-    """Σ_j w_j ΔL̈_j,vel D_j, ΔL̈_j,vel = q̇ᵀ ∇²ΔL_j q̇ = −2d sα_j β̇γ̇ − dβ cα_j γ̇² (eq 21 term).
+def _drive_coriolis(w, routing, b, lc, ca, sa, bd, gd, ld):
+    """Σ_j w_j ΔL̈_j,vel D_j, ΔL̈_j,vel = q̇ᵀ (∂D_j/∂q) q̇ (eq 21 term), D_j = (a cα + p, e sα, h).
 
     d/dt ∂T/∂q̇ − ∂T/∂q of T = ½ Σ w_j ΔL̇_j² is Σ_j w_j ΔL̈_j D_j; written this way its γ-row
-    carries the explicit factor β (D_j,γ = −dβ sα_j), so dividing by β is exact.
+    carries the explicit factor β (e = −dβ or −d·2n sin(β/2n)), so dividing by β is exact.
     """
-    acc = -2 * d * sa * (bd * gd)[..., None] - d * (b * gd * gd)[..., None] * ca
-    wa = np.asarray(w) * acc
-    return np.stack([np.sum(wa * d * ca, axis=-1), -np.sum(wa * d * sa, axis=-1) * b,
-                     -np.sum(wa, axis=-1)], axis=-1)
+    (a, p, e, h), _ = routing.coefficients(b, lc)
+    wa = np.asarray(w) * routing.velocity_terms(b, lc, ca, sa, bd, gd, ld)
+    return np.stack([a * np.sum(wa * ca, axis=-1) + p * np.sum(wa, axis=-1), e * np.sum(wa * sa, axis=-1),
+                     h * np.sum(wa, axis=-1)], axis=-1)
 
 
 def forward(model, q, qd, f_tot, wrench):
@@ -54,7 +54,7 @@ def forward(model, q, qd, f_tot, wrench):
     qe[..., 0] = be
     inertia = model._inertia
     mb, (db, dl) = inertia.body(be, lc, derivatives=True)
-    md, _ = inertia.drive(be, g)
+    md, _ = inertia.drive(be, g, lc)
     shape = be.shape
     m = assemble([x + y for x, y in zip(mb, md)], shape)
     dmb, dml = assemble(db, shape), assemble(dl, shape)
@@ -65,8 +65,8 @@ def forward(model, q, qd, f_tot, wrench):
     a = kin.cable_angles(g)
     ca, sa = np.cos(a), np.sin(a)
     cqd = np.einsum("...ij,...j->...i", mdot, qd) - ct \
-        + _drive_coriolis(inertia.w, model._d, be, ca, sa, bd, qd[..., 1])
-    dmat = kin.actuation_matrix(qe, model._d)
+        + _drive_coriolis(inertia.w, model._routing, be, lc, ca, sa, bd, qd[..., 1], ld)
+    dmat = model._routing.matrix(qe)
     rhs = np.einsum("...ij,...j->...i", dmat, f_tot) - cqd - model._stiffness(qe)
     if wrench is not None:
         rhs = rhs + np.einsum("...ki,...k->...i", kin.jacobian(qe), wrench)
@@ -104,9 +104,9 @@ def forward_scalar(model, q, qd, f_tot, wrench):
     f = [float(v) for v in f_tot]
     tiny = abs(b) < _BETA_EFF
     be = _BETA_EFF if tiny else b
-    inertia, d = model._inertia, model._d
+    inertia, routing = model._inertia, model._routing
     mb, (db, dl) = inertia.body(be, lc, derivatives=True)
-    md, _ = inertia.drive(be, g)
+    md, _ = inertia.drive(be, g, lc)
     mm = _full([x + y for x, y in zip(mb, md)])
     dmb, dml = _full(db), _full(dl)
     cqd = [sum((dmb[i][j] * bd + dml[i][j] * ld) * qv[j] for j in range(3)) for i in range(3)]
@@ -114,10 +114,12 @@ def forward_scalar(model, q, qd, f_tot, wrench):
     cqd[2] -= 0.5 * sum(qv[i] * dml[i][j] * qv[j] for i in range(3) for j in range(3))
     ca = [math.cos(g - phi) for phi in kin.CABLE_PHASES.tolist()]
     sa = [math.sin(g - phi) for phi in kin.CABLE_PHASES.tolist()]
-    dcol = [(d * ca[j], -d * be * sa[j], -1.0) for j in range(3)]  # D_j = ∂ΔL_j/∂q
+    (a, p, e, h), (ab, pb, _, _, pl) = routing.coefficients(be, lc, derivatives=True)
+    dcol = [(a * ca[j] + p, e * sa[j], h) for j in range(3)]  # D_j = ∂ΔL_j/∂q
     for j, wj in enumerate(inertia.w):
-        if wj:
-            acc = wj * (-2 * d * sa[j] * bd * gd - d * be * ca[j] * gd * gd)
+        if wj:  # w_j q̇ᵀ(∂D_j/∂q)q̇, see Routing.velocity_terms
+            acc = wj * ((ab * ca[j] + pb) * bd * bd - 2 * a * sa[j] * bd * gd + e * ca[j] * gd * gd
+                        + 2 * pl * bd * ld)
             cqd = [c + acc * x for c, x in zip(cqd, dcol[j])]
     kq = model._stiffness(np.array([be, g, lc])).tolist()
     rhs = [sum(dcol[j][i] * f[j] for j in range(3)) - cqd[i] - kq[i] for i in range(3)]
@@ -132,9 +134,9 @@ def forward_scalar(model, q, qd, f_tot, wrench):
             fj = f[j] * scale * math.tanh(slide / model.friction_velocity)
             rhs = [rhs[i] - fj * dcol[j][i] for i in range(3)]
     s = 1.0 / be
-    a = ((mm[0][0], mm[0][1] * s, mm[0][2]), (mm[1][0] * s, mm[1][1] * s * s, mm[1][2] * s),
-         (mm[2][0], mm[2][1] * s, mm[2][2]))
-    z = _solve3(a, [rhs[0], rhs[1] * s, rhs[2]])
+    ms = ((mm[0][0], mm[0][1] * s, mm[0][2]), (mm[1][0] * s, mm[1][1] * s * s, mm[1][2] * s),
+          (mm[2][0], mm[2][1] * s, mm[2][2]))
+    z = _solve3(ms, [rhs[0], rhs[1] * s, rhs[2]])
     return np.array([z[0], 0.0 if tiny else z[1] * s, z[2]])
 
 

@@ -17,7 +17,8 @@ compression; all integrals over σ are closed forms of β, evaluated by _trigfor
       (and J/A − I/A = D²/16 about the axis): M_ββ += k/3, M_γγ += k (P + Q) = k H,
       k = m_p D_p²/16 + 3 m_s D_s²/16, P = ∫|e_z − t|² = ∫2(1 − cos σβ),
       Q = ∫((e_z − t)·t)² = ∫(1 − cos σβ)², and (1 − c)(3 − c) = 2(1 − c) + (1 − c)².
-  eq 21 cable drive + hanging weights: M += Σ_j w_j D_j D_jᵀ, D_j = ∂ΔL_j/∂q, w_j = m_s + m_j.
+  eq 21 cable drive + hanging weights: M += Σ_j w_j D_j D_jᵀ, D_j = ∂ΔL_j/∂q, w_j = m_s + m_j
+      (D_j of the chosen routing, arc or chord; the chord's depends on Lc).
   discs (optional), thin discs at σ_i = i/n: ½ m_d |ṙ(σ_i)|² + ½ ωᵀ I_d ω.
 """
 
@@ -28,6 +29,7 @@ from fractions import Fraction as Fr
 
 import numpy as np
 
+from ._routing import Routing
 from ._trigforms import FormBank, TrigForm
 
 __all__ = ["InertiaModel", "assemble"]
@@ -79,15 +81,18 @@ class InertiaModel:
         pitch_radius: d. drive_masses: (3,) w_j = m_s + hanging mass on cable j.
         disc_mass, disc_radius, disc_thickness, n_sections: thin discs at σ = i/n, i = 1..n
             (disc_mass = 0: none).
+        routing: :class:`~estimators._routing.Routing` of the drive term D_j (default: arc, eq 7).
     """
 
     def __init__(self, *, backbone_mass, backbone_diameter, cable_mass, cable_diameter,
                  pitch_radius, drive_masses, disc_mass=0.0, disc_radius=0.0, disc_thickness=0.0,
-                 n_sections=1):
+                 n_sections=1, routing: Routing | None = None):
         self.mc = backbone_mass + 3 * cable_mass
         self.k_rot = backbone_mass * backbone_diameter**2 / 16 + 3 * cable_mass * cable_diameter**2 / 16
         self.m_offset = cable_mass * pitch_radius**2
         self.d = pitch_radius
+        self.routing = routing if routing is not None else Routing(
+            "arc", length=1.0, pitch_radius=pitch_radius, n_sections=n_sections)
         w = np.asarray(drive_masses, dtype=float)
         self.w = tuple(w.tolist())
         phi = 2 * np.pi * np.arange(3) / 3
@@ -187,26 +192,47 @@ class InertiaModel:
             dl = [a + b for a, b in zip(dl, dlc)]
         return m, (db, dl)
 
-    def drive(self, beta, gamma, derivatives: bool = False):
-        """Σ_j w_j D_j D_jᵀ entries and optionally their ∂β, ∂γ (no Lc dependence)."""
-        d = self.d
+    def drive(self, beta, gamma, lc, derivatives: bool = False):
+        """Σ_j w_j D_j D_jᵀ entries and optionally their ∂β, ∂γ, ∂Lc (None: arc, all zero).
+
+        D_j = (a cα_j + p, e sα_j, h) (see :mod:`estimators._routing`), with the weighted
+        sums Σ w {c, s, c², s², cs} of α_j; the arc has p = 0 and no Lc dependence.
+        """
         wc, ws, wcc, wss, wcs = self._drive_sums(gamma)
-        b2, zero = beta * beta, 0.0 * beta
-        m = [d * d * wcc, d * d * b2 * wss, self.w0 + zero, -d * d * beta * wcs, -d * wc, d * beta * ws]
+        zero, w0 = 0.0 * beta, self.w0
+        if not self.routing.chord:
+            d = self.d
+            b2 = beta * beta
+            m = [d * d * wcc, d * d * b2 * wss, w0 + zero, -d * d * beta * wcs, -d * wc, d * beta * ws]
+            if not derivatives:
+                return m, None
+            db = [zero, 2 * d * d * beta * wss, zero, -d * d * wcs + zero, zero, d * ws + zero]
+            dg = [-2 * d * d * wcs, 2 * d * d * b2 * wcs, zero, -d * d * beta * (wcc - wss), d * ws,
+                  d * beta * wc]
+            return m, (db, dg, None)  # no Lc dependence
+        (a, p, e, h), der = self.routing.coefficients(beta, lc, derivatives)
+        m = [a * a * wcc + 2 * a * p * wc + p * p * w0, e * e * wss, h * h * w0 + zero,
+             a * e * wcs + p * e * ws, a * h * wc + p * h * w0, e * h * ws]
         if not derivatives:
             return m, None
-        db = [zero, 2 * d * d * beta * wss, zero, -d * d * wcs + zero, zero, d * ws + zero]
-        dg = [-2 * d * d * wcs, 2 * d * d * b2 * wcs, zero, -d * d * beta * (wcc - wss), d * ws, d * beta * wc]
-        return m, (db, dg)
+        ab, pb, eb, hb, pl = der
+        db = [2 * a * ab * wcc + 2 * (ab * p + a * pb) * wc + 2 * p * pb * w0, 2 * e * eb * wss,
+              2 * h * hb * w0 + zero, (ab * e + a * eb) * wcs + (pb * e + p * eb) * ws,
+              (ab * h + a * hb) * wc + (pb * h + p * hb) * w0, (eb * h + e * hb) * ws]
+        dg = [-2 * a * a * wcs - 2 * a * p * ws, 2 * e * e * wcs, zero, a * e * (wcc - wss) + p * e * wc,
+              -a * h * ws, e * h * wc]
+        dl = [2 * a * pl * wc + 2 * p * pl * w0, zero, zero, pl * e * ws, pl * h * w0, zero]
+        return m, (db, dg, dl)
 
     def entries(self, beta, gamma, lc, derivatives: bool = False):
         """M entries (bb, gg, LL, bg, bL, gL) and, optionally, their ∂β, ∂γ, ∂Lc."""
         mb, db = self.body(beta, lc, derivatives)
-        md, dd = self.drive(beta, gamma, derivatives)
+        md, dd = self.drive(beta, gamma, lc, derivatives)
         m = [a + b for a, b in zip(mb, md)]
         if not derivatives:
             return m, None
-        return m, ([a + b for a, b in zip(db[0], dd[0])], dd[1], db[1])
+        dl = db[1] if dd[2] is None else [a + b for a, b in zip(db[1], dd[2])]
+        return m, ([a + b for a, b in zip(db[0], dd[0])], dd[1], dl)
 
     @staticmethod
     def _quadratic(e, bd, gd, ld):

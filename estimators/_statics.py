@@ -4,7 +4,9 @@ At β = 0 the γ-row of every generalized force vanishes like β (∂/∂γ of a
 smooth in the bending vector (u, v) = β (cos γ, sin γ)). Dividing that row by β gives the
 "reduced" generalized force r̃ = (r_β, r_γ/β, r_L), and (Q_u, Q_v) = rotation(γ)·(r_β, r_γ/β)
 is the force conjugate to (u, v). The γ-row is evaluated at β_eff = ±max(|β|, 1e-150), where
-the closed forms are exact, so r_γ/β is its limit at β = 0 to rounding.
+the closed forms are exact, so r_γ/β is its limit at β = 0 to rounding. Eq 30 (tensions from
+r̃) is :meth:`estimators._routing.Routing.tensions`; K and D come from the model, so both
+routings (arc, chord) are solved by the same code.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import math
 import numpy as np
 from scipy.optimize import root
 
-__all__ = ["BETA_EFF", "reduced_residual", "tensions_from_residual", "solve_equilibrium"]
+__all__ = ["BETA_EFF", "reduced_residual", "solve_equilibrium"]
 
 BETA_EFF = 1e-150
 
@@ -39,18 +41,6 @@ def reduced_residual(model, q, tensions_total, wrench) -> np.ndarray:
         r = r - np.einsum("...ki,...k->...i", model._jacobian(qe), wrench)
     r[..., 1] /= be
     return r
-
-
-def tensions_from_residual(rt: np.ndarray, gamma, pitch_radius: float) -> np.ndarray:
-    """F with D̃ F = r̃, D̃ = [d cos α_j; −d sin α_j; −1] (D with its γ-row divided by β).
-
-    D̃ D̃ᵀ = diag(3d²/2, 3d²/2, 3) (three cables 120° apart), so
-    F_j = 2 cos α_j r̃_β/(3d) − 2 sin α_j r̃_γ/(3d) − r̃_L/3   (eq 30, with its D⁻¹ written out).
-    """
-    a = np.asarray(gamma, dtype=float)[..., None] - 2 * np.pi * np.arange(3) / 3
-    d = pitch_radius
-    return (2 * np.cos(a) * rt[..., 0, None] - 2 * np.sin(a) * rt[..., 1, None]) / (3 * d) \
-        - rt[..., 2, None] / 3
 
 
 def solve_equilibrium(model, tensions_total, wrench, q0) -> np.ndarray:

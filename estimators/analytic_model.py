@@ -4,7 +4,7 @@ q = [β, γ, Lc] (rad, rad, m), q̇ likewise per second. ONE sign convention eve
 
     M(q) q̈ + C(q, q̇) q̇ + K(q) + Q_f = D(q) F_tot + J_epᵀ(q) Fe                  (eq 29)
 
-K = ∇V (eq 8–11, 15), D[i, j] = ∂ΔL_j/∂q_i (eq 7, 13), F_tot = tensions + m_j g (the hanging
+K = ∇V (eq 8–11, 15), D[i, j] = ∂ΔL_j/∂q_i (eq 7, 13; or eq 5 with routing="chord"), F_tot = tensions + m_j g (the hanging
 weights' pull), Fe (6,) = [force N; moment N·m] the environment applies at the end-disc
 centre, base frame. Quasi-statically J_epᵀ Fe = K(q) − D(q) F_tot (eq 33 with its sign fixed).
 
@@ -26,7 +26,8 @@ import numpy as np
 from . import _dynamics
 from . import kinematics as kin
 from ._inertia import InertiaModel
-from ._statics import reduced_residual, solve_equilibrium, tensions_from_residual
+from ._routing import Routing
+from ._statics import reduced_residual, solve_equilibrium
 from .modulus import modulus_law
 
 __all__ = ["AnalyticModel", "Trajectory"]
@@ -73,13 +74,20 @@ class AnalyticModel:
         gravity: g, m/s², for the hanging weights.
         friction: include Q_f with μ = params.friction_coefficient (False: μ = 0).
         friction_velocity: v_s, m/s, of the smoothed sign tanh(ΔL̇_j / v_s).
-    Both include_disc_mass=False and hanging_masses=0 reproduce the paper's model.
+        routing: cable path for ΔL and D everywhere (tension work, statics, friction, drive
+            and weight inertia, gauge reading): "arc" (eq 7, ΔL_j = L0 − Lc + dβ cos α_j) or
+            "chord" (eq 5, straight segments between the n + 1 discs). The secondary
+            backbones' bending energy keeps eq 4's L_j either way (docs/model.md).
+    Both include_disc_mass=False and hanging_masses=0 (and routing="arc") reproduce the paper's model.
     """
 
     def __init__(self, params, *, modulus="constant", include_disc_mass: bool = False,
                  include_cable_mass: bool = True, hanging_masses=(0.0, 0.0, 0.0),
-                 gravity: float = 9.81, friction: bool = True, friction_velocity: float = 1e-3):
+                 gravity: float = 9.81, friction: bool = True, friction_velocity: float = 1e-3,
+                 routing: str = "arc"):
         self.params = p = params
+        self._routing = Routing(routing, length=p.length, pitch_radius=p.pitch_radius, n_sections=p.n_sections)
+        self.routing = routing
         self.modulus = modulus_law(modulus, youngs_modulus=p.backbone_youngs_modulus,
                                    martensite_modulus=p.backbone_martensite_modulus)
         hm = np.asarray(hanging_masses, dtype=float)
@@ -98,7 +106,7 @@ class AnalyticModel:
             backbone_mass=p.backbone_mass, backbone_diameter=p.backbone_diameter, cable_mass=ms,
             cable_diameter=p.cable_diameter, pitch_radius=p.pitch_radius, drive_masses=ms + hm,
             disc_mass=p.disc_mass if include_disc_mass else 0.0, disc_radius=p.disc_radius,
-            disc_thickness=p.disc_thickness, n_sections=p.n_sections)
+            disc_thickness=p.disc_thickness, n_sections=p.n_sections, routing=self._routing)
         self._l0, self._d = p.length, p.pitch_radius
         self._ip_l0 = p.backbone_second_moment / p.length                      # I_p / L0
         self._esis = p.cable_youngs_modulus * p.cable_second_moment             # Es I_s
@@ -121,12 +129,12 @@ class AnalyticModel:
         return kin.backbone_points(q, s)
 
     def cable_lengths(self, q):
-        """Eq 4: (..., 3) m."""
-        return kin.cable_lengths(q, self._d)
+        """Routed cable lengths (..., 3) m: eq 4 (arc) or eq 5 (chord)."""
+        return self._routing.lengths(q)
 
     def actuation_displacements(self, q):
-        """Eq 7: ΔL (..., 3) m."""
-        return kin.actuation_displacements(q, self._l0, self._d)
+        """ΔL = L0 − L_j (..., 3) m: eq 7 (arc) or its chord form (eq 5)."""
+        return self._routing.displacements(q)
 
     def q_from_tip_position(self, position, **kwargs):
         return kin.q_from_tip_position(position, **kwargs)
@@ -185,19 +193,11 @@ class AnalyticModel:
         return out
 
     def actuation_matrix(self, q, *, check: bool = True):
-        """D (..., 3, 3), D[i, j] = ∂ΔL_j/∂q_i (eq 13 with row 2 sign fixed: discrepancy 3)."""
+        """D (..., 3, 3), D[i, j] = ∂ΔL_j/∂q_i of the routing (eq 13 with row 2 sign fixed: discrepancy 3)."""
         return self._actuation(kin.as_q(q) if check else q)
 
     def _actuation(self, q):
-        q = np.asarray(q, dtype=float)
-        if q.shape == (3,):
-            b, g, _ = q.tolist()
-            d = self._d
-            c = [math.cos(g - phi) for phi in kin.CABLE_PHASES.tolist()]
-            s = [math.sin(g - phi) for phi in kin.CABLE_PHASES.tolist()]
-            return np.array([d * c[0], d * c[1], d * c[2], -d * b * s[0], -d * b * s[1], -d * b * s[2],
-                             -1.0, -1.0, -1.0]).reshape(3, 3)
-        return kin.actuation_matrix(q, self._d)
+        return self._routing.matrix(q)
 
     def total_tensions(self, tensions):
         """F_tot = tensions + m_j g, (..., 3) N: what pulls the cables at rest."""
@@ -213,7 +213,7 @@ class AnalyticModel:
         q = kin.as_q(q)
         w = None if wrench is None else _array("wrench", wrench, 6, q)
         rt = reduced_residual(self, q, np.zeros(q.shape), w)
-        return tensions_from_residual(rt, q[..., 1], self._d) - self._weights
+        return self._routing.tensions(rt, q) - self._weights
 
     def solve_static(self, tensions, wrench=None, q0=None):
         """q (3,) in equilibrium under actuator tensions (3,) N ≥ 0 and wrench Fe (6,), at rest.
@@ -320,15 +320,15 @@ class AnalyticModel:
     def cable_tension(self, q, qd, qdd, tensions):
         """Gauge reading of each cable, (..., 3) N: m_j (g − ΔL̈_j) + tensions_j.
 
-        ΔL̈_j = D_jᵀ q̈ + q̇ᵀ (∂D_j/∂q) q̇, ∂²ΔL_j: β–γ: −d sin α_j, γ–γ: −d β cos α_j.
+        ΔL̈_j = D_jᵀ q̈ + q̇ᵀ (∂D_j/∂q) q̇ (arc, ∂²ΔL_j: β–γ: −d sin α_j, γ–γ: −d β cos α_j;
+        chord: :meth:`~estimators._routing.Routing.velocity_terms`).
         """
         q, qd = self._q_qd(q, qd, True)
         qdd = _array("qdd", qdd, 3, q)
         tensions = _array("tensions", tensions, 3, q, nonneg=True)
         a = kin.cable_angles(q[..., 1])
-        bd, gd = qd[..., 0, None], qd[..., 1, None]
-        dd = np.einsum("...ij,...i->...j", self._actuation(q), qdd) \
-            - 2 * self._d * np.sin(a) * bd * gd - self._d * q[..., 0, None] * np.cos(a) * gd * gd
+        dd = np.einsum("...ij,...i->...j", self._actuation(q), qdd) + self._routing.velocity_terms(
+            q[..., 0], q[..., 2], np.cos(a), np.sin(a), qd[..., 0], qd[..., 1], qd[..., 2])
         return self.hanging_masses * (self.gravity - dd) + tensions
 
     def total_energy(self, q, qd, tensions):

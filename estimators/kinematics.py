@@ -20,7 +20,7 @@ import numpy as np
 __all__ = [
     "CABLE_PHASES", "cable_angles", "tip_position", "tip_rotation", "jacobian",
     "backbone_points", "backbone_rotations", "cable_lengths", "actuation_displacements",
-    "actuation_matrix", "q_from_tip_position", "q_from_tip_pose", "as_q",
+    "actuation_matrix", "chord_factors", "q_from_tip_position", "q_from_tip_pose", "as_q",
 ]
 
 #: phi_j = 2π(j−1)/3, angular position of cable j in the base frame, rad.
@@ -202,7 +202,7 @@ def backbone_rotations(q, s) -> np.ndarray:
     return _rotation(s * q[..., 0, None], np.broadcast_to(q[..., 1, None], q.shape[:-1] + s.shape))
 
 
-# ---- cables (eq 4, 7, and D = ∂ΔL/∂q) -------------------------------------------------------
+# ---- cables (eq 4, 5, 7, and D = ∂ΔL/∂q) ----------------------------------------------------
 def _check_length(name: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
             or not math.isfinite(value) or value <= 0:
@@ -210,34 +210,86 @@ def _check_length(name: str, value: float) -> float:
     return float(value)
 
 
-def cable_lengths(q, pitch_radius: float) -> np.ndarray:
-    """Eq 4: L_j = Lc − d β cos α_j, (..., 3) m, inside the segment."""
-    q = as_q(q)
-    d = _check_length("pitch_radius", pitch_radius)
-    return q[..., 2, None] - d * q[..., 0, None] * np.cos(cable_angles(q[..., 1]))
+def _check_sections(n_sections):
+    if n_sections is None:
+        return None
+    if isinstance(n_sections, bool) or not isinstance(n_sections, (int, np.integer)) or n_sections < 1:
+        raise ValueError(f"n_sections = {n_sections!r} is out of range: must be None (arc, eq 4) "
+                         "or an integer >= 1 (chords, eq 5)")
+    return int(n_sections)
 
 
-def actuation_displacements(q, length: float, pitch_radius: float) -> np.ndarray:
-    """Eq 7: ΔL_j = L0 − Lc + d β cos α_j, (..., 3) m; > 0 means cable j is pulled out at the base."""
-    q = as_q(q)
-    l0 = _check_length("length", length)
-    d = _check_length("pitch_radius", pitch_radius)
-    return l0 - q[..., 2, None] + d * q[..., 0, None] * np.cos(cable_angles(q[..., 1]))
+def chord_factors(beta, n_sections: int):
+    """Shape factors of eq 5 at x = β/(2n), each (...,) like beta (rad):
+
+    S = sinc x (L_chord = S·L_arc), S1 = dS/dβ, S2 = d²S/dβ², c = cos x (= d(βS)/dβ),
+    c1 = dc/dβ, sn = βS = 2n sin x. Exact to rounding and smooth through β = 0 (S1 ~ −β/(12n²)).
+    Float beta → Python floats.
+    """
+    h = 0.5 / n_sections
+    if isinstance(beta, float):
+        x = beta * h
+        sx, ch = math.sin(x), math.cos(x)
+        s = sx / x if x != 0.0 else 1.0
+        sh = _sinc_s(0.5 * x)
+        s1x = _s1_s(x)
+        ds, dds = x * s1x - 0.5 * x * sh * sh, -s - 2 * s1x + sh * sh
+    else:
+        x = np.asarray(beta, dtype=float) * h
+        sx, ch, s = np.sin(x), np.cos(x), _sinc(x)
+        sh2, s1x = _sinc(0.5 * x) ** 2, _s1(x)
+        ds, dds = x * s1x - 0.5 * x * sh2, -s - 2 * s1x + sh2  # sinc′ = x s1 − f1, sinc″ = −sinc − 2sinc′/x
+    return s, ds * h, dds * h * h, ch, -sx * h, sx / h
 
 
-def actuation_matrix(q, pitch_radius: float) -> np.ndarray:
-    """D (..., 3, 3), D[i, j] = ∂ΔL_j/∂q_i: rows [d cos α_j; −d β sin α_j; −1].
+def cable_lengths(q, pitch_radius: float, *, n_sections: int | None = None) -> np.ndarray:
+    """Cable length inside the segment, (..., 3) m.
 
-    Virtual work of the tensions: Q = D F (eq 12). Eq 13 prints +dβ sin α_j in row 2
-    (paper-notes discrepancy 3); this is the derivative of eq 7.
+    n_sections None — eq 4, the offset arc: L_j = Lc − d β cos α_j.
+    n_sections = n — eq 5 for any α_j, straight segments between n + 1 equally spaced discs:
+    each hole circles the centre of curvature at radius R − d cos α_j (R = Lc/β), so
+    L_j = 2n (R − d cos α_j) sin(β/2n) = sinc(β/2n)·(Lc − d β cos α_j).
     """
     q = as_q(q)
     d = _check_length("pitch_radius", pitch_radius)
+    n = _check_sections(n_sections)
+    arc = q[..., 2, None] - d * q[..., 0, None] * np.cos(cable_angles(q[..., 1]))
+    return arc if n is None else chord_factors(q[..., 0], n)[0][..., None] * arc
+
+
+def actuation_displacements(q, length: float, pitch_radius: float, *,
+                            n_sections: int | None = None) -> np.ndarray:
+    """ΔL_j = L0 − L_j, (..., 3) m; > 0 means cable j is pulled out at the base.
+
+    n_sections None: eq 7, ΔL_j = L0 − Lc + d β cos α_j. n: chords (eq 5), see :func:`cable_lengths`.
+    """
+    l0 = _check_length("length", length)
+    return l0 - cable_lengths(q, pitch_radius, n_sections=n_sections)
+
+
+def actuation_matrix(q, pitch_radius: float, *, n_sections: int | None = None) -> np.ndarray:
+    """D (..., 3, 3), D[i, j] = ∂ΔL_j/∂q_i.
+
+    Arc (eq 7): rows [d cos α_j; −d β sin α_j; −1]. Eq 13 prints +dβ sin α_j in row 2
+    (paper-notes discrepancy 3). Chords (eq 5), ΔL_j = L0 − S (Lc − dβ cos α_j):
+    rows [d c cos α_j − S1 Lc; −d sn sin α_j; −S] with S, S1, c, sn of :func:`chord_factors`
+    (d c = d (S + β S1): the lever grows by Lc β/(12 n² d) relative to d).
+    """
+    q = as_q(q)
+    d = _check_length("pitch_radius", pitch_radius)
+    n = _check_sections(n_sections)
     a = cable_angles(q[..., 1])
+    b = q[..., 0, None]
     out = np.empty(q.shape[:-1] + (3, 3))
-    out[..., 0, :] = d * np.cos(a)
-    out[..., 1, :] = -d * q[..., 0, None] * np.sin(a)
-    out[..., 2, :] = -1.0
+    if n is None:
+        out[..., 0, :] = d * np.cos(a)
+        out[..., 1, :] = -d * b * np.sin(a)
+        out[..., 2, :] = -1.0
+        return out
+    s, s1, _, c, _, sn = (v[..., None] for v in chord_factors(q[..., 0], n))
+    out[..., 0, :] = d * c * np.cos(a) - s1 * q[..., 2, None]
+    out[..., 1, :] = -d * sn * np.sin(a)
+    out[..., 2, :] = -s
     return out
 
 
