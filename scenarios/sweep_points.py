@@ -246,7 +246,8 @@ def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=
     draws = [{a.key: _draw(a, types_[a.key], rng) for a in randoms} for _ in range(random or 0)]
     lists = [a for a in axes if a.bounds is None]
     if "robot" not in keys:
-        lists.insert(0, ParamAxis("robot", tuple(robots or getattr(module, "DEFAULT_ROBOTS", ("paper-7disc",)))))
+        default = getattr(module, "DEFAULT_ROBOTS", ("paper-7disc",))
+        lists.insert(0, ParamAxis("robot", tuple(robots or default)))
     if "seed" not in keys:
         lists.append(ParamAxis("seed", tuple(range(seeds)) if seeds else (0,)))
     robot_axis = next(a for a in lists if a.key == "robot")
