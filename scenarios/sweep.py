@@ -1,6 +1,6 @@
 """sweep: a grid or random sweep of any scenario over config keys, robot and seed.
 
-``ctwin sweep x-push --param Kp=6,12,24 --seeds 3 --out runs/kp`` runs every point in
+``ctwin sweep x-push --param kp=6,12,24 --seeds 3 --out runs/kp`` runs every point in
 parallel (one single-threaded process per core by default, or on a Ray cluster with
 ``--executor ray``). Each finished point is written at once, atomically, to
 ``DIR/points/<id>.json`` (its parameters, status, wall time and the scenario summary
