@@ -39,7 +39,7 @@ def test_twin_bending_matches_chord_routing(preset, grams):
     assert abs(q_twin[1]) < 1e-9 and abs(q_chord[1]) < 1e-9    # bends toward cable 1
     assert q_twin[2] == pytest.approx(q_chord[2], rel=1e-6)     # axial compression alike
     if q_chord[0] <= params.validity_beta:
-        assert abs(dev_chord) <= 0.02                           # measured +0.05 … +0.77 %
+        assert abs(dev_chord) <= 0.02                           # measured +0.05 … +0.99 %
         assert np.linalg.norm(tip_twin - tip_chord) <= 0.01 * params.length
     else:  # 3 discs, 1.5 kg: β = 0.58 > 0.4; chord +1.37 %, arc +16.9 %
         assert abs(dev_chord) < abs(dev_arc) / 5
