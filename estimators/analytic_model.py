@@ -4,9 +4,9 @@ q = [β, γ, Lc] (rad, rad, m), q̇ likewise per second. ONE sign convention eve
 
     M(q) q̈ + C(q, q̇) q̇ + K(q) + Q_f = D(q) F_tot + J_epᵀ(q) Fe                  (eq 29)
 
-K = ∇V (eq 8–11, 15), D[i, j] = ∂ΔL_j/∂q_i (eq 7, 13; or eq 5 with routing="chord"), F_tot = tensions + m_j g (the hanging
-weights' pull), Fe (6,) = [force N; moment N·m] the environment applies at the end-disc
-centre, base frame. Quasi-statically J_epᵀ Fe = K(q) − D(q) F_tot (eq 33 with its sign fixed).
+K = ∇V (eq 8–11, 15), D[i, j] = ∂ΔL_j/∂q_i (eq 7, 13; eq 5 with routing="chord"),
+F_tot = tensions + m_j g (the hanging weights' pull), Fe (6,) = [force N; moment N·m] the
+environment applies at the end-disc centre, base frame. Quasi-statically J_epᵀ Fe = K(q) − D(q) F_tot (eq 33 with its sign fixed).
 
 ``tensions`` (3,) N ≥ 0 are the actuator tensions *in addition to* the hanging weights. A
 gauge on cable j reads ``cable_tension`` = m_j (g − ΔL̈_j) + tensions_j. Gravity acts only on
@@ -193,7 +193,7 @@ class AnalyticModel:
         return out
 
     def actuation_matrix(self, q, *, check: bool = True):
-        """D (..., 3, 3), D[i, j] = ∂ΔL_j/∂q_i of the routing (eq 13 with row 2 sign fixed: discrepancy 3)."""
+        """D (..., 3, 3), D[i, j] = ∂ΔL_j/∂q_i of the routing (eq 13, row 2 sign fixed: discrepancy 3)."""
         return self._actuation(kin.as_q(q) if check else q)
 
     def _actuation(self, q):
