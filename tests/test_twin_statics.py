@@ -86,16 +86,17 @@ def test_cable_one_weight_matches_chord_routed_constant_curvature(twin, grams):
 
 @pytest.mark.parametrize("grams", [100, 300, 500, 800, 1000, 1200, 1500])
 def test_cable_one_weight_against_analytic_model(twin, grams):
-    """Issue criterion (β within 2 %, tip within 1 % L0 of AnalyticModel) where the analytic
-    model's routing ΔL ≈ d·β (eq 6) holds to 1 %; elsewhere the twin's discs route the cable
-    along chords and the difference is the eq 5 term (docs/twin.md)."""
+    """Issue criterion (β within 2 %, tip within 1 % L0 of AnalyticModel). The paper's routing
+    ΔL ≈ d·β (eq 6, routing="arc") is used where it holds to 1 %; elsewhere the twin's discs
+    route the cable along chords, the arc model misses the eq 5 term (up to +17 % in β for
+    3 discs, docs/model.md "Discrete routing") and the chord-routed model is the reference."""
     from estimators.analytic_model import AnalyticModel
 
     r, m = twin.robot, grams / 1000
     q = AnalyticModel(r, hanging_masses=(m, 0, 0)).solve_static([0.0, 0.0, 0.0])
     routing = _chord_lever(r, q[0]) / r.pitch_radius - 1.0
     if q[0] > r.validity_beta or routing > 0.01:
-        pytest.skip(f"β = {q[0]:.3f}: eq 6 off by {100 * routing:.1f} % (or β > 0.2n); see docs/twin.md")
+        q = AnalyticModel(r, hanging_masses=(m, 0, 0), routing="chord").solve_static([0.0, 0.0, 0.0])
     truth = _settled(twin, masses=(m, 0, 0))
     assert truth.q[0] == pytest.approx(q[0], rel=0.02)
     assert np.linalg.norm(truth.tip_position - kinematics.tip_position(q)) <= 0.01 * r.length
