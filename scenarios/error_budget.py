@@ -4,7 +4,7 @@ The x-push (with an unloading ramp, so hysteresis can show) is run on the *ideal
 with each error source switched on alone, and with all of them together, over several
 seeds. Ideal = linear NiTi twin, no friction, no lab noise, no gravity on the robot,
 estimators on orientation-based q with the true Lc and a model that includes the disc
-masses; what is left there is the inherent non-constant-curvature error. A source's
+masses and routes the cables along chords (eq 5) as the twin does; what is left there is the inherent non-constant-curvature error. A source's
 contribution = MAE(ideal + source) − MAE(ideal), per estimator, |ΔF| MAE in N.
 
 Sources (twin side or estimator side):
@@ -18,6 +18,8 @@ Sources (twin side or estimator side):
   q_from_position     β, γ from the tip position (as the paper) instead of orientation
   gravity             gravity on the robot's own bodies (the model has none)
   disc_mass_ignored   estimators' model without the disc masses (as the paper)
+  arc_routing         estimators' model routes the cables along arcs, ΔL = dβcosα (the
+                      paper's eq 6–7) instead of the chords between discs (eq 5)
 """
 
 from __future__ import annotations
@@ -40,7 +42,8 @@ DEFAULT_ROBOTS = ("paper-7disc",)
 
 _NO_NOISE = {"mocap_position_noise": 0.0, "mocap_orientation_noise": 0.0, "tension_noise": 0.0}
 IDEAL = {"material": "linear", "hysteresis": False, "friction": False, "gravity_on_robot": False,
-         "q_source": "orientation", "estimator_disc_mass": True, "modulus": "auto", **_NO_NOISE}
+         "q_source": "orientation", "estimator_disc_mass": True, "modulus": "auto", "routing": "chord",
+         **_NO_NOISE}
 # source -> (overrides on the ideal push, Lc mode read, baseline variant of its contribution)
 SOURCES = {
     "axial_compression": ({}, "constant", "ideal"),
@@ -52,6 +55,7 @@ SOURCES = {
     "q_from_position": ({"q_source": "position"}, "oracle", "ideal"),
     "gravity": ({"gravity_on_robot": True}, "oracle", "ideal"),
     "disc_mass_ignored": ({"estimator_disc_mass": False}, "oracle", "ideal"),
+    "arc_routing": ({"routing": "arc"}, "oracle", "ideal"),
 }
 
 
@@ -164,7 +168,8 @@ def format_table(result: ScenarioResult) -> str:
     title = (f"error budget — {result.summary['robot']}: |ΔF| MAE (N), mean ± std over seeds; "
              "contribution = MAE − MAE(baseline)")
     notes = ["baseline is 'ideal', except hysteresis (counted against niti_modulus)",
-             "ideal = linear twin, no friction/noise/gravity, q from orientation, true Lc, disc masses modelled"]
+             "ideal = linear twin, no friction/noise/gravity, q from orientation, true Lc, disc masses and "
+             "chord routing modelled"]
     return format_text_table(header, rows, title=title, notes=notes)
 
 

@@ -62,6 +62,8 @@ class PushConfig:
                                    choices=("constant", "measured", "model", "oracle"))
     modulus: str = _m("auto", "estimators' modulus law (auto: the twin's material; constant if linear)",
                       choices=("constant", "eq44", "eq45", "eq46", "auto"))
+    routing: str = _m("arc", "estimators' and simulation's cable routing: arc (the paper's eq 6-7) or chord "
+                      "(eq 5, straight between discs, as the twin)", choices=("arc", "chord"))
     q_source: str = _m("orientation", "beta, gamma from the end-disc orientation or (as the paper) from "
                        "the tip position; see docs/estimators.md", choices=("position", "orientation"))
     prior: str = _m("paper", "eq 31 prior: paper (Fy = 0, no moments) or force (no moments)",
@@ -145,7 +147,7 @@ def _simulate(config, robot, law, direction, t_rel):
     masses = np.zeros(3)
     masses[config.cable - 1] = config.hanging_mass_kg
     model = AnalyticModel(robot, modulus=law, hanging_masses=masses, include_disc_mass=config.model_disc_mass,
-                          friction=config.friction)
+                          friction=config.friction, routing=config.routing)
     q0 = model.solve_static(np.zeros(3))
 
     def wrench(t):
@@ -170,7 +172,7 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     t = log.time - t0
     law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
     model = AnalyticModel(robot, modulus=law, friction=config.friction,
-                          include_disc_mass=config.estimator_disc_mass)
+                          include_disc_mass=config.estimator_disc_mass, routing=config.routing)
     se, wse = PRIORS[config.prior]
     prior = Prior(selection=se, target=wse)
 
@@ -220,7 +222,8 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
             series[f"q/{name_q}/analytic"] = q_sim[:, k]
 
     summary = {"robot": robot.name, "direction": direction.tolist(), "twin_material": material,
-               "estimator_modulus": law, "prior": config.prior, "n_samples": len(t),
+               "estimator_modulus": law, "routing": config.routing, "q_source": config.q_source,
+               "prior": config.prior, "n_samples": len(t),
                "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
                "mae_N": mae}
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
