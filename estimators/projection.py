@@ -126,6 +126,8 @@ def project_wrench(jac_ep: np.ndarray, tau: np.ndarray, prior: Prior = PAPER_PRI
         norms = np.sqrt(np.einsum("...ij,...ij->...i", jt, jt))
         f, bad = _closed.solve(jt / np.where(norms > 0, norms, 1.0)[..., None],
                                tau / np.where(norms > 0, norms, 1.0), prior)
+        # a row the single-sample route would drop (β ≈ 0: γ undefined) goes the same way
+        bad |= np.any(norms <= ROW_FLOOR * norms.max(axis=-1, keepdims=True), axis=-1)
         if np.any(bad):
             f[bad] = _project_kkt(jac_ep[bad], tau[bad], prior, delta, rho)
         return f

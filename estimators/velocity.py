@@ -5,7 +5,8 @@
 
 A first-order low-pass of cut-off f_c (Hz) on the backward difference: the exact
 discretisation of τ ẏ + y = v with τ = 1/(2π f_c) for v held over the sample. Its
-lag is ≈ 1/(2π f_c) + Δt/2; mocap noise σ on q gives q̇ noise ≈ σ·√(2(1−a)/(1+a))/Δt.
+lag is ≈ 1/(2π f_c) (the backward difference's Δt/2 is part of a·Δt/(1 − a)); white
+noise σ on q gives q̇ noise σ (1 − a) √(2/(1 + a)) / Δt.
 """
 
 from __future__ import annotations

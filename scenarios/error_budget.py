@@ -80,7 +80,9 @@ def _variants(config: ErrorBudgetConfig) -> dict[str, tuple[dict, str]]:
     """variant name -> (push overrides, Lc mode read)."""
     out = {"ideal": ({}, "oracle")}
     for name in config.sources:
-        overrides, mode, _ = SOURCES[name]
+        overrides, mode, baseline = SOURCES[name]
+        if baseline != "ideal" and baseline not in out:  # e.g. hysteresis needs niti_modulus
+            out[baseline] = SOURCES[baseline][:2]
         out[name] = (overrides, mode)
     together = {}
     for name in config.sources:
@@ -135,11 +137,10 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
     stats = {name: {e: {"mean": float(np.mean(v)), "std": float(np.std(v)), "n": len(v)}
                     for e, v in per.items()} for name, per in mae.items()}
     contribution = {}
-    for name in list(config.sources) + ["all"]:
-        ref = "ideal" if name == "all" else SOURCES[name][2]
-        if ref not in stats:
-            ref = "ideal"
-        contribution[name] = {e: stats[name][e]["mean"] - stats[ref][e]["mean"] for e in estimators}
+    for name in stats:
+        if name != "ideal":
+            ref = "ideal" if name == "all" else SOURCES[name][2]
+            contribution[name] = {e: stats[name][e]["mean"] - stats[ref][e]["mean"] for e in estimators}
 
     # the variants settle for different times, so sample counts may differ by one
     n = min(len(r[2]) for r in results)

@@ -53,6 +53,14 @@ class HangingWeightsConfig:
     settle_max_s: float = field(default=30.0, metadata={"range": (0.1, 1000.0), "unit": "s"})
 
 
+    def __post_init__(self) -> None:
+        if not self.weights_g:
+            raise ValueError("config key 'weights_g' must list at least one weight (g)")
+        if self.measure_s * self.mocap_rate < 1:
+            raise ValueError(f"config keys 'measure_s' = {self.measure_s} s and 'mocap_rate' = "
+                             f"{self.mocap_rate} Hz give no mocap sample per weight: need measure_s·mocap_rate >= 1")
+
+
 CONFIG = HangingWeightsConfig
 
 

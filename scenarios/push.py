@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, field
 
-from .push_run import PRIORS, PushConfig, run_push
+from .push_run import PRIOR_NAMES, PushConfig, run_push
 from .results import ScenarioResult
 from .scenario_cli import add_common_arguments, run_scenario, script_main
 from .x_push import format_table
@@ -25,7 +25,7 @@ class PushAnyConfig(PushConfig):
     direction: tuple[float, ...] = field(default=(1.0, 1.0, 1.0), metadata={
         "help": "push direction [x, y, z] (normalised), base frame", "range": (-1e3, 1e3)})
     prior: str = field(default="force", metadata={
-        "help": "eq 31 prior: force (no moments) or paper (Fy = 0, no moments)", "choices": tuple(PRIORS)})
+        "help": "eq 31 prior: force (no moments) or paper (Fy = 0, no moments)", "choices": PRIOR_NAMES})
 
 
 CONFIG = PushAnyConfig

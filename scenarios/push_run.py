@@ -15,13 +15,18 @@ import numpy as np
 
 from .results import Frame, FrameSampler, ScenarioResult
 
-__all__ = ["PushConfig", "push_profile", "run_push", "PRIORS", "AXES"]
+__all__ = ["PushConfig", "push_profile", "run_push", "PRIOR_NAMES", "AXES"]
 
 AXES = ("x", "y", "z")
 # eq 31 priors: "paper" = Se diag(0,1,0,1,1,1), Wse [1,0,1,0,0,0] (Fy = 0, no moments);
 # "force" = no moments only (a pure tip force of any direction)
-PRIORS = {"paper": (np.array([0.0, 1, 0, 1, 1, 1]), np.array([1.0, 0, 1, 0, 0, 0])),
-          "force": (np.array([0.0, 0, 0, 1, 1, 1]), np.zeros(6))}
+def _priors() -> dict:
+    from estimators.projection import PAPER_PRIOR, Prior
+
+    return {"paper": PAPER_PRIOR, "force": Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))}
+
+
+PRIOR_NAMES = ("paper", "force")
 _AUTO_LAW = {3: "eq45", 7: "eq46"}  # the paper's with-external-force corrections
 
 
@@ -67,7 +72,7 @@ class PushConfig:
     q_source: str = _m("orientation", "beta, gamma from the end-disc orientation or (as the paper) from "
                        "the tip position; see docs/estimators.md", choices=("position", "orientation"))
     prior: str = _m("paper", "eq 31 prior: paper (Fy = 0, no moments) or force (no moments)",
-                    choices=tuple(PRIORS))
+                    choices=PRIOR_NAMES)
     kp: float = _m(12.0, "EFOGM gain Kp", unit="1/s", range_=(1e-3, 1e4))
     velocity_cutoff_hz: float = _m(10.0, "EFOGM q-dot filter cut-off", unit="Hz", range_=(0.01, 1000.0))
     estimator_friction: bool = _m(True, "EFOGM includes the friction term Q_f")
@@ -82,6 +87,10 @@ class PushConfig:
             raise ValueError("config key 'estimators' must name at least one estimator")
         if not self.lc_modes:
             raise ValueError("config key 'lc_modes' must name at least one Lc mode")
+        n = (_duration(self) - self.preroll_s) * self.mocap_rate
+        if n < 2:
+            raise ValueError(f"the push (ramp_s + hold_s [+ ramp_s]) lasts {n:.2f} mocap samples at "
+                             f"mocap_rate = {self.mocap_rate} Hz: need at least 2")
 
 
 def push_profile(config: PushConfig, t: np.ndarray) -> np.ndarray:
@@ -106,6 +115,13 @@ def _unit(direction) -> np.ndarray:
     return d / np.linalg.norm(d)
 
 
+def _weights(config: PushConfig) -> np.ndarray:
+    """(3,) kg hanging on cables 1..3."""
+    masses = np.zeros(3)
+    masses[config.cable - 1] = config.hanging_mass_kg
+    return masses
+
+
 def _twin_material(value: str, robot) -> str:
     return _AUTO_LAW.get(robot.n_discs, "eq46") if value == "auto" else value
 
@@ -116,8 +132,7 @@ def _twin_run(config, robot, seed, progress, direction):
     from twin import Twin
 
     material = _twin_material(config.material, robot)
-    masses = np.zeros(3)
-    masses[config.cable - 1] = config.hanging_mass_kg
+    masses = _weights(config)
     twin = Twin.from_robot(robot, material=material, hysteresis=config.hysteresis,
                            friction=config.friction, gravity_on_robot=config.gravity_on_robot,
                            mocap_rate=config.mocap_rate, mocap_position_noise=config.mocap_position_noise,
@@ -144,9 +159,7 @@ def _simulate(config, robot, law, direction, t_rel):
     """The analytic model's dynamics with the same weight and push: q (N, 3)."""
     from estimators import AnalyticModel
 
-    masses = np.zeros(3)
-    masses[config.cable - 1] = config.hanging_mass_kg
-    model = AnalyticModel(robot, modulus=law, hanging_masses=masses, include_disc_mass=config.model_disc_mass,
+    model = AnalyticModel(robot, modulus=law, hanging_masses=_weights(config), include_disc_mass=config.model_disc_mass,
                           friction=config.friction, routing=config.routing)
     q0 = model.solve_static(np.zeros(3))
 
@@ -162,7 +175,6 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     """Run one push experiment on ``robot`` (RobotParams); see the module doc."""
     from estimators import AnalyticModel
     from estimators.observers import ESTIMATORS
-    from estimators.projection import Prior
 
     from .config import config_to_dict
 
@@ -173,20 +185,23 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
     model = AnalyticModel(robot, modulus=law, friction=config.friction,
                           include_disc_mass=config.estimator_disc_mass, routing=config.routing)
-    se, wse = PRIORS[config.prior]
-    prior = Prior(selection=se, target=wse)
+    prior = _priors()[config.prior]
 
     true_f = log.true_wrench[:, :3]
     series = {}
     for k, name_q in enumerate(("beta", "gamma", "Lc")):
         series[f"q/{name_q}/true"] = log.true_q[:, k]
-        series[f"q/{name_q}/measured"] = log.q_position[:, k]
+        # "measured": the mocap q the estimators use (config.q_source)
+        series[f"q/{name_q}/measured"] = (log.q_position if config.q_source == "position"
+                                          else log.q_orientation)[:, k]
     for j in range(3):
         series[f"tension/{j + 1}/true"] = log.true_tensions[:, j]
         series[f"tension/{j + 1}/measured"] = log.tensions[:, j]
     for a, ax in enumerate(AXES):
         series[f"force/{ax}/true"] = true_f[:, a]
 
+    # MAE over the push (ramp, hold [, unloading]), not the pre-roll
+    window = t >= config.preroll_s - 1e-9
     mae: dict = {}
     estimates = {}
     for est_name in config.estimators:
@@ -203,8 +218,8 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
             label = f"{est_name}/{mode}"
             estimates[label] = out.wrench[:, :3]
             mae.setdefault(est_name, {})[mode] = {
-                **{ax: float(np.mean(np.abs(err[:, a]))) for a, ax in enumerate(AXES)},
-                "norm": float(np.mean(np.linalg.norm(err, axis=1)))}
+                **{ax: float(np.mean(np.abs(err[window, a]))) for a, ax in enumerate(AXES)},
+                "norm": float(np.mean(np.linalg.norm(err[window], axis=1)))}
             for a, ax in enumerate(AXES):
                 series[f"force/{ax}/{label}"] = out.wrench[:, a]
                 series[f"error/{ax}/{label}"] = err[:, a]
@@ -223,7 +238,8 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
 
     summary = {"robot": robot.name, "direction": direction.tolist(), "twin_material": material,
                "estimator_modulus": law, "routing": config.routing, "q_source": config.q_source,
-               "prior": config.prior, "n_samples": len(t),
+               "prior": config.prior, "n_samples": len(t), "n_samples_mae": int(window.sum()),
+               "mae_window_s": [float(t[window][0]), float(t[window][-1])],
                "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
                "mae_N": mae}
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]

@@ -19,6 +19,7 @@ it prints a line to stderr at most every few seconds (nothing with ``--quiet``).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -104,6 +105,14 @@ def execute(module, args) -> list[ScenarioResult]:
         rrd = Path(args.rrd)
         if not rrd.parent.is_dir():
             raise ValueError(f"--rrd {args.rrd!r}: directory {str(rrd.parent)!r} does not exist")
+    if args.out is not None:  # fail before a long run, not after it
+        out_root = Path(args.out)
+        try:
+            out_root.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise ValueError(f"--out {args.out!r}: cannot create the directory ({err.strerror})") from None
+        if not out_root.is_dir() or not os.access(out_root, os.W_OK):
+            raise ValueError(f"--out {args.out!r} is not a writable directory")
     label = command_name(module)
     results = []
     for robot in robots:

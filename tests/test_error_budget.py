@@ -11,17 +11,22 @@ from scenarios.config import load_config
 @pytest.fixture(scope="module")
 def result():
     config = load_config(error_budget.CONFIG, None, {
-        "sources": ["axial_compression", "gauge_noise", "disc_mass_ignored"],
+        "sources": ["axial_compression", "hysteresis", "gauge_noise", "disc_mass_ignored"],
         "seeds": 2, "ramp_s": 0.5, "hold_s": 0.2, "workers": 2})
     return error_budget.run(config, robot=load_robot("paper-7disc"), seed=0)
 
 
-def test_variants_and_contributions(result):
+def test_hysteresis_is_counted_against_the_niti_law_it_needs(result):
+    """hysteresis runs on top of the eq 46 law: its baseline variant is added even when not
+    selected, so its contribution is the loading/unloading part alone."""
     s = result.summary
-    assert set(s["mae_norm_N"]) == {"ideal", "axial_compression", "gauge_noise", "disc_mass_ignored", "all"}
-    for name, per in s["contribution_N"].items():
-        for est, c in per.items():
-            assert c == pytest.approx(s["mae_norm_N"][name][est]["mean"] - s["mae_norm_N"]["ideal"][est]["mean"])
+    assert set(s["mae_norm_N"]) == {"ideal", "axial_compression", "niti_modulus", "hysteresis", "gauge_noise",
+                                    "disc_mass_ignored", "all"}
+    stats = s["mae_norm_N"]
+    for est, c in s["contribution_N"]["hysteresis"].items():
+        assert c == pytest.approx(stats["hysteresis"][est]["mean"] - stats["niti_modulus"][est]["mean"])
+    # with an unloading ramp the residual strain makes hysteresis cost something
+    assert s["contribution_N"]["hysteresis"]["EIFS"] > 0.0
 
 
 def test_static_estimators_do_not_see_the_mass_matrix(result):

@@ -173,3 +173,16 @@ def test_bad_input(model):
     with pytest.raises(ValueError, match="NaN"):
         Measurement(time=0.0, tip_position=[np.nan, 0, 0.3], tip_rotation=np.eye(3), tensions=np.zeros(3),
                     q_position=np.zeros(3), q_orientation=np.zeros(3))
+
+
+@pytest.mark.parametrize("routing", ["arc", "chord"])
+def test_model_lc_mode_is_the_axial_equilibrium(routing):
+    """`model` Lc at the static pose under tensions F alone = solve_static(F)'s Lc."""
+    from estimators.lc_modes import axial_equilibrium_lc
+
+    m = AnalyticModel(load_robot("paper-7disc"), routing=routing)
+    for f in ([4.905, 0, 0], [3.0, 1.0, 0.5], [2.0, 2.0, 2.0]):
+        q = m.solve_static(np.array(f))
+        lc = axial_equilibrium_lc(m, q[:2], np.array(f))
+        assert lc == pytest.approx(q[2], rel=1e-12, abs=1e-13)
+        assert abs(q[2] - m.params.length) > 1e-7  # the tensions do compress it

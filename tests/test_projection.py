@@ -110,3 +110,15 @@ def test_degenerate_samples_fall_back_to_kkt():
     f = project_wrench(jac, tau)
     assert np.all(np.isfinite(f))
     np.testing.assert_allclose(f[1], project_wrench(jac[1], tau[1]), atol=1e-12)
+
+
+def test_single_and_batched_agree_on_a_row_below_the_floor():
+    """β ≈ 1e-14 with noise: the single path drops the γ row; the batched one must too."""
+    rng = np.random.default_rng(7)
+    jac = rng.normal(size=(4, 6, 3))
+    jac[:, :, 1] *= 1e-14
+    tau = rng.normal(size=(4, 3))
+    tau[:, 1] = 1e-15
+    batched = project_wrench(jac, tau)
+    for k in range(4):
+        np.testing.assert_allclose(batched[k], project_wrench(jac[k], tau[k]), rtol=1e-12, atol=1e-12)

@@ -43,3 +43,15 @@ def test_bad_input():
     f.update(1.0, np.zeros(3))
     with pytest.raises(ValueError, match="time must increase"):
         f.update(1.0, np.zeros(3))
+
+
+def test_noise_gain_matches_the_formula():
+    """White noise σ on q → q̇ noise σ (1 − a) √(2/(1 + a)) / Δt (stationary variance)."""
+    rng = np.random.default_rng(1)
+    dt, fc, sigma = 1 / 120, 10.0, 1e-3
+    t = np.arange(200_000) * dt
+    q = rng.normal(scale=sigma, size=(t.size, 3))
+    qd = velocity_batch(t, q, fc)[1000:]
+    a = math.exp(-2 * math.pi * fc * dt)
+    expected = sigma * (1 - a) * math.sqrt(2 / (1 + a)) / dt
+    assert qd[:, 0].std() == pytest.approx(expected, rel=0.02)

@@ -1,12 +1,14 @@
 """CI comparison: x-push on the twin, estimated vs true tip force.
 
-Thresholds come from the first honest measurement (seed 0, 5 s ramp, default config:
-twin eq 46 NiTi law + capstan friction + lab noise, estimators on orientation-based q),
-recorded in docs/estimators.md. Measured |ΔF| MAE (N), seeds 0/1/2:
-    IFS 0.0329/0.0329/0.0336   EIFS constant 0.321/0.306/0.308, oracle 0.219/0.219/0.220
-    EFOGM constant 0.373/0.356/0.354, oracle 0.144/0.145/0.149
-Seed-to-seed spread is ≤ 5 %; each threshold is the measurement × 1.25, rounded up, so a
-regression of more than ~20 % fails while noise and float-level platform changes do not.
+Thresholds come from the first honest measurement (seeds 0/1/2, 5 s ramp, default config:
+twin eq 46 NiTi law + capstan friction + lab noise, estimators on orientation-based q,
+arc routing as the paper), MAE over the push window (pre-roll excluded), |ΔF| in N:
+    IFS (every Lc mode)  0.0325 / 0.0325 / 0.0331
+    EIFS   constant 0.367 / 0.351 / 0.353   model 0.280 / 0.280 / 0.280   oracle 0.240 / 0.239 / 0.241
+    EFOGM  constant 0.430 / 0.411 / 0.408   model 0.348 / 0.347 / 0.342   oracle 0.154 / 0.155 / 0.161
+Seed-to-seed spread is ≤ 5 %; each threshold is the largest measurement × 1.25, rounded
+up, so a regression of more than ~20 % fails while noise and float-level platform
+changes do not. Recorded in docs/estimators.md.
 """
 
 import numpy as np
@@ -18,8 +20,8 @@ from scenarios.config import load_config
 
 # (estimator, lc mode) -> |ΔF| MAE threshold, N
 THRESHOLD_NORM = {("IFS", "constant"): 0.042, ("IFS", "oracle"): 0.042,
-                  ("EIFS", "constant"): 0.41, ("EIFS", "model"): 0.31, ("EIFS", "oracle"): 0.28,
-                  ("EFOGM", "constant"): 0.47, ("EFOGM", "model"): 0.38, ("EFOGM", "oracle"): 0.19}
+                  ("EIFS", "constant"): 0.46, ("EIFS", "model"): 0.36, ("EIFS", "oracle"): 0.31,
+                  ("EFOGM", "constant"): 0.54, ("EFOGM", "model"): 0.44, ("EFOGM", "oracle"): 0.21}
 
 
 @pytest.fixture(scope="module")
@@ -52,9 +54,11 @@ def test_efogm_no_worse_than_eifs_with_true_lc(result):
 
 def test_mocap_lc_is_unusable(result):
     """Paper §4.2: Lc from the motion capture 'did not meet the requirements'. σ = 0.2 mm
-    on Lc times E·A/L0 ≈ 9e5 N/m is ~100 N of axial generalized force noise."""
+    on Lc times E·A/L0 ≈ 9e5 N/m is ~180 N of axial generalized-force noise: orders of
+    magnitude worse than the true Lc (measured ratio ≈ 600–850)."""
+    mae = result.summary["mae_N"]
     for est in ("EIFS", "EFOGM"):
-        assert result.summary["mae_N"][est]["measured"]["norm"] > 10.0
+        assert mae[est]["measured"]["norm"] > 50 * mae[est]["oracle"]["norm"]
 
 
 def test_truth_and_series_are_consistent(result):
