@@ -229,7 +229,8 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
         k = int(np.argmin(np.abs(t - (fr.time - t0))))
         fr.time -= t0
         for label, f in estimates.items():
-            fr.forces[label] = (fr.tip_position, f[k])
+            if not label.endswith("/measured"):  # ~100 N of mocap-Lc noise: it would swamp the 3D view
+                fr.forces[label] = (fr.tip_position, f[k])
     if config.simulate_model:
         progress(1.0, "analytic dynamic simulation")
         q_sim = _simulate(config, robot, law, direction, t)
