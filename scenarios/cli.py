@@ -43,14 +43,9 @@ def main(argv: list[str] | None = None) -> int:
         for name, (_, help_text) in COMMANDS.items():
             print(f"{name:16s} {help_text}")
         return 0
-    try:
-        return int(args._module.main(args) or 0)
-    except ValueError as err:
-        print(f"ctwin {args.command}: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"ctwin {args.command}: interrupted", file=sys.stderr)
-        return 130
+    from .scenario_cli import run_guarded
+
+    return run_guarded(args.command, args._module.main, args)
 
 
 if __name__ == "__main__":

@@ -33,7 +33,7 @@ import numpy as np
 
 from .push_run import PushConfig, run_push
 from .results import ScenarioResult, format_text_table
-from .scenario_cli import add_common_arguments, run_scenario, script_main
+from .scenario_cli import entry_points, script_main
 
 __all__ = ["CONFIG", "ErrorBudgetConfig", "SOURCES", "DEFAULT_ROBOTS", "run", "format_table",
            "add_arguments", "main"]
@@ -174,12 +174,7 @@ def format_table(result: ScenarioResult) -> str:
     return format_text_table(header, rows, title=title, notes=notes)
 
 
-def add_arguments(parser) -> None:
-    add_common_arguments(parser, config_cls=CONFIG, default_robots=DEFAULT_ROBOTS)
-
-
-def main(args) -> int:
-    return run_scenario(sys.modules[__name__], args)
+add_arguments, main = entry_points(__name__)
 
 
 if __name__ == "__main__":

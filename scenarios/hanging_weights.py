@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .results import Frame, ScenarioResult, format_text_table
-from .scenario_cli import add_common_arguments, run_scenario, script_main
+from .scenario_cli import entry_points, script_main
 
 __all__ = ["CONFIG", "HangingWeightsConfig", "DEFAULT_ROBOTS", "PAPER_DC_GAIN", "run",
            "format_table", "add_arguments", "main"]
@@ -196,12 +196,7 @@ def format_table(result: ScenarioResult) -> str:
     return format_text_table(names, body, title=title, notes=notes)
 
 
-def add_arguments(parser) -> None:
-    add_common_arguments(parser, config_cls=CONFIG, default_robots=DEFAULT_ROBOTS)
-
-
-def main(args) -> int:
-    return run_scenario(sys.modules[__name__], args)
+add_arguments, main = entry_points(__name__)
 
 
 if __name__ == "__main__":

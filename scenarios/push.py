@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from .push_run import PRIOR_NAMES, PushConfig, run_push
 from .results import ScenarioResult
-from .scenario_cli import add_common_arguments, run_scenario, script_main
+from .scenario_cli import entry_points, script_main
 from .x_push import format_table
 
 __all__ = ["CONFIG", "PushAnyConfig", "DEFAULT_ROBOTS", "run", "format_table", "add_arguments", "main"]
@@ -35,12 +35,7 @@ def run(config: PushAnyConfig, *, robot, seed: int = 0, progress=None) -> Scenar
     return run_push(config, robot=robot, seed=seed, progress=progress, name="push")
 
 
-def add_arguments(parser) -> None:
-    add_common_arguments(parser, config_cls=CONFIG, default_robots=DEFAULT_ROBOTS)
-
-
-def main(args) -> int:
-    return run_scenario(sys.modules[__name__], args)
+add_arguments, main = entry_points(__name__)
 
 
 if __name__ == "__main__":

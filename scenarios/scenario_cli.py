@@ -28,8 +28,8 @@ from .config import describe_config, load_config, parse_override
 from .recording import DEFAULT_CONNECT_URL, close_recording, default_blueprint, log_result, open_recording
 from .results import ScenarioResult, write_outputs
 
-__all__ = ["add_common_arguments", "run_scenario", "execute", "script_main", "Progress",
-           "command_name"]
+__all__ = ["add_common_arguments", "run_scenario", "execute", "script_main", "run_guarded",
+           "entry_points", "Progress", "command_name"]
 
 
 class Progress:
@@ -167,12 +167,29 @@ def script_main(module, argv: list[str] | None = None) -> int:
     name = command_name(module)
     parser = argparse.ArgumentParser(prog=f"ctwin {name}", description=(module.__doc__ or name).strip())
     module.add_arguments(parser)
-    args = parser.parse_args(argv)
+    return run_guarded(name, module.main, parser.parse_args(argv))
+
+
+def run_guarded(name: str, main, args) -> int:
+    """``main(args)`` with bad input (ValueError) as one stderr line and exit code 2."""
     try:
-        return int(module.main(args) or 0)
+        return int(main(args) or 0)
     except ValueError as err:
         print(f"ctwin {name}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"ctwin {name}: interrupted", file=sys.stderr)
         return 130
+
+
+def entry_points(module_name: str):
+    """``(add_arguments, main)`` of the scenario module ``module_name`` (its CONFIG and
+    DEFAULT_ROBOTS are looked up when called, so define them anywhere in the module)."""
+    def add_arguments(parser: argparse.ArgumentParser) -> None:
+        mod = sys.modules[module_name]
+        add_common_arguments(parser, config_cls=mod.CONFIG, default_robots=mod.DEFAULT_ROBOTS)
+
+    def main(args) -> int:
+        return run_scenario(sys.modules[module_name], args)
+
+    return add_arguments, main

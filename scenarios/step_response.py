@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .results import Frame, FrameSampler, ScenarioResult, format_text_table
-from .scenario_cli import add_common_arguments, run_scenario, script_main
+from .scenario_cli import entry_points, script_main
 
 __all__ = ["CONFIG", "StepResponseConfig", "DEFAULT_ROBOTS", "PAPER", "SecondOrderFit",
            "identify_second_order", "linearised_omega_n", "planar_beta", "run", "format_table",
@@ -326,12 +326,7 @@ def format_table(result: ScenarioResult) -> str:
         "paper's printed 'Hz' are rad/s; the analytic model has no structural damping (ζ ≈ 0)."])
 
 
-def add_arguments(parser) -> None:
-    add_common_arguments(parser, config_cls=CONFIG, default_robots=DEFAULT_ROBOTS)
-
-
-def main(args) -> int:
-    return run_scenario(sys.modules[__name__], args)
+add_arguments, main = entry_points(__name__)
 
 
 if __name__ == "__main__":
