@@ -18,7 +18,7 @@ from scipy.integrate import solve_ivp
 from . import kinematics as kin
 from ._inertia import assemble
 
-__all__ = ["friction", "forward", "forward_scalar", "integrate"]
+__all__ = ["friction", "friction_scalar", "forward", "forward_scalar", "integrate"]
 
 _BETA_EFF = 1e-100
 
@@ -29,6 +29,17 @@ def friction(model, q, qd, f_tot, dmat):
     f = np.asarray(f_tot) * np.expm1(model.friction_coefficient * eta)[..., None]
     slide = np.einsum("...ij,...i->...j", dmat, qd)  # ΔL̇_j = D_jᵀ q̇
     return np.einsum("...ij,...j->...i", dmat, f * np.tanh(slide / model.friction_velocity))
+
+
+def friction_scalar(model, q, qd, f_tot) -> list[float]:
+    """:func:`friction` for one pose: q, qd, f_tot (3,) sequences of floats → Q_f, 3 floats."""
+    b, g, lc = q
+    bd, gd, ld = qd
+    d = model._routing.rows(b, g, lc)
+    scale = math.expm1(model.friction_coefficient * (abs(b) * (1 - 0.5 / model.params.n_sections)))
+    vs = model.friction_velocity
+    w = [f_tot[j] * scale * math.tanh((d[j] * bd + d[3 + j] * gd + d[6 + j] * ld) / vs) for j in range(3)]
+    return [d[3 * i] * w[0] + d[3 * i + 1] * w[1] + d[3 * i + 2] * w[2] for i in range(3)]
 
 
 def _drive_coriolis(w, routing, b, lc, ca, sa, bd, gd, ld):

@@ -245,6 +245,14 @@ class InertiaModel:
         _, (db, dg, dl) = self.entries(beta, gamma, lc, derivatives=True)
         return [self._quadratic(e, bd, gd, ld) for e in (db, dg, dl)]
 
+    def momentum_and_rate(self, beta, gamma, lc, bd, gd, ld):
+        """(p, Cᵀq̇) from one evaluation of the entries: p = M q̇ (eq 34) and
+        ½ q̇ᵀ (∂M/∂q_k) q̇ for k = β, γ, Lc; each three entries (floats or (...,))."""
+        m, (db, dg, dl) = self.entries(beta, gamma, lc, derivatives=True)
+        bb, gg, ll, bg, bl, gl = m
+        p = [bb * bd + bg * gd + bl * ld, bg * bd + gg * gd + gl * ld, bl * bd + gl * gd + ll * ld]
+        return p, [self._quadratic(e, bd, gd, ld) for e in (db, dg, dl)]
+
     def mass_matrix(self, beta, gamma, lc):
         shape = np.shape(beta)
         m, _ = self.entries(beta, gamma, lc)

@@ -72,12 +72,14 @@ class Routing:
         q = np.asarray(q, dtype=float)
         if q.shape != (3,):
             return kin.actuation_matrix(q, self.d, n_sections=self.n)
-        b, g, lc = q.tolist()
+        return np.array(self.rows(*q.tolist())).reshape(3, 3)
+
+    def rows(self, b: float, g: float, lc: float) -> list[float]:
+        """D of one pose as 9 Python floats, row-major: D[i][j] = rows[3 i + j]."""
         (a, p, e, h), _ = self.coefficients(b, lc)
         c = [math.cos(g - phi) for phi in _PHASES]
         s = [math.sin(g - phi) for phi in _PHASES]
-        return np.array([a * c[0] + p, a * c[1] + p, a * c[2] + p, e * s[0], e * s[1], e * s[2],
-                         h, h, h]).reshape(3, 3)
+        return [a * c[0] + p, a * c[1] + p, a * c[2] + p, e * s[0], e * s[1], e * s[2], h, h, h]
 
     def velocity_terms(self, b, lc, ca, sa, bd, gd, ld):
         """q̇ᵀ (∂D_j/∂q) q̇, (..., 3) m/s²: the part of ΔL̈_j not proportional to q̈.

@@ -90,9 +90,13 @@ class FormBank:
         full = np.zeros((order + 1, len(forms)))
         full[0::2], full[1::2] = even, odd[: (order + 1) // 2]
         self._full = full  # all powers x^0..x^order, for the scalar path
+        self._full_t = np.ascontiguousarray(full.T)  # (n_forms, order + 1): one small dot
+        self._exponents = np.arange(order + 1, dtype=float)
         # scalar plan: basis k = powers[p − pmin] · trig[t], trig = [1, cos x, sin x, cos 2x, ...]
         self._plan = [(p - self._pmin, 0 if kind == "1" else 2 * m - (kind == "c"))
                       for p, kind, m in basis]
+        self._plan_p = np.array([i for i, _ in self._plan], dtype=np.intp)
+        self._plan_t = np.array([t for _, t in self._plan], dtype=np.intp)
         self._nterm = order // 2 + 1
         is_odd = np.any(odd != 0, axis=0)
         self._parity = np.where(is_odd, odd, even)
@@ -127,12 +131,9 @@ class FormBank:
                 pw[k] = pw[k + 1] * ix
             for k in range(1 - self._pmin, len(pw)):
                 pw[k] = pw[k - 1] * x
-            return np.array([pw[i] * trig[t] for i, t in self._plan]) @ self._closed
-        pw, acc = [1.0] * len(self._full), 1.0
-        for k in range(1, len(pw)):
-            acc *= x
-            pw[k] = acc
-        return np.array(pw) @ self._full
+            basis = np.array(pw)[self._plan_p] * np.array(trig)[self._plan_t]
+            return basis @ self._closed
+        return self._full_t.dot(x ** self._exponents)  # Σ_k t_k x^k, k = 0..order
 
     def __call__(self, x) -> np.ndarray:
         """Values (n_forms,) for a float x, (n_forms, ...) for an array x (forms first)."""

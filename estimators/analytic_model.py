@@ -32,6 +32,8 @@ from .modulus import modulus_law
 
 __all__ = ["AnalyticModel", "Trajectory"]
 
+_PHASES = tuple(kin.CABLE_PHASES.tolist())
+
 
 @dataclass(frozen=True)
 class Trajectory:
@@ -101,6 +103,7 @@ class AnalyticModel:
         self.friction_coefficient = p.friction_coefficient if friction else 0.0
         self.friction_velocity = float(friction_velocity)
         self._weights = hm * self.gravity  # N, m_j g
+        self._weight_list = tuple(self._weights.tolist())
         ms = p.cable_mass if include_cable_mass else 0.0
         self._inertia = InertiaModel(
             backbone_mass=p.backbone_mass, backbone_diameter=p.backbone_diameter, cable_mass=ms,
@@ -172,7 +175,7 @@ class AnalyticModel:
             b, g, lc = q.tolist()
             e = self.modulus.scalar(b)[0]
             kb, kg, kl = self._ip_l0 * e * b, 0.0, 0.0
-            for phi in kin.CABLE_PHASES.tolist():
+            for phi in _PHASES:
                 ca, sa = math.cos(g - phi), math.sin(g - phi)
                 lj = lc - self._d * b * ca
                 t = self._esis * b * b / (2 * lj * lj)
@@ -286,6 +289,15 @@ class AnalyticModel:
         r = self._inertia.rate_terms(*self._split(q), bd, gd, ld)
         return np.array(r, dtype=float) if q.shape == (3,) else np.stack(r, axis=-1)
 
+    def momentum_terms(self, q, qd, *, check: bool = True):
+        """(p, Cᵀq̇), each (..., 3): p = M q̇ (eq 34) and ½ q̇ᵀ (∂M/∂q_i) q̇ (discrepancy 5),
+        from one evaluation of M's entries (what EFOGM needs per sample)."""
+        q, qd = self._q_qd(q, qd, check)
+        p, r = self._inertia.momentum_and_rate(*self._split(q), *self._split(qd))
+        if q.shape == (3,):
+            return np.array(p, dtype=float), np.array(r, dtype=float)
+        return np.stack(p, axis=-1), np.stack(r, axis=-1)
+
     def friction_force(self, q, qd, tensions, *, check: bool = True):
         """Q_f (..., 3): cable–hole friction, eq 24–27 in a dimensionally consistent form.
 
@@ -300,6 +312,9 @@ class AnalyticModel:
         if self.friction_coefficient == 0.0:
             return np.zeros(np.shape(q))
         q = np.asarray(q, dtype=float)
+        if q.shape == (3,) and np.shape(qd) == (3,) and np.shape(tensions) == (3,):
+            f_tot = [t + w for t, w in zip(np.asarray(tensions, dtype=float).tolist(), self._weight_list)]
+            return np.array(_dynamics.friction_scalar(self, q.tolist(), np.asarray(qd, dtype=float).tolist(), f_tot))
         return _dynamics.friction(self, q, qd, self.total_tensions(tensions), self._actuation(q))
 
     def forward_dynamics(self, q, qd, tensions, wrench=None, *, check: bool = True):

@@ -54,7 +54,9 @@ class EstimateLog:
 
 
 def _check_tensions(tensions: np.ndarray, tolerance: float) -> None:
-    if tensions.min() < -tolerance:
+    # one (3,) sample (finite, checked by Measurement): Python's min beats numpy's reduction
+    low = min(tensions.tolist()) if tensions.shape == (3,) else tensions.min()
+    if low < -tolerance:
         raise ValueError(f"tensions must be >= 0 (a cable can only pull; gauge noise down to "
                          f"-{tolerance} N is accepted), got min {tensions.min()!r} N")
 
@@ -102,8 +104,11 @@ class _Observer:
 
     def _static_tau(self, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
         # eq 33 (sign per discrepancy 2): τ̂e = K(q) − D(q) F
-        return self.model.stiffness_force(q, check=False) - np.einsum(
-            "...ij,...j->...i", self.model.actuation_matrix(q, check=False), tensions)
+        k = self.model.stiffness_force(q, check=False)
+        d = self.model.actuation_matrix(q, check=False)
+        if q.shape == (3,):
+            return k - d.dot(tensions)
+        return k - np.einsum("...ij,...j->...i", d, tensions)
 
     def _wrench(self, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
         return project_wrench(self.model.jacobian(q, check=False), tau, self.prior)  # eq 31
@@ -177,28 +182,30 @@ class EFOGM(_Observer):
     def reset(self) -> None:
         super().reset()
         self._velocity.reset()
-        self._prev: tuple[float, np.ndarray, np.ndarray] | None = None
-        self._r = np.zeros(3)
+        self._prev: tuple[float, list[float], list[float]] | None = None
+        self._r = [0.0, 0.0, 0.0]
 
     def _drift(self, q, qd, tensions):
         """p (..., 3) and u (..., 3) = Cᵀq̇ − K − Q_f + D F."""
         m = self.model
-        p = np.einsum("...ij,...j->...i", m.mass_matrix(q, check=False), qd)
-        u = m.momentum_rate_terms(q, qd, check=False) - self._static_tau(q, tensions)
+        p, rate = m.momentum_terms(q, qd, check=False)  # M q̇ and Cᵀq̇ from one evaluation of M
+        u = rate - self._static_tau(q, tensions)
         if self.friction:
             u = u - m.friction_force(q, qd, tensions, check=False)
         return p, u
 
     def _tau(self, t: float, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
         qd = self._velocity.update(t, q)
-        p, u = self._drift(q, qd, tensions)
+        p, u = (v.tolist() for v in self._drift(q, qd, tensions))  # floats: (3,) numpy ops cost µs
         if self._prev is not None:
             t0, p0, u0 = self._prev
             dt = t - t0
             a = math.exp(-self.gain * dt)
-            self._r = a * self._r + (1 - a) * ((p - p0) / dt - 0.5 * (u + u0))
+            # r_k = a r_{k−1} + (1 − a) [(p_k − p_{k−1})/Δt − (u_k + u_{k−1})/2]
+            self._r = [a * r + (1 - a) * ((pk - pj) / dt - 0.5 * (uk + uj))
+                       for r, pk, pj, uk, uj in zip(self._r, p, p0, u, u0)]
         self._prev = (t, p, u)
-        return self._r.copy()
+        return np.array(self._r)
 
     def _tau_batch(self, time, q, tensions):
         qd = velocity_batch(time, q, self._velocity.cutoff_hz)

@@ -40,22 +40,28 @@ class VelocityFilter:
 
     def reset(self) -> None:
         self._t: float | None = None
-        self._q: np.ndarray | None = None
-        self._qd = np.zeros(3)
+        self._q: list[float] | None = None
+        self._qd = [0.0, 0.0, 0.0]
 
     def update(self, t: float, q: np.ndarray) -> np.ndarray:
         """Feed q (3,) at time t (s); returns q̇ (3,) [rad/s, rad/s, m/s]."""
+        qa = np.asarray(q, dtype=float)
+        if qa.shape != (3,):
+            raise ValueError(f"q must have shape (3,) = [beta, gamma, Lc], got {qa.shape}")
+        qn = qa.tolist()  # Python floats: numpy costs µs per (3,) op
         if self._t is None:
-            self._t, self._q = t, np.array(q, dtype=float)
-            return self._qd.copy()
+            self._t, self._q = t, qn
+            return np.array(self._qd)
         dt = t - self._t
         if not dt > 0:
             raise ValueError(f"time must increase: got t = {t!r} after {self._t!r}")
         a = math.exp(-2 * math.pi * self.cutoff_hz * dt)
-        v = _wrapped_difference(np.asarray(q, dtype=float), self._q) / dt
-        self._qd = a * self._qd + (1 - a) * v
-        self._t, self._q = t, np.array(q, dtype=float)
-        return self._qd.copy()
+        q0 = self._q
+        dq = [qn[0] - q0[0], qn[1] - q0[1], qn[2] - q0[2]]
+        dq[1] = (dq[1] + math.pi) % (2 * math.pi) - math.pi  # as _wrapped_difference
+        self._qd = [a * qd + (1 - a) * (d / dt) for qd, d in zip(self._qd, dq)]
+        self._t, self._q = t, qn
+        return np.array(self._qd)
 
 
 def velocity_batch(time: np.ndarray, q: np.ndarray, cutoff_hz: float = 10.0) -> np.ndarray:
