@@ -31,11 +31,13 @@ def friction(model, q, qd, f_tot, dmat):
     return np.einsum("...ij,...j->...i", dmat, f * np.tanh(slide / model.friction_velocity))
 
 
-def friction_scalar(model, q, qd, f_tot) -> list[float]:
-    """:func:`friction` for one pose: q, qd, f_tot (3,) sequences of floats → Q_f, 3 floats."""
+def friction_scalar(model, q, qd, f_tot, d=None) -> list[float]:
+    """:func:`friction` for one pose: q, qd, f_tot (3,) sequences of floats → Q_f, 3 floats.
+    d: D of the pose as :meth:`~estimators._routing.Routing.rows` (computed if None)."""
     b, g, lc = q
     bd, gd, ld = qd
-    d = model._routing.rows(b, g, lc)
+    if d is None:
+        d = model._routing.rows(b, g, lc)
     scale = math.expm1(model.friction_coefficient * (abs(b) * (1 - 0.5 / model.params.n_sections)))
     vs = model.friction_velocity
     w = [f_tot[j] * scale * math.tanh((d[j] * bd + d[3 + j] * gd + d[6 + j] * ld) / vs) for j in range(3)]

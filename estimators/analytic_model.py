@@ -23,7 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from . import _dynamics
+from . import _dynamics, _scalar
 from . import kinematics as kin
 from ._inertia import InertiaModel
 from ._routing import Routing
@@ -31,8 +31,6 @@ from ._statics import reduced_residual, solve_equilibrium
 from .modulus import modulus_law
 
 __all__ = ["AnalyticModel", "Trajectory"]
-
-_PHASES = tuple(kin.CABLE_PHASES.tolist())
 
 
 @dataclass(frozen=True)
@@ -56,6 +54,12 @@ def _array(name, value, last: int, like: np.ndarray | None = None, nonneg: bool 
     if like is not None and a.ndim > 1 and a.shape[:-1] != like.shape[:-1]:
         raise ValueError(f"{name} batch shape {a.shape[:-1]} does not match q {like.shape[:-1]}")
     return a
+
+
+def _sum3(x):
+    """Σ over the last axis of length 3, as np.sum does it ((x0 + x1) + x2), without its
+    per-row reduction overhead."""
+    return x[..., 0] + x[..., 1] + x[..., 2]
 
 
 def _mv(a, x):
@@ -172,27 +176,17 @@ class AnalyticModel:
     def _stiffness(self, q):
         q = np.asarray(q, dtype=float)
         if q.shape == (3,):
-            b, g, lc = q.tolist()
-            e = self.modulus.scalar(b)[0]
-            kb, kg, kl = self._ip_l0 * e * b, 0.0, 0.0
-            for phi in _PHASES:
-                ca, sa = math.cos(g - phi), math.sin(g - phi)
-                lj = lc - self._d * b * ca
-                t = self._esis * b * b / (2 * lj * lj)
-                kb += self._esis * b / lj + t * self._d * ca
-                kg -= t * self._d * b * sa
-                kl -= t
-            return np.array([kb, kg, kl + self._ka * (lc - self._l0)])
+            return np.array(_scalar.stiffness(self, *q.tolist()))
         b, lc = q[..., 0], q[..., 2]
         a = kin.cable_angles(q[..., 1])
         ca, sa = np.cos(a), np.sin(a)
         lj = lc[..., None] - self._d * b[..., None] * ca
         t = self._esis * b[..., None] ** 2 / (2 * lj * lj)
         out = np.empty(q.shape)
-        out[..., 0] = self._ip_l0 * self.modulus.moment_factor(b) + np.sum(
-            self._esis * b[..., None] / lj + t * self._d * ca, axis=-1)
-        out[..., 1] = -np.sum(t * self._d * b[..., None] * sa, axis=-1)
-        out[..., 2] = -np.sum(t, axis=-1) + self._ka * (lc - self._l0)
+        out[..., 0] = self._ip_l0 * self.modulus.moment_factor(b) + _sum3(
+            self._esis * b[..., None] / lj + t * self._d * ca)
+        out[..., 1] = -_sum3(t * self._d * b[..., None] * sa)
+        out[..., 2] = -_sum3(t) + self._ka * (lc - self._l0)
         return out
 
     def actuation_matrix(self, q, *, check: bool = True):

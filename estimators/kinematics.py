@@ -163,7 +163,10 @@ def jacobian(q) -> np.ndarray:
         return _jacobian_scalar(*q.tolist())
     b, g, lc = q[..., 0], q[..., 1], q[..., 2]
     cg, sg = np.cos(g), np.sin(g)
-    f1, df1, df2, f2 = _f1(b), _df1(b), _df2(b), _sinc(b)
+    # _f1, _df1, _df2, _sinc of b written out, each sinc evaluated once
+    f2, sh2 = _sinc(b), _sinc(0.5 * b) ** 2
+    f1 = 0.5 * b * sh2
+    df1, df2 = f2 - 0.5 * sh2, b * _s1(b) - f1
     j = np.zeros(q.shape[:-1] + (6, 3))
     j[..., 0, 0], j[..., 0, 1], j[..., 0, 2] = lc * df1 * cg, -lc * f1 * sg, f1 * cg
     j[..., 1, 0], j[..., 1, 1], j[..., 1, 2] = lc * df1 * sg, lc * f1 * cg, f1 * sg

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _dynamics, _scalar
 from ._recurrence import first_order_recurrence
 from .lc_modes import LC_MODES, LcSelector
 from .measurement import Measurement, MeasurementLog
@@ -102,13 +103,11 @@ class _Observer:
         tau = self._tau_batch(log.time, q, log.tensions)
         return EstimateLog(time=log.time.copy(), wrench=self._wrench(q, tau), tau=tau, q=q)
 
-    def _static_tau(self, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
+    def _static_tau(self, q: np.ndarray, tensions: np.ndarray, dmat: np.ndarray | None = None) -> np.ndarray:
+        if dmat is None:
+            dmat = self.model.actuation_matrix(q, check=False)
         # eq 33 (sign per discrepancy 2): τ̂e = K(q) − D(q) F
-        k = self.model.stiffness_force(q, check=False)
-        d = self.model.actuation_matrix(q, check=False)
-        if q.shape == (3,):
-            return k - d.dot(tensions)
-        return k - np.einsum("...ij,...j->...i", d, tensions)
+        return self.model.stiffness_force(q, check=False) - np.einsum("...ij,...j->...i", dmat, tensions)
 
     def _wrench(self, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
         return project_wrench(self.model.jacobian(q, check=False), tau, self.prior)  # eq 31
@@ -130,7 +129,7 @@ class EIFS(_Observer):
     name = "EIFS"
 
     def _tau(self, t: float, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
-        return self._static_tau(q, tensions)
+        return np.array(_scalar.static_tau(self.model, q.tolist(), tensions.tolist()))
 
     def _tau_batch(self, time, q, tensions):
         return self._static_tau(q, tensions)
@@ -186,17 +185,18 @@ class EFOGM(_Observer):
         self._r = [0.0, 0.0, 0.0]
 
     def _drift(self, q, qd, tensions):
-        """p (..., 3) and u (..., 3) = Cᵀq̇ − K − Q_f + D F."""
+        """p (N, 3) and u (N, 3) = Cᵀq̇ − K − Q_f + D F (batch; one sample: _scalar.drift)."""
         m = self.model
         p, rate = m.momentum_terms(q, qd, check=False)  # M q̇ and Cᵀq̇ from one evaluation of M
-        u = rate - self._static_tau(q, tensions)
-        if self.friction:
-            u = u - m.friction_force(q, qd, tensions, check=False)
+        dmat = m.actuation_matrix(q, check=False)  # shared by D F and Q_f
+        u = rate - self._static_tau(q, tensions, dmat)
+        if self.friction and m.friction_coefficient != 0.0:  # = m.friction_force, D reused
+            u = u - _dynamics.friction(m, q, qd, m.total_tensions(tensions), dmat)
         return p, u
 
     def _tau(self, t: float, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
-        qd = self._velocity.update(t, q)
-        p, u = (v.tolist() for v in self._drift(q, qd, tensions))  # floats: (3,) numpy ops cost µs
+        qd = self._velocity.step(t, q)
+        p, u = _scalar.drift(self.model, q.tolist(), qd, tensions.tolist(), self.friction)
         if self._prev is not None:
             t0, p0, u0 = self._prev
             dt = t - t0

@@ -45,13 +45,17 @@ class VelocityFilter:
 
     def update(self, t: float, q: np.ndarray) -> np.ndarray:
         """Feed q (3,) at time t (s); returns q̇ (3,) [rad/s, rad/s, m/s]."""
+        return np.array(self.step(t, q))
+
+    def step(self, t: float, q) -> list[float]:
+        """:meth:`update` returning q̇ as 3 Python floats (the observers' fast path)."""
         qa = np.asarray(q, dtype=float)
         if qa.shape != (3,):
             raise ValueError(f"q must have shape (3,) = [beta, gamma, Lc], got {qa.shape}")
         qn = qa.tolist()  # Python floats: numpy costs µs per (3,) op
         if self._t is None:
             self._t, self._q = t, qn
-            return np.array(self._qd)
+            return list(self._qd)
         dt = t - self._t
         if not dt > 0:
             raise ValueError(f"time must increase: got t = {t!r} after {self._t!r}")
@@ -59,9 +63,10 @@ class VelocityFilter:
         q0 = self._q
         dq = [qn[0] - q0[0], qn[1] - q0[1], qn[2] - q0[2]]
         dq[1] = (dq[1] + math.pi) % (2 * math.pi) - math.pi  # as _wrapped_difference
+        # q̇_k = a q̇_{k−1} + (1 − a) v_k, v_k = Δq/Δt
         self._qd = [a * qd + (1 - a) * (d / dt) for qd, d in zip(self._qd, dq)]
         self._t, self._q = t, qn
-        return np.array(self._qd)
+        return list(self._qd)
 
 
 def velocity_batch(time: np.ndarray, q: np.ndarray, cutoff_hz: float = 10.0) -> np.ndarray:
