@@ -143,11 +143,13 @@ class FormBank:
         shape = x.shape
         x = x.ravel()
         small = np.abs(x) < self.switch
-        xc = np.where(small, self.switch, x)  # keep the closed form away from 0
-        basis = np.empty((len(self._basis), x.size))
-        for k, r in enumerate(self._closed_rows(xc)):
-            basis[k] = r
-        out = self._closed.T @ basis
+        out = np.empty((len(self.names), x.size))
+        if not np.all(small):  # closed forms (skipped when the series covers every x)
+            xc = np.where(small, self.switch, x)  # keep the closed form away from 0
+            basis = np.empty((len(self._basis), x.size))
+            for k, r in enumerate(self._closed_rows(xc)):
+                basis[k] = r
+            out = self._closed.T @ basis
         if np.any(small):
             idx = np.flatnonzero(small)
             xs = x[idx]
