@@ -119,12 +119,6 @@ def test_cli_writes_summary_and_rrd(tmp_path, capsys):
     assert "β mocap" in capsys.readouterr().out
 
 
-def test_help_is_one_parser():
-    a = subprocess.run([sys.executable, "-m", "scenarios.hanging_weights", "--help"],
-                       capture_output=True, text=True, check=True).stdout
-    b = subprocess.run([sys.executable, "-m", "scenarios.cli", "hanging-weights", "--help"],
-                       capture_output=True, text=True, check=True).stdout
-    assert a == b and "weights_g" in a
 
 
 def test_bad_input_one_line():

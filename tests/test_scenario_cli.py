@@ -199,3 +199,24 @@ def test_help_lists_config_keys(capsys):
         script_main(_fake_module(), ["--help"])
     text = capsys.readouterr().out
     assert "omega (number, default 2.0 rad/s, > 0.0)" in text and "--rrd PATH" in text
+
+
+# every scenario command with a config key its --help must list
+_SCENARIO_HELP = {"x-push": "ramp_s", "push": "direction", "hanging-weights": "weights_g",
+                  "step-response": "duration_s", "error-budget": "sources"}
+
+
+@pytest.mark.parametrize("command, key", sorted(_SCENARIO_HELP.items()))
+def test_help_is_one_parser(command, key):
+    """`python -m scenarios.X --help` is byte-identical to `ctwin X --help`."""
+    import subprocess
+    import sys
+
+    from scenarios.cli import COMMANDS
+
+    module = COMMANDS[command][0]
+    a = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True, text=True,
+                       check=True).stdout
+    b = subprocess.run([sys.executable, "-m", "scenarios.cli", command, "--help"], capture_output=True,
+                       text=True, check=True).stdout
+    assert a == b and key in a

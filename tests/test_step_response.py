@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -143,9 +141,3 @@ def test_cli_step_mode(tmp_path, capsys):
     assert "step of 1 N on top of 500 g" in capsys.readouterr().out
 
 
-def test_help_is_one_parser():
-    a = subprocess.run([sys.executable, "-m", "scenarios.step_response", "--help"],
-                       capture_output=True, text=True, check=True).stdout
-    b = subprocess.run([sys.executable, "-m", "scenarios.cli", "step-response", "--help"],
-                       capture_output=True, text=True, check=True).stdout
-    assert a == b and "duration_s" in a
