@@ -1,10 +1,11 @@
 """MJCF generator: the robot as a MuJoCo joint chain, built with ``mujoco.MjSpec``.
 
-Frame: base disc at the origin, z along the undeformed backbone, gravity −z; cable j at
+Frame: base disc at the origin, z along the undeformed backbone, gravity −z (option); cable j at
 angle 2π(j−1)/3 from +x at pitch radius d. Stable names (used by ``twin``):
 
 * bodies ``e1..eN`` (elements), ``disc1..discn`` (disc n = end disc, CoM at its centre);
-* joints ``e{i}_axial`` (slide z), ``e{i}_bend_x``, ``e{i}_bend_y``, ``e{i}_twist``;
+* joints ``e{i}_axial`` (slide z), ``e{i}_ball`` (relative rotation of element i; its native
+  stiffness is the bending one, the numeric ``torsion_stiffness`` holds G·J/le for the twin);
 * sites ``disc{m}_c{j}`` (m = 0 base .. n), ``tip`` (end-disc centre);
 * tendons ``cable{j}``: base routing site → every disc → end-disc anchor, length l_j (the
   secondary backbone inside the robot). A weight m_j hanging on an inextensible rope over
@@ -23,26 +24,15 @@ import math
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from .mjcf_layout import MAX_TIMESTEP, ChainLayout, cable_angle, default_elements_per_section
+from .mjcf_options import DEFAULTS, check_options
 from .params import RobotParams
 from .presets import load_robot
 
 __all__ = ["DEFAULTS", "WEIGHT_DROP", "build_spec", "robot_xml", "scene_xml",
            "model_dir", "write_model_files", "MAX_TIMESTEP"]
 
-# Generator defaults (chosen in docs/twin.md: convergence study, stability, benchmark).
-DEFAULTS = {
-    "elements_per_section": None,   # None: ceil(12 / n)
-    "timestep": 2e-3,               # s, at most MAX_TIMESTEP
-    "gravity_on_robot": False,
-    "hanging_masses": (0.0, 0.0, 0.0),  # kg
-    "max_tension": 50.0,            # N
-    "damping_time": 5e-4,           # s: bending/torsion damping = damping_time · stiffness
-    "axial_damping_time": 2e-3,     # s: axial damping = axial_damping_time · E·A/le
-    "armature_time": 2e-3,          # s: hinge armature = armature_time² · stiffness
-}
 WEIGHT_DROP = 0.2          # m, where the drawings put an unloaded weight below the base
 MODELS_DIR = Path(__file__).resolve().parent
 
@@ -51,50 +41,24 @@ _RGBA = {"rod": [0.75, 0.75, 0.78, 1], "disc": [0.2, 0.45, 0.8, 1],
          "cable": [0.9, 0.5, 0.1, 1], "tip": [1, 0, 0, 1]}
 
 
-def _number(name: str, value, lo: float, hi: float, *, lo_open: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name} = {value!r} must be a number")
-    v = float(value)
-    if not (math.isfinite(v) and ((lo < v) if lo_open else (lo <= v)) and v <= hi):
-        raise ValueError(f"{name} = {value!r} is out of range: allowed {'(' if lo_open else '['}{lo}, {hi}]")
-    return v
-
-
-def _check_options(r: RobotParams, opts: dict) -> dict:
-    unknown = sorted(set(opts) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown generator option(s) {unknown}; allowed {sorted(DEFAULTS)}")
-    o = {**DEFAULTS, **opts}
-    if o["elements_per_section"] is None:
-        o["elements_per_section"] = default_elements_per_section(r.n_sections)
-    o["timestep"] = _number("timestep", o["timestep"], 1e-5, MAX_TIMESTEP)
-    if not isinstance(o["gravity_on_robot"], (bool, np.bool_)):
-        raise ValueError(f"gravity_on_robot = {o['gravity_on_robot']!r} must be True or False")
-    hm = o["hanging_masses"]
-    if isinstance(hm, str) or np.shape(hm) != (3,):
-        raise ValueError(f"hanging_masses = {hm!r} must be three masses (kg) for cables 1..3")
-    o["hanging_masses"] = [_number(f"hanging_masses[{j}]", m, 0.0, 10.0) for j, m in enumerate(hm)]
-    o["max_tension"] = _number("max_tension", o["max_tension"], 0.0, 1e4, lo_open=True)
-    for name in ("damping_time", "axial_damping_time", "armature_time"):
-        o[name] = _number(name, o[name], 0.0, 1.0)
-    return o
-
-
 def build_spec(robot: str | RobotParams, **options) -> mujoco.MjSpec:
     """The robot with its cables and weights (no floor, light or camera) as an ``MjSpec``.
 
     Args:
         robot: preset name, TOML path or :class:`RobotParams`.
         **options: any of :data:`DEFAULTS` (SI): ``elements_per_section`` k (None: ceil(12/n)),
-            ``timestep`` s, ``gravity_on_robot``, ``hanging_masses`` (3,) kg, ``max_tension``
-            N, ``damping_time``, ``axial_damping_time``, ``armature_time`` s.
+            ``timestep`` s, ``gravity`` (3,) m/s², ``gravity_on_robot``, ``hanging_masses``
+            (3,) kg, ``max_tension`` N, ``damping_time``, ``axial_damping_time``,
+            ``armature_time`` s, ``secondary_backbones``, ``disc_mass`` kg (None: the robot's).
 
     Raises:
         ValueError: unknown option or a value outside its range (the message names it).
     """
     r = load_robot(robot)
-    o = _check_options(r, options)
-    lay = ChainLayout(r, o["elements_per_section"])
+    o = check_options(options)
+    if o["elements_per_section"] is None:
+        o["elements_per_section"] = default_elements_per_section(r.n_sections)
+    lay = ChainLayout(r, o["elements_per_section"], o["secondary_backbones"])
     spec = mujoco.MjSpec()
     spec.modelname = r.name
     spec.compiler.autolimits = True
@@ -102,7 +66,7 @@ def build_spec(robot: str | RobotParams, **options) -> mujoco.MjSpec:
     opt.timestep = o["timestep"]
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST   # joint damping implicit
     opt.solver = mujoco.mjtSolver.mjSOL_PGS                    # only cable-friction rows, if any
-    opt.gravity = [0.0, 0.0, -9.81]
+    opt.gravity = list(o["gravity"])
     opt.disableflags = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     spec.stat.center = [0.0, 0.0, 0.5 * (r.length - WEIGHT_DROP)]
     spec.stat.extent = r.length + WEIGHT_DROP
@@ -110,6 +74,8 @@ def build_spec(robot: str | RobotParams, **options) -> mujoco.MjSpec:
     _add_chain(spec, r, lay, o)
     _add_cables(spec, r, o)
     _add_sensors(spec)
+    # torsion G·J/le: the ball joints' native stiffness is the bending one (twin/elastic.py)
+    spec.add_numeric(name="torsion_stiffness", data=[lay.torsion_stiffness])
     return spec
 
 
@@ -188,33 +154,35 @@ def _add_base(spec: mujoco.MjSpec, r: RobotParams, lay: ChainLayout) -> None:
 def _add_chain(spec: mujoco.MjSpec, r: RobotParams, lay: ChainLayout, o: dict) -> None:
     le, n_el = lay.element_length, lay.n_elements
     gravcomp = 0.0 if o["gravity_on_robot"] else 1.0
-    kb, kt, ka = lay.bending_stiffness, lay.torsion_stiffness, lay.axial_stiffness
+    kb, ka = lay.bending_stiffness, lay.axial_stiffness
     ta, td = o["armature_time"], o["damping_time"]
-    hinge = mujoco.mjtJoint.mjJNT_HINGE
+    disc_mass = r.disc_mass if o["disc_mass"] is None else o["disc_mass"]
     disc_of = {lay.disc_element(j): j for j in range(1, r.n_sections + 1)}
     parent = spec.worldbody
     for i in range(1, n_el + 1):
         # joint i at s_i = (i − ½)·le: links le, first and last le/2
         body = parent.add_body(name=f"e{i}", pos=[0, 0, 0.5 * le if i == 1 else le], gravcomp=gravcomp)
-        # axial E·A/le; bending (E·Ip + 3·Es·Is)/le; torsion G·J/le; damping c = τ_d·k, armature τ_a²·k
+        # axial E·A/le; ball: native isotropic (E·Ip + 3·Es·Is)/le on φ = log(R_rel), the torsion
+        # G·J/le added by the twin; damping c = τ_d·k_b, armature τ_a²·k_b on all three rotation DOFs
         body.add_joint(name=f"e{i}_axial", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1], stiffness=ka,
                        damping=o["axial_damping_time"] * ka)
-        for name, axis, k in (("bend_x", [1, 0, 0], kb), ("bend_y", [0, 1, 0], kb), ("twist", [0, 0, 1], kt)):
-            body.add_joint(name=f"e{i}_{name}", type=hinge, axis=axis, stiffness=k, damping=td * k,
-                           armature=ta * ta * k)
+        body.add_joint(name=f"e{i}_ball", type=mujoco.mjtJoint.mjJNT_BALL, stiffness=kb, damping=td * kb,
+                       armature=ta * ta * kb)
         link = 0.5 * le if i == n_el else le
         _rod(body, r, f"rod{i}", link, mass=lay.line_density * link)
         if i in disc_of:
             j = disc_of[i]
             disc = body.add_body(name=f"disc{j}", pos=[0, 0, 0.5 * le], gravcomp=gravcomp)
-            _disc(disc, r, j, mass=r.disc_mass)
+            _disc(disc, r, j, mass=disc_mass)
+            if disc_mass == 0.0:   # massless: keep the body's (empty) inertial frame at the disc centre
+                disc.explicitinertial, disc.mass, disc.ipos, disc.inertia = True, 0.0, [0, 0, 0], [0, 0, 0]
             if j == r.n_sections:
                 disc.add_site(name="tip", size=[0.002, 0, 0], rgba=_RGBA["tip"])
         parent = body
 
 
 def _add_cables(spec: mujoco.MjSpec, r: RobotParams, o: dict) -> None:
-    g = float(np.linalg.norm(spec.option.gravity))
+    g = math.sqrt(sum(x * x for x in spec.option.gravity))
     for j in (1, 2, 3):
         m = o["hanging_masses"][j - 1]
         # T = ½ m l̇² of the weight on its inextensible rope: tendon armature m

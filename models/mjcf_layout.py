@@ -44,10 +44,13 @@ class ChainLayout:
     Attributes:
         robot: the robot.
         elements_per_section: k >= 1.
+        secondary_backbones: lump the three secondary backbones' bending stiffness and mass
+            on the axis (False: a plain rod, the primary backbone alone).
     """
 
     robot: RobotParams
     elements_per_section: int
+    secondary_backbones: bool = True
 
     def __post_init__(self) -> None:
         k = self.elements_per_section
@@ -75,10 +78,10 @@ class ChainLayout:
     # ---- joint constants (each joint stands for one element of length le) -------------
     @property
     def bending_stiffness(self) -> float:
-        """(E·Ip + 3·Es·Is)/le, N·m/rad, per bending hinge (secondary backbones lumped)."""
+        """(E·Ip + 3·Es·Is)/le, N·m/rad, per joint (secondary backbones lumped; E·Ip/le without)."""
         r = self.robot
-        return (r.backbone_youngs_modulus * r.backbone_second_moment
-                + 3.0 * r.cable_youngs_modulus * r.cable_second_moment) / self.element_length
+        secondary = 3.0 * r.cable_youngs_modulus * r.cable_second_moment if self.secondary_backbones else 0.0
+        return (r.backbone_youngs_modulus * r.backbone_second_moment + secondary) / self.element_length
 
     @property
     def backbone_bending_stiffness(self) -> float:
@@ -102,4 +105,5 @@ class ChainLayout:
     def line_density(self) -> float:
         """ρp·Ap + 3·ρs·As, kg/m: backbone plus the three secondary backbones, lumped on the axis."""
         r = self.robot
-        return r.backbone_density * r.backbone_area + 3.0 * r.cable_density * r.cable_area
+        secondary = 3.0 * r.cable_density * r.cable_area if self.secondary_backbones else 0.0
+        return r.backbone_density * r.backbone_area + secondary

@@ -1,31 +1,24 @@
-"""Twin options: one frozen, validated dataclass (SI units)."""
+"""Twin options: one frozen, validated dataclass (SI units).
+
+The fields shared with the MJCF generator take their defaults and their checks from
+:data:`models.mjcf_options.DEFAULTS` / :func:`models.mjcf_options.check_options`.
+"""
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
-import numpy as np
+from models import validation as check
+from models.mjcf_options import DEFAULTS, check_options
+from models.mjcf_layout import default_elements_per_section
 
-from models.mjcf_layout import MAX_TIMESTEP, default_elements_per_section
-
-__all__ = ["TwinOptions", "MATERIALS"]
+__all__ = ["TwinOptions", "MATERIALS", "GENERATOR_FIELDS"]
 
 MATERIALS = ("linear", "eq44", "eq45", "eq46")
 
-
-def _bad(name, value, allowed):
-    return ValueError(f"{name} = {value!r} is out of range: allowed {allowed}")
-
-
-def _num(name, value, lo, hi, *, lo_open=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} = {value!r} must be a number")
-    v = float(value)
-    if not math.isfinite(v) or not ((lo < v) if lo_open else (lo <= v)) or v > hi:
-        raise _bad(name, value, f"{'(' if lo_open else '['}{lo}, {hi}]")
-    return v
+#: TwinOptions fields passed on to the generator (``models.mjcf.build_spec``).
+GENERATOR_FIELDS = tuple(DEFAULTS)
 
 
 @dataclass(frozen=True)
@@ -35,7 +28,12 @@ class TwinOptions:
     Attributes:
         elements_per_section: k rigid elements per section (None: ceil(12/n)).
         timestep: s, in [1e-5, 2e-3] (docs/twin.md, stability).
+        gravity: (3,) m/s², base frame; the weights pull m·|g|, the robot feels it if
+            ``gravity_on_robot``.
         gravity_on_robot: gravity on the robot's own bodies (off: gravity compensation).
+        secondary_backbones: the secondary backbones' bending stiffness and mass (off: a
+            plain rod; the cables stay as massless tension paths).
+        disc_mass: kg per disc, in [0, 10] (None: the robot's ``disc_mass``).
         friction: cable–disc friction as tendon frictionloss from the capstan term.
         material: NiTi bending law: "linear" (E = Ea), "eq44", "eq45", "eq46".
         hysteresis: loading/unloading hysteresis (two-branch secant model; needs a
@@ -46,15 +44,18 @@ class TwinOptions:
         tension_noise: N, σ of each tension gauge.
         hanging_masses: (3,) kg on cables 1..3, each in [0, 10].
         max_tension: N, upper bound of the cable actuators.
-        damping_time: s, bending/torsion joint damping = damping_time · stiffness.
+        damping_time: s, joint rotation damping = damping_time · bending stiffness.
         axial_damping_time: s, axial joint damping = axial_damping_time · E·A/le.
-        armature_time: s, hinge armature = armature_time² · stiffness.
+        armature_time: s, ball-joint armature = armature_time² · bending stiffness.
         seed: seed of the noise generator.
     """
 
-    elements_per_section: int | None = None
-    timestep: float = 2e-3
-    gravity_on_robot: bool = False
+    elements_per_section: int | None = DEFAULTS["elements_per_section"]
+    timestep: float = DEFAULTS["timestep"]
+    gravity: tuple = DEFAULTS["gravity"]
+    gravity_on_robot: bool = DEFAULTS["gravity_on_robot"]
+    secondary_backbones: bool = DEFAULTS["secondary_backbones"]
+    disc_mass: float | None = DEFAULTS["disc_mass"]
     friction: bool = False
     material: str = "linear"
     hysteresis: bool = False
@@ -62,42 +63,34 @@ class TwinOptions:
     mocap_position_noise: float = 0.2e-3
     mocap_orientation_noise: float = 5e-3
     tension_noise: float = 0.01
-    hanging_masses: tuple = (0.0, 0.0, 0.0)
-    max_tension: float = 50.0
-    damping_time: float = 5e-4
-    axial_damping_time: float = 2e-3
-    armature_time: float = 2e-3
+    hanging_masses: tuple = DEFAULTS["hanging_masses"]
+    max_tension: float = DEFAULTS["max_tension"]
+    damping_time: float = DEFAULTS["damping_time"]
+    axial_damping_time: float = DEFAULTS["axial_damping_time"]
+    armature_time: float = DEFAULTS["armature_time"]
     seed: int = 0
 
     def __post_init__(self) -> None:
         k = self.elements_per_section
-        if k is not None and (not isinstance(k, (int, np.integer)) or isinstance(k, bool) or not 1 <= k <= 64):
-            raise _bad("elements_per_section", k, "None or an integer in [1, 64]")
-        for name in ("gravity_on_robot", "friction", "hysteresis"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise ValueError(f"{name} = {getattr(self, name)!r} must be True or False")
-        if self.material not in MATERIALS:
-            raise _bad("material", self.material, f"one of {MATERIALS}")
+        if k is not None:
+            try:
+                check.integer("elements_per_section", k, 1, 64)
+            except ValueError:
+                raise check.out_of_range("elements_per_section", k, "None or an integer in [1, 64]") from None
+        gen = check_options({name: getattr(self, name) for name in GENERATOR_FIELDS})
+        for name in GENERATOR_FIELDS:
+            object.__setattr__(self, name, gen[name])
+        for name in ("friction", "hysteresis"):
+            check.boolean(name, getattr(self, name))
+        check.choice("material", self.material, MATERIALS)
         if self.hysteresis and self.material == "linear":
             raise ValueError("hysteresis = True needs a non-linear material (eq44, eq45 or eq46); "
                              "material = 'linear' has no loading branch to depart from")
-        ts = _num("timestep", self.timestep, 1e-5, MAX_TIMESTEP)
-        _num("mocap_rate", self.mocap_rate, 0.0, 1.0 / ts, lo_open=True)
-        _num("mocap_position_noise", self.mocap_position_noise, 0.0, 0.1)
-        _num("mocap_orientation_noise", self.mocap_orientation_noise, 0.0, 1.0)
-        _num("tension_noise", self.tension_noise, 0.0, 100.0)
-        _num("max_tension", self.max_tension, 0.0, 1e4, lo_open=True)
-        for name in ("damping_time", "axial_damping_time", "armature_time"):
-            _num(name, getattr(self, name), 0.0, 1.0)
-        hm = self.hanging_masses
-        arr = None if isinstance(hm, str) else np.asarray(hm, dtype=float) if np.ndim(hm) == 1 else None
-        if arr is None or arr.shape != (3,):
-            raise _bad("hanging_masses", hm, "three masses in [0, 10] kg")
-        for j, m in enumerate(arr):
-            _num(f"hanging_masses[{j}]", float(m), 0.0, 10.0)
-        object.__setattr__(self, "hanging_masses", tuple(float(m) for m in arr))
-        if not isinstance(self.seed, (int, np.integer)) or isinstance(self.seed, bool) or self.seed < 0:
-            raise _bad("seed", self.seed, "an integer >= 0")
+        check.number("mocap_rate", self.mocap_rate, 0.0, 1.0 / self.timestep, lo_open=True)
+        check.number("mocap_position_noise", self.mocap_position_noise, 0.0, 0.1)
+        check.number("mocap_orientation_noise", self.mocap_orientation_noise, 0.0, 1.0)
+        check.number("tension_noise", self.tension_noise, 0.0, 100.0)
+        check.integer("seed", self.seed, 0)
 
     def replace(self, **changes) -> "TwinOptions":
         """A validated copy with some fields changed."""
@@ -113,9 +106,7 @@ class TwinOptions:
         return cls(**kwargs)
 
     def generator_options(self, n_sections: int) -> dict:
-        """Keyword arguments for :func:`models.mjcf.build_spec`."""
-        k = self.elements_per_section or default_elements_per_section(n_sections)
-        return {"elements_per_section": int(k), "timestep": self.timestep,
-                "gravity_on_robot": bool(self.gravity_on_robot), "hanging_masses": self.hanging_masses,
-                "max_tension": self.max_tension, "damping_time": self.damping_time,
-                "axial_damping_time": self.axial_damping_time, "armature_time": self.armature_time}
+        """Keyword arguments for :func:`models.mjcf.build_spec` (k resolved for ``n_sections``)."""
+        gen = {name: getattr(self, name) for name in GENERATOR_FIELDS}
+        gen["elements_per_section"] = int(self.elements_per_section or default_elements_per_section(n_sections))
+        return gen

@@ -1,8 +1,9 @@
 """The digital twin: the MuJoCo robot, its loads and its lab, behind one small API.
 
 Units SI; base frame = MuJoCo world frame (base disc at the origin, z along the straight
-backbone). Model elements are found by name once (``model.joint("e3_bend_x")``…) and
-their addresses kept for the per-step work.
+backbone). Model elements are found by name once (``model.joint("e3_ball")``…) and
+their addresses kept for the per-step work (the torsion and NiTi torques of the ball
+joints, ``twin.elastic``).
 """
 
 from __future__ import annotations
@@ -16,7 +17,9 @@ from estimators.measurement import Measurement, Truth
 from models import RobotParams, load_robot
 from models.mjcf import WEIGHT_DROP, build_spec
 from models.mjcf_layout import ChainLayout
+from models.validation import integer, vector
 
+from .elastic import ball_torques, rotation_vectors, torsion_torques
 from .errors import SimulationDiverged, diagnose, warning_counts
 from .friction import CableFriction, capstan_friction, wrap_angles
 from .material import BendingMaterial
@@ -27,16 +30,6 @@ __all__ = ["Twin"]
 
 _CHUNK = 500  # steps between divergence checks (a failure is then replayed step by step)
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
-
-
-def _vector(name: str, value, n: int, lo: float, hi: float) -> np.ndarray:
-    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else np.zeros(0)
-    if arr.shape != (n,):
-        raise ValueError(f"{name} = {value!r} must have shape ({n},)")
-    for i, v in enumerate(arr):
-        if not (math.isfinite(v) and lo <= v <= hi):
-            raise ValueError(f"{name}[{i}] = {v!r} is out of range: allowed [{lo}, {hi}]")
-    return arr
 
 
 class Twin:
@@ -50,15 +43,18 @@ class Twin:
     def __init__(self, robot: RobotParams, options: TwinOptions) -> None:
         self.robot, self.options = robot, options
         gen = options.generator_options(robot.n_sections)
-        self.layout = ChainLayout(robot, gen["elements_per_section"])
+        self.layout = ChainLayout(robot, gen["elements_per_section"], gen["secondary_backbones"])
         self.model = build_spec(robot, **gen).compile()
         self.data = mujoco.MjData(self.model)
         self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)  # keep a blown-up state
         m, n_el = self.model, self.layout.n_elements
         e = range(1, n_el + 1)
-        self._bend_q = np.array([[m.joint(f"e{i}_bend_{a}").qposadr[0] for a in "xy"] for i in e])
-        self._bend_v = np.array([[m.joint(f"e{i}_bend_{a}").dofadr[0] for a in "xy"] for i in e])
-        self._hinge_v = np.array([m.joint(f"e{i}_{a}").dofadr[0] for i in e for a in ("bend_x", "bend_y", "twist")])
+        self._ball_q = np.array([m.joint(f"e{i}_ball").qposadr[0] for i in e])      # quaternion (w, x, y, z)
+        self._ball_v = np.array([m.joint(f"e{i}_ball").dofadr[0] for i in e])       # ω_x, ω_y, ω_z (element frame)
+        self._rot_v = (self._ball_v[:, None] + np.arange(3)).ravel()
+        # k_t − k_b: the torsion stiffness beyond the ball joints' native isotropic one
+        self._dk = float(m.numeric("torsion_stiffness").data[0] - m.jnt_stiffness[m.joint("e1_ball").id])
+        self._phi = np.zeros((n_el, 3))
         self._axial_q = np.array([m.joint(f"e{i}_axial").qposadr[0] for i in e])
         self._axial_v = np.array([m.joint(f"e{i}_axial").dofadr[0] for i in e])
         self._cable = np.array([m.tendon(f"cable{j}").id for j in (1, 2, 3)])
@@ -78,7 +74,7 @@ class Twin:
                 martensite_modulus=robot.backbone_martensite_modulus, hysteresis=options.hysteresis)
         self._mu = robot.friction_coefficient if options.friction else 0.0
         self._friction = CableFriction(m, self._cable) if self._mu > 0.0 else None
-        self._per_step = self._material is not None or self._mu > 0.0
+        self._per_step = self._material is not None or self._mu > 0.0 or self._dk != 0.0
         self._lab = Lab(position_noise=options.mocap_position_noise,
                         orientation_noise=options.mocap_orientation_noise, tension_noise=options.tension_noise)
         self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
@@ -105,7 +101,7 @@ class Twin:
             raise ValueError(f"seed = {seed!r} is out of range: allowed an integer >= 0")
         mujoco.mj_resetData(self.model, self.data)
         self.rng = np.random.default_rng(self.options.seed if seed is None else int(seed))
-        self._wrench = np.zeros(6)
+        self._disc_wrench = np.zeros((self.robot.n_sections, 6))
         self._next_sample = 0
         if self._material is not None:
             self._material.reset()
@@ -116,12 +112,12 @@ class Twin:
 
         It adds to the hanging weights' pull: at rest cable j carries tensions[j] + m_j·g.
         """
-        t = _vector("tensions", tensions, 3, 0.0, self.options.max_tension)
+        t = vector("tensions", tensions, 3, 0.0, self.options.max_tension)
         self.data.ctrl[self._actuator] = t
 
     def set_hanging_masses(self, masses) -> None:
         """Masses (3,) kg in [0, 10] hung on cables 1..3: inertia m (tendon armature), pull m·g."""
-        mass = _vector("hanging_masses", masses, 3, 0.0, 10.0)
+        mass = vector("hanging_masses", masses, 3, 0.0, 10.0)
         self.model.tendon_armature[self._cable] = mass
         self.model.actuator_biasprm[self._weight, 0] = mass * self._g
         mujoco.mj_setConst(self.model, self._scratch)   # on scratch data: it resets qpos
@@ -134,9 +130,22 @@ class Twin:
 
     def set_tip_wrench(self, wrench) -> None:
         """External wrench (6,) [force N, moment N·m] at the end-disc centre, base frame (|·| ≤ 1e3)."""
-        w = _vector("wrench", wrench, 6, -1e3, 1e3)
-        self._wrench = w.copy()
-        self.data.xfrc_applied[self._tip_body] = w   # the end-disc body's CoM is its centre
+        self.set_disc_wrench(self.robot.n_sections, wrench)
+
+    def set_disc_wrench(self, disc: int, wrench) -> None:
+        """External wrench (6,) [force N, moment N·m] at the centre of disc 1..n (n: end disc), base frame.
+
+        Each disc keeps its own wrench until set again or :meth:`reset`; ``truth().wrench`` is the end disc's.
+        """
+        k = integer("disc", disc, 1, self.robot.n_sections)
+        w = vector("wrench", wrench, 6, -1e3, 1e3)
+        self._disc_wrench[k - 1] = w
+        self.data.xfrc_applied[self._discs[k - 1]] = w   # a disc body's CoM (inertial frame) is its centre
+
+    @property
+    def disc_wrenches(self) -> np.ndarray:
+        """(n, 6) [N, N·m], base frame: the wrench on discs 1..n."""
+        return self._disc_wrench.copy()
 
     # ---- time stepping --------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
@@ -181,18 +190,29 @@ class Twin:
             self._material.set_state(saved[2])
         d.site_xpos[:], d.ten_length[:], d.ten_velocity[:] = saved[3], saved[4], saved[5]
 
+    def _elastic_torques(self) -> None:
+        """Ball-joint torques MuJoCo does not apply (twin/elastic.py) into ``qfrc_applied``.
+
+        Torsion (k_t − k_b) and, with a NiTi law, its bending correction on θ = φ⊥, mapped by J_l⁻¹(φ).
+        """
+        d = self.data
+        if self._material is None:
+            torsion_torques(d.qpos, self._ball_q, self._dk, self._ball_v, d.qfrc_applied)
+            return
+        rotation_vectors(d.qpos, self._ball_q, self._phi)
+        # eq 44–46 per joint (+ hysteresis) on the bending part φ⊥ of the relative rotation
+        ball_torques(self._phi, self._material.correction(self._phi[:, :2]), self._dk, self._ball_v,
+                     d.qfrc_applied)
+
     def _one_step(self) -> None:
         m, d = self.model, self.data
         if self._friction is None:
-            if self._material is not None:
-                d.qfrc_applied[self._bend_v] = self._material.correction(d.qpos[self._bend_q])
+            self._elastic_torques()
             mujoco.mj_step(m, d)
             return
         mujoco.mj_step1(m, d)
         d.qfrc_applied[:] = 0.0
-        if self._material is not None:
-            # eq 44–46 per joint (+ hysteresis), as generalized torques on the bending hinges
-            d.qfrc_applied[self._bend_v] = self._material.correction(d.qpos[self._bend_q])
+        self._elastic_torques()
         # eq 24–25: capstan friction f = F(e^{μη} − 1), F the pull ctrl + m·g, on each cable's sliding
         eta = wrap_angles(self._paths())
         f_max = capstan_friction(d.ctrl[self._actuator] + self.hanging_masses * self._g, eta, self._mu)
@@ -231,7 +251,7 @@ class Twin:
     def settle(self, *, tol: float = 1e-7, max_time: float = 20.0, damping_time: float = 0.05) -> float:
         """Run until at rest: returns the simulated time it took, s.
 
-        Bending/torsion damping is raised to ``damping_time``·stiffness meanwhile (damping
+        Rotation damping is raised to ``damping_time``·bending stiffness meanwhile (damping
         does not move an equilibrium); at rest every backbone point and hanging weight moves
         slower than ``tol`` m/s. RuntimeError if that takes longer than ``max_time`` s.
         """
@@ -240,8 +260,8 @@ class Twin:
                                 ("damping_time", damping_time, 0.0, 10.0)):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
                 raise ValueError(f"{name} = {v!r} is out of range: allowed [{lo}, {hi}]")
-        start, saved = self.time, m.dof_damping[self._hinge_v].copy()
-        m.dof_damping[self._hinge_v] = damping_time * m.jnt_stiffness[m.dof_jntid[self._hinge_v]]
+        start, saved = self.time, m.dof_damping[self._rot_v].copy()
+        m.dof_damping[self._rot_v] = damping_time * m.jnt_stiffness[m.dof_jntid[self._rot_v]]
         try:
             while True:
                 self.step(max(1, round(0.02 / m.opt.timestep)))
@@ -250,11 +270,11 @@ class Twin:
                 if self.time - start > max_time:
                     raise RuntimeError(f"settle: not at rest after {max_time} s (speed {self._speed():.3g} m/s)")
         finally:
-            m.dof_damping[self._hinge_v] = saved
+            m.dof_damping[self._rot_v] = saved
 
     def _speed(self) -> float:
         d = self.data
-        hinge = np.max(np.abs(d.qvel[self._hinge_v])) * self.robot.length
+        hinge = np.max(np.abs(d.qvel[self._rot_v])) * self.robot.length
         axial = np.max(np.abs(d.qvel[self._axial_v]))
         return float(max(hinge, axial))
 
@@ -297,7 +317,7 @@ class Twin:
         r = d.site_xmat[self._tip_site].reshape(3, 3).copy()
         beta, gamma = bend_from_rotation(r)
         lc = self.robot.length + float(np.sum(d.qpos[self._axial_q]))
-        return Truth(q=np.array([beta, gamma, lc]), wrench=self._wrench.copy(), tensions=self._tensions(),
+        return Truth(q=np.array([beta, gamma, lc]), wrench=self._disc_wrench[-1].copy(), tensions=self._tensions(),
                      tip_position=p, tip_rotation=r)
 
     def measure(self) -> Measurement:
