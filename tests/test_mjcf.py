@@ -45,14 +45,15 @@ def test_models_package_imports_without_mujoco():
 
 @pytest.mark.parametrize("robot, k", [("paper-7disc", 1), ("paper-7disc", 2), ("paper-3disc", 6)])
 def test_constant_curvature_joint_angles_put_tip_on_the_arc(robot, k):
-    """Bending every hinge by κ·le: tip tangent exact, tip position off the arc by O(1/N²)."""
+    """Bending every ball joint by κ·le about y: tip tangent exact, tip position off the arc by O(1/N²)."""
     r = load_robot(robot)
     model = build_spec(robot, elements_per_section=k).compile()
     data = mujoco.MjData(model)
     lay = ChainLayout(r, k)
     beta = 0.8
     for i in range(1, lay.n_elements + 1):
-        data.joint(f"e{i}_bend_y").qpos[0] = beta / lay.n_elements   # rotation about y bends toward +x
+        half = 0.5 * beta / lay.n_elements                 # rotation about y bends toward +x
+        data.joint(f"e{i}_ball").qpos[:] = [math.cos(half), 0.0, math.sin(half), 0.0]
     mujoco.mj_kinematics(model, data)
     arc = r.length / beta * np.array([1 - math.cos(beta), 0.0, math.sin(beta)])   # eq 1, γ = 0
     tip, rot = data.site("tip").xpos, data.site("tip").xmat.reshape(3, 3)
@@ -73,8 +74,8 @@ def test_joint_constants_are_the_beam_values(robot):
     ei = r.backbone_youngs_modulus * r.backbone_second_moment + 3 * r.cable_youngs_modulus * r.cable_second_moment
     gj = r.backbone_youngs_modulus / (2 * (1 + r.backbone_poisson_ratio)) * math.pi * r.backbone_diameter**4 / 32
     ea = r.backbone_youngs_modulus * math.pi * r.backbone_diameter**2 / 4
-    assert model.joint("e1_bend_x").stiffness[0] == pytest.approx(ei / le, rel=1e-12)
-    assert model.joint("e3_twist").stiffness[0] == pytest.approx(gj / le, rel=1e-12)
+    assert model.joint("e1_ball").stiffness[0] == pytest.approx(ei / le, rel=1e-12)
+    assert model.numeric("torsion_stiffness").data[0] == pytest.approx(gj / le, rel=1e-12)
     assert model.joint("e2_axial").stiffness[0] == pytest.approx(ea / le, rel=1e-12)
     # series of N springs = the whole rod: L0/(EA) and L0/(EI)
     n = r.n_sections * k
@@ -103,7 +104,27 @@ def test_cable_routing_sites(robot):
 
 @pytest.mark.parametrize("name, value", [("elements_per_section", 0), ("timestep", 5e-3), ("timestep", -1.0),
                                          ("hanging_masses", (1.0, 2.0)), ("hanging_masses", (0, 0, -1)),
-                                         ("max_tension", 0.0), ("armature_time", float("nan")), ("bogus", 1)])
+                                         ("max_tension", 0.0), ("armature_time", float("nan")), ("bogus", 1),
+                                         ("gravity", (0.0, 9.81)), ("gravity", (0, 0, 1e3)),
+                                         ("secondary_backbones", 1), ("disc_mass", -0.1)])
 def test_bad_generator_option_names_the_field(name, value):
     with pytest.raises(ValueError, match=name.split("[")[0]):
         build_spec("paper-7disc", **{name: value})
+
+
+def test_plain_rod_options_drop_the_secondary_backbones_and_discs():
+    """secondary_backbones=False, disc_mass=0: stiffness E·Ip/le, mass ρp·Ap per length, massless discs."""
+    r = load_robot("paper-7disc")
+    model = build_spec(r, secondary_backbones=False, disc_mass=0.0, gravity=(1.0, 2.0, -3.0)).compile()
+    n = r.n_sections * default_elements_per_section(r.n_sections)
+    le = r.length / n
+    assert model.joint("e1_ball").stiffness[0] == pytest.approx(r.backbone_youngs_modulus * r.backbone_second_moment / le,
+                                                                 rel=1e-12)
+    chain = sum(model.body(f"e{i}").mass[0] for i in range(1, n + 1))
+    assert chain == pytest.approx(r.backbone_density * r.backbone_area * (r.length - le / 2), rel=1e-9)
+    assert all(model.body(f"disc{k}").mass[0] == 0.0 for k in range(1, r.n_sections + 1))
+    assert model.opt.gravity.tolist() == [1.0, 2.0, -3.0]
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    disc = model.body("disc3").id
+    assert data.xipos[disc] == pytest.approx(data.xpos[disc], abs=1e-15)   # a wrench there acts at the centre

@@ -15,39 +15,27 @@
     <site name="disc0_c3" size="0.00072" pos="-0.0125 -0.0216506 0" rgba="0.9 0.5 0.1 1"/>
     <body name="e1" pos="0 0 0.0141667" gravcomp="1">
       <joint name="e1_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-      <joint name="e1_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-      <joint name="e1_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-      <joint name="e1_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+      <joint name="e1_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
       <geom name="rod1" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
       <body name="e2" pos="0 0 0.0283333" gravcomp="1">
         <joint name="e2_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-        <joint name="e2_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-        <joint name="e2_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-        <joint name="e2_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+        <joint name="e2_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
         <geom name="rod2" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
         <body name="e3" pos="0 0 0.0283333" gravcomp="1">
           <joint name="e3_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-          <joint name="e3_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-          <joint name="e3_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-          <joint name="e3_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+          <joint name="e3_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
           <geom name="rod3" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
           <body name="e4" pos="0 0 0.0283333" gravcomp="1">
             <joint name="e4_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-            <joint name="e4_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-            <joint name="e4_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-            <joint name="e4_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+            <joint name="e4_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
             <geom name="rod4" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
             <body name="e5" pos="0 0 0.0283333" gravcomp="1">
               <joint name="e5_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-              <joint name="e5_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-              <joint name="e5_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-              <joint name="e5_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+              <joint name="e5_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
               <geom name="rod5" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
               <body name="e6" pos="0 0 0.0283333" gravcomp="1">
                 <joint name="e6_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-                <joint name="e6_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-                <joint name="e6_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-                <joint name="e6_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                <joint name="e6_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
                 <geom name="rod6" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
                 <body name="disc1" pos="0 0 0.0141667" gravcomp="1">
                   <geom name="disc1" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1" mass="0.005"/>
@@ -57,39 +45,27 @@
                 </body>
                 <body name="e7" pos="0 0 0.0283333" gravcomp="1">
                   <joint name="e7_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-                  <joint name="e7_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-                  <joint name="e7_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-                  <joint name="e7_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                  <joint name="e7_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
                   <geom name="rod7" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
                   <body name="e8" pos="0 0 0.0283333" gravcomp="1">
                     <joint name="e8_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-                    <joint name="e8_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-                    <joint name="e8_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-                    <joint name="e8_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                    <joint name="e8_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
                     <geom name="rod8" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
                     <body name="e9" pos="0 0 0.0283333" gravcomp="1">
                       <joint name="e9_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-                      <joint name="e9_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-                      <joint name="e9_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-                      <joint name="e9_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                      <joint name="e9_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
                       <geom name="rod9" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
                       <body name="e10" pos="0 0 0.0283333" gravcomp="1">
                         <joint name="e10_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-                        <joint name="e10_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-                        <joint name="e10_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-                        <joint name="e10_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                        <joint name="e10_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
                         <geom name="rod10" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
                         <body name="e11" pos="0 0 0.0283333" gravcomp="1">
                           <joint name="e11_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-                          <joint name="e11_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-                          <joint name="e11_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-                          <joint name="e11_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                          <joint name="e11_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
                           <geom name="rod11" size="0.0015 0.0141667" pos="0 0 0.0141667" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00206085"/>
                           <body name="e12" pos="0 0 0.0283333" gravcomp="1">
                             <joint name="e12_axial" type="slide" stiffness="1.1975e+07" damping="23950"/>
-                            <joint name="e12_bend_x" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="1 0 0"/>
-                            <joint name="e12_bend_y" stiffness="8.816" armature="3.5264e-05" damping="0.004408" axis="0 1 0"/>
-                            <joint name="e12_twist" stiffness="5.06462" armature="2.02585e-05" damping="0.00253231"/>
+                            <joint name="e12_ball" type="ball" stiffness="8.816" armature="3.5264e-05" damping="0.004408"/>
                             <geom name="rod12" size="0.0015 0.00708333" pos="0 0 0.00708333" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00103042"/>
                             <body name="disc2" pos="0 0 0.0141667" gravcomp="1">
                               <geom name="disc2" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1" mass="0.005"/>
@@ -155,4 +131,8 @@
 
     <tendonvel tendon="cable3" name="cable3_speed"/>
   </sensor>
+
+  <custom>
+    <numeric name="torsion_stiffness" size="1" data="5.06462"/>
+  </custom>
 </mujoco>

@@ -15,15 +15,11 @@
     <site name="disc0_c3" size="0.00072" pos="-0.0125 -0.0216506 0" rgba="0.9 0.5 0.1 1"/>
     <body name="e1" pos="0 0 0.0154167" gravcomp="1">
       <joint name="e1_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-      <joint name="e1_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-      <joint name="e1_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-      <joint name="e1_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+      <joint name="e1_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
       <geom name="rod1" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
       <body name="e2" pos="0 0 0.0308333" gravcomp="1">
         <joint name="e2_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-        <joint name="e2_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-        <joint name="e2_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-        <joint name="e2_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+        <joint name="e2_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
         <geom name="rod2" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
         <body name="disc1" pos="0 0 0.0154167" gravcomp="1">
           <geom name="disc1" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1" mass="0.005"/>
@@ -33,15 +29,11 @@
         </body>
         <body name="e3" pos="0 0 0.0308333" gravcomp="1">
           <joint name="e3_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-          <joint name="e3_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-          <joint name="e3_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-          <joint name="e3_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+          <joint name="e3_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
           <geom name="rod3" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
           <body name="e4" pos="0 0 0.0308333" gravcomp="1">
             <joint name="e4_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-            <joint name="e4_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-            <joint name="e4_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-            <joint name="e4_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+            <joint name="e4_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
             <geom name="rod4" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
             <body name="disc2" pos="0 0 0.0154167" gravcomp="1">
               <geom name="disc2" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1" mass="0.005"/>
@@ -51,15 +43,11 @@
             </body>
             <body name="e5" pos="0 0 0.0308333" gravcomp="1">
               <joint name="e5_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-              <joint name="e5_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-              <joint name="e5_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-              <joint name="e5_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+              <joint name="e5_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
               <geom name="rod5" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
               <body name="e6" pos="0 0 0.0308333" gravcomp="1">
                 <joint name="e6_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-                <joint name="e6_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-                <joint name="e6_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-                <joint name="e6_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+                <joint name="e6_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
                 <geom name="rod6" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
                 <body name="disc3" pos="0 0 0.0154167" gravcomp="1">
                   <geom name="disc3" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1" mass="0.005"/>
@@ -69,15 +57,11 @@
                 </body>
                 <body name="e7" pos="0 0 0.0308333" gravcomp="1">
                   <joint name="e7_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-                  <joint name="e7_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-                  <joint name="e7_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-                  <joint name="e7_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+                  <joint name="e7_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
                   <geom name="rod7" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
                   <body name="e8" pos="0 0 0.0308333" gravcomp="1">
                     <joint name="e8_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-                    <joint name="e8_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-                    <joint name="e8_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-                    <joint name="e8_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+                    <joint name="e8_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
                     <geom name="rod8" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
                     <body name="disc4" pos="0 0 0.0154167" gravcomp="1">
                       <geom name="disc4" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1" mass="0.005"/>
@@ -87,15 +71,11 @@
                     </body>
                     <body name="e9" pos="0 0 0.0308333" gravcomp="1">
                       <joint name="e9_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-                      <joint name="e9_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-                      <joint name="e9_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-                      <joint name="e9_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+                      <joint name="e9_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
                       <geom name="rod9" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
                       <body name="e10" pos="0 0 0.0308333" gravcomp="1">
                         <joint name="e10_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-                        <joint name="e10_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-                        <joint name="e10_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-                        <joint name="e10_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+                        <joint name="e10_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
                         <geom name="rod10" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
                         <body name="disc5" pos="0 0 0.0154167" gravcomp="1">
                           <geom name="disc5" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1" mass="0.005"/>
@@ -105,15 +85,11 @@
                         </body>
                         <body name="e11" pos="0 0 0.0308333" gravcomp="1">
                           <joint name="e11_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-                          <joint name="e11_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-                          <joint name="e11_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-                          <joint name="e11_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+                          <joint name="e11_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
                           <geom name="rod11" size="0.0015 0.0154167" pos="0 0 0.0154167" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00224268"/>
                           <body name="e12" pos="0 0 0.0308333" gravcomp="1">
                             <joint name="e12_axial" type="slide" stiffness="1.10041e+07" damping="22008.1"/>
-                            <joint name="e12_bend_x" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="1 0 0"/>
-                            <joint name="e12_bend_y" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506" axis="0 1 0"/>
-                            <joint name="e12_twist" stiffness="4.65397" armature="1.86159e-05" damping="0.00232699"/>
+                            <joint name="e12_ball" type="ball" stiffness="8.10119" armature="3.24048e-05" damping="0.0040506"/>
                             <geom name="rod12" size="0.0015 0.00770833" pos="0 0 0.00770833" quat="0 1 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1" mass="0.00112134"/>
                             <body name="disc6" pos="0 0 0.0154167" gravcomp="1">
                               <geom name="disc6" size="0.03 0.0015" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.45 0.8 1" mass="0.005"/>
@@ -191,4 +167,8 @@
 
     <tendonvel tendon="cable3" name="cable3_speed"/>
   </sensor>
+
+  <custom>
+    <numeric name="torsion_stiffness" size="1" data="4.65397"/>
+  </custom>
 </mujoco>
