@@ -13,6 +13,8 @@ import platform
 import statistics
 import time
 
+import numpy as np
+
 __all__ = ["add_arguments", "main", "bench_one"]
 
 PRESETS = ("paper-7disc", "paper-3disc")
@@ -27,6 +29,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--duration", type=float, default=2.0, help="simulated seconds per repeat")
     parser.add_argument("--variants", action="store_true",
                         help="also time friction=True and material='eq46' (per-step Python work)")
+    parser.add_argument("--kernels", action="store_true",
+                        help="also time the per-step ball-joint torque kernel: numba vs vectorised numpy")
 
 
 def bench_one(robot: str, *, duration: float, repeats: int, **options) -> dict:
@@ -48,6 +52,46 @@ def bench_one(robot: str, *, duration: float, repeats: int, **options) -> dict:
             "real_time_factor": round(rate * h, 2), "min_real_time_factor": round(min(rates) * h, 2)}
 
 
+def _numpy_torsion_torques(qpos, qadr, dk, vadr, qfrc) -> None:
+    """Vectorised numpy version of ``twin.elastic.torsion_torques`` (the comparison)."""
+    q = qpos[qadr[:, None] + np.arange(4)]
+    q = np.where(q[:, :1] < 0.0, -q, q)
+    s = np.linalg.norm(q[:, 1:], axis=1)
+    f = np.where(s > 1e-7, 2.0 * np.arctan2(s, q[:, 0]) / np.maximum(s, 1e-300), 2.0 / q[:, 0])
+    phi = f[:, None] * q[:, 1:]
+    t2 = np.einsum("ij,ij->i", phi, phi)
+    t = np.sqrt(t2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = np.where(t2 < 1e-6, 1.0 / 12.0 + t2 / 720.0, 1.0 / t2 - (1.0 + np.cos(t)) / (2.0 * t * np.sin(t)))
+    frc = np.zeros_like(phi)
+    frc[:, 2] = -dk * phi[:, 2]
+    a = np.cross(phi, frc)
+    qfrc[vadr[:, None] + np.arange(3)] = frc - 0.5 * a + c[:, None] * np.cross(phi, a)
+
+
+def bench_kernels(robot: str = "paper-7disc", calls: int = 20000) -> dict:
+    """µs per call of the per-step torsion torque: numba kernel vs numpy, same twin state."""
+    from twin import Twin
+    from twin.elastic import torsion_torques
+
+    twin = Twin.from_robot(robot, hanging_masses=(1.5, 0.0, 0.0))
+    twin.set_tip_wrench([0.0, 0.3, 0.0, 0.0, 0.0, 0.02])
+    twin.settle()
+    d, args = twin.data, (twin._ball_q, twin._dk, twin._ball_v)
+    out = {}
+    for name, fn in (("numba", torsion_torques), ("numpy", _numpy_torsion_torques)):
+        fn(d.qpos, *args, d.qfrc_applied)
+        ref = d.qfrc_applied.copy()
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            fn(d.qpos, *args, d.qfrc_applied)
+        out[name + "_us_per_call"] = round(1e6 * (time.perf_counter() - t0) / calls, 2)
+        out.setdefault("reference", ref)
+        out[name + "_max_difference"] = float(np.max(np.abs(d.qfrc_applied - out["reference"])))
+    del out["reference"]
+    return {"robot": robot, "elements": twin.layout.n_elements, **out}
+
+
 def main(args) -> int:
     repeats = int(getattr(args, "repeats", 5))
     duration = float(getattr(args, "duration", 2.0))
@@ -62,10 +106,11 @@ def main(args) -> int:
     if getattr(args, "variants", False):
         for extra in ({"friction": True}, {"material": "eq46"}):
             runs += [bench_one(r, duration=duration, repeats=repeats, **extra) for r in PRESETS]
+    kernels = bench_kernels() if getattr(args, "kernels", False) else None
     seven = next(r for r in runs if r["robot"] == "paper-7disc" and not r["options"])
     print(json.dumps({
         "benchmark": "twin", "threads": 1, "machine": platform.processor() or platform.machine(),
-        "python": platform.python_version(), "runs": runs,
+        "python": platform.python_version(), "runs": runs, **({"kernels": kernels} if kernels else {}),
         "target": {"robot": "paper-7disc", "real_time_factor": TARGET_REAL_TIME,
                    "met": seven["real_time_factor"] >= TARGET_REAL_TIME},
     }, indent=2))

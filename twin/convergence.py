@@ -1,8 +1,9 @@
 """Convergence of the twin's statics in the number of elements per section, k.
 
 ``python -m twin.convergence`` prints the markdown table of docs/twin.md: the settled β and
-tip position under a hanging weight on cable 1 and under a small tip force, for each k, and
-their change against the finest k. Errors fall like 1/N² (N = n·k elements, midpoint chain).
+tip position under a hanging weight on cable 1, under a small tip force and under a 3D tip
+wrench (force and moment, bending in two planes and twist), for each k, and their change
+against the finest k. Errors fall like 1/N² (N = n·k elements, midpoint chain, ball joints).
 """
 
 from __future__ import annotations
@@ -16,10 +17,16 @@ from .twin import Twin
 __all__ = ["static_pose", "convergence_study", "main"]
 
 
-def static_pose(robot: str, k: int, *, mass: float = 0.0, tip_force: float = 0.0) -> tuple[float, np.ndarray]:
-    """(β rad, tip (3,) m) at rest with ``mass`` kg on cable 1 and ``tip_force`` N along +x."""
+#: 3D tip wrench of the study, [N, N·m], base frame.
+WRENCH_3D = (0.3, -0.2, 0.1, 0.02, 0.01, 0.02)
+
+
+def static_pose(robot: str, k: int, *, mass: float = 0.0, tip_force: float = 0.0,
+                tip_wrench=None) -> tuple[float, np.ndarray]:
+    """(β rad, tip (3,) m) at rest with ``mass`` kg on cable 1 and ``tip_force`` N along +x
+    (or the (6,) ``tip_wrench`` [N, N·m], base frame, if given)."""
     twin = Twin.from_robot(robot, elements_per_section=k, hanging_masses=(mass, 0.0, 0.0))
-    twin.set_tip_wrench([tip_force, 0, 0, 0, 0, 0])
+    twin.set_tip_wrench([tip_force, 0, 0, 0, 0, 0] if tip_wrench is None else tip_wrench)
     twin.settle()
     truth = twin.truth()
     return float(truth.q[0]), truth.tip_position
@@ -28,8 +35,8 @@ def static_pose(robot: str, k: int, *, mass: float = 0.0, tip_force: float = 0.0
 def convergence_study(robot: str, ks=(1, 2, 3, 4, 6, 8), *, masses=(0.5, 1.5), tip_force: float = 0.02) -> list[dict]:
     """Rows {k, load, beta, tip, d_beta (relative to the finest k), d_tip (m, to the finest k)}."""
     rows, ks = [], sorted(ks)
-    loads = [("cable 1: %.1f kg" % m, {"mass": m}) for m in masses] + [("tip: %.2f N" % tip_force,
-                                                                          {"tip_force": tip_force})]
+    loads = [("cable 1: %.1f kg" % m, {"mass": m}) for m in masses] + [
+        ("tip: %.2f N" % tip_force, {"tip_force": tip_force}), ("tip: 3D wrench", {"tip_wrench": WRENCH_3D})]
     for label, kw in loads:
         poses = [static_pose(robot, k, **kw) for k in ks]
         b_ref, p_ref = poses[-1]
