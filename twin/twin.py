@@ -161,7 +161,13 @@ class Twin:
     def _advance(self, n: int) -> None:
         m, d = self.model, self.data
         before, saved = warning_counts(d), self._checkpoint()
-        if self._per_step:
+        if self._per_step and self._material is None and self._friction is None:
+            # linear law, no friction: the torsion kernel and mj_step, bound once (≈ 6 µs/step less overhead)
+            qpos, qfrc, adr, dk, dof, step = d.qpos, d.qfrc_applied, self._ball_q, self._dk, self._ball_v, mujoco.mj_step
+            for _ in range(n):
+                torsion_torques(qpos, adr, dk, dof, qfrc)
+                step(m, d)
+        elif self._per_step:
             for _ in range(n):
                 self._one_step()
         else:
