@@ -79,6 +79,44 @@ def test_ball_torques_are_the_gradient_of_the_energy(angle):
         assert np.max(np.abs(naive.ravel() - fd[rot])) > 1e-3 * scale
 
 
+class _QuarticBending:
+    """A conservative stand-in for the NiTi law: ΔV = c/4·|θ|⁴ per joint, correction −c·|θ|²·θ."""
+
+    def __init__(self, c: float) -> None:
+        self.c = c
+
+    def correction(self, theta: np.ndarray) -> np.ndarray:
+        return -self.c * np.sum(theta**2, axis=1, keepdims=True) * theta
+
+    def energy(self, theta: np.ndarray) -> float:
+        return 0.25 * self.c * float(np.sum(np.sum(theta**2, axis=1) ** 2))
+
+
+def test_bending_moments_on_phi_perp_are_mapped_exactly():
+    """A law's moments on θ = φ⊥ (material interface) reach the ball DOFs as −∂(V + ΔV)/∂ε."""
+    twin = Twin.from_robot(ROBOT)
+    law = _QuarticBending(c=50.0 * twin.layout.bending_stiffness)
+    twin._material = law
+    m, rng = twin.model, np.random.default_rng(11)
+    _random_pose(twin, rng, 0.4)
+    tau = _elastic_force(twin)
+    q0, eps = twin.data.qpos.copy(), 1e-6
+
+    def total(q):
+        return _potential(twin, q) + law.energy(_phi(twin, q)[:, :2])
+
+    fd = np.zeros(m.nv)
+    for i in twin._rot_v:
+        dv = np.zeros(m.nv)
+        dv[i] = eps
+        plus, minus = q0.copy(), q0.copy()
+        mujoco.mj_integratePos(m, plus, dv, 1.0)
+        mujoco.mj_integratePos(m, minus, dv, -1.0)
+        fd[i] = -(total(plus) - total(minus)) / (2 * eps)
+    rot = twin._rot_v
+    assert np.max(np.abs(tau[rot] - fd[rot])) < 1e-6 * np.max(np.abs(fd[rot]))
+
+
 def test_undamped_chain_conserves_energy():
     """No damping, no gravity, no load: kinetic + elastic energy constant (symplectic Euler, h = 10 µs)."""
     twin = Twin.from_robot(ROBOT, timestep=1e-5, damping_time=0.0, axial_damping_time=0.0, mocap_rate=100.0)
