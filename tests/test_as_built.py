@@ -46,7 +46,10 @@ def test_as_drawn_is_the_preset():
     zero = as_built(ROBOT, 5, Tolerances(**{k: 0.0 for k in Tolerances.__dataclass_fields__}))
     assert np.allclose(zero.disc_positions, d.disc_positions, rtol=0, atol=1e-15)
     for k, v in vars(ROBOT).items():     # means of equal values: equal to rounding
-        assert getattr(zero.params, k) == pytest.approx(v, rel=1e-14), k
+        if isinstance(v, str):
+            assert getattr(zero.params, k) == v
+        else:
+            assert getattr(zero.params, k) == pytest.approx(v, rel=1e-14), k
 
 
 def test_bad_input_is_named():
