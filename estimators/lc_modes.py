@@ -86,8 +86,8 @@ class LcSelector:
         elif self.lc_mode == "model":
             q[2] = axial_equilibrium_lc(self.model, q[:2], m.tensions)
         elif self.lc_mode == "oracle":
-            if m.truth is None:
-                raise ValueError("lc_mode = 'oracle' needs measurements with truth (simulation only)")
+            if m.truth is None or m.truth.q is None:
+                raise ValueError("lc_mode = 'oracle' needs measurements with the true q (simulation only)")
             q[2] = m.truth.q[2]
         return q
 
@@ -99,7 +99,7 @@ class LcSelector:
         elif self.lc_mode == "model":
             q[:, 2] = axial_equilibrium_lc(self.model, q[:, :2], log.tensions)
         elif self.lc_mode == "oracle":
-            if not log.has_truth:
-                raise ValueError("lc_mode = 'oracle' needs measurements with truth (simulation only)")
+            if log.true_q is None:
+                raise ValueError("lc_mode = 'oracle' needs measurements with the true q (simulation only)")
             q[:, 2] = log.true_q[:, 2]
         return q

@@ -1,50 +1,57 @@
-"""What the lab (or the twin) measures at one instant, and the truth beside it.
+"""What the lab measures at one instant — raw sensor readings — and any truth beside it.
 
-numpy only: a log recorded on a real robot fills the same types (``truth=None``).
+A sample is what the sensors give: time, the end-disc pose from motion capture and the
+gauge tensions. The configuration q = [β, γ, Lc] the estimators work on is derived here,
+on the estimators' side, with the constant-curvature inverse (``estimators.kinematics``):
+``q_position`` from the tip position only (as the paper), ``q_orientation`` from the
+end-disc orientation (Lc from the position).
+
+Truth is optional and may be partial: a simulation gives all of it, a lab with a
+reference force/torque sensor gives the wrench alone, a plain lab log none. numpy only.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
-__all__ = ["Truth", "Measurement", "MeasurementLog"]
+from models.validation import array
 
-_TRUTH_FIELDS = ("true_q", "true_wrench", "true_tensions", "true_tip_position", "true_tip_rotation")
+from .kinematics import q_from_tip_pose, q_from_tip_position
 
+__all__ = ["Truth", "Measurement", "MeasurementLog", "TRUTH_FIELDS"]
 
-def _vec(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or inf: {arr}")
-    return arr
+# Truth attribute -> its shape per sample
+_TRUTH_SHAPES = {"q": (3,), "wrench": (6,), "tensions": (3,), "tip_position": (3,), "tip_rotation": (3, 3)}
+TRUTH_FIELDS = tuple(f"true_{k}" for k in _TRUTH_SHAPES)
 
 
 @dataclass(frozen=True)
 class Truth:
-    """Ground truth, known only in simulation.
+    """Ground truth or reference readings at one instant; every field may be None.
 
     Attributes:
         q: (3,) [beta rad, gamma rad, Lc m].
-        wrench: (6,) external wrench on the end-disc centre [F N, M N·m], base frame.
+        wrench: (6,) external wrench on the end-disc centre [F N, M N·m], base frame
+            (a reference force/torque sensor gives this alone).
         tensions: (3,) N, true cable tensions.
         tip_position: (3,) m, base frame.
         tip_rotation: (3, 3) end-disc orientation, columns = disc axes in base frame.
     """
 
-    q: np.ndarray
-    wrench: np.ndarray
-    tensions: np.ndarray
-    tip_position: np.ndarray
-    tip_rotation: np.ndarray
+    q: np.ndarray | None = None
+    wrench: np.ndarray | None = None
+    tensions: np.ndarray | None = None
+    tip_position: np.ndarray | None = None
+    tip_rotation: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        for name, shape in (("q", (3,)), ("wrench", (6,)), ("tensions", (3,)),
-                            ("tip_position", (3,)), ("tip_rotation", (3, 3))):
-            object.__setattr__(self, name, _vec(f"truth.{name}", getattr(self, name), shape))
+        for name, shape in _TRUTH_SHAPES.items():
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, array(f"truth.{name}", value, shape))
 
 
 @dataclass(frozen=True)
@@ -56,17 +63,15 @@ class Measurement:
         tip_position: (3,) m, mocap end-disc centre, base frame.
         tip_rotation: (3, 3) mocap end-disc orientation (columns = disc axes), base frame.
         tensions: (3,) N, tension-gauge readings of cables 1..3 (>= 0 expected).
-        q_position: (3,) q = [beta, gamma, Lc] from the tip position only (as the paper).
-        q_orientation: (3,) q from the end-disc orientation (Lc from the position).
-        truth: simulation ground truth, or None for real-robot data.
+        truth: :class:`Truth` (possibly partial), or None for a plain lab sample.
+        q_position: (3,) q from the tip position only (derived on first use).
+        q_orientation: (3,) q from the end-disc orientation, Lc from the position (derived on first use).
     """
 
     time: float
     tip_position: np.ndarray
     tip_rotation: np.ndarray
     tensions: np.ndarray
-    q_position: np.ndarray
-    q_orientation: np.ndarray
     truth: Truth | None = None
 
     def __post_init__(self) -> None:
@@ -74,9 +79,18 @@ class Measurement:
         if not np.isfinite(t):
             raise ValueError(f"time must be finite, got {self.time!r}")
         object.__setattr__(self, "time", t)
-        for name, shape in (("tip_position", (3,)), ("tip_rotation", (3, 3)), ("tensions", (3,)),
-                            ("q_position", (3,)), ("q_orientation", (3,))):
-            object.__setattr__(self, name, _vec(name, getattr(self, name), shape))
+        for name, shape in (("tip_position", (3,)), ("tip_rotation", (3, 3)), ("tensions", (3,))):
+            object.__setattr__(self, name, array(name, getattr(self, name), shape))
+        if self.truth is not None and not isinstance(self.truth, Truth):
+            raise ValueError(f"truth must be a Truth or None, got {type(self.truth).__name__}")
+
+    @cached_property
+    def q_position(self) -> np.ndarray:
+        return q_from_tip_position(self.tip_position)
+
+    @cached_property
+    def q_orientation(self) -> np.ndarray:
+        return q_from_tip_pose(self.tip_position, self.tip_rotation)
 
 
 @dataclass
@@ -85,24 +99,23 @@ class MeasurementLog:
 
     Attributes (N samples):
         time: (N,) s, strictly increasing.
-        tip_position: (N, 3) m;  tip_rotation: (N, 3, 3);  tensions: (N, 3) N;
-        q_position, q_orientation: (N, 3).
+        tip_position: (N, 3) m;  tip_rotation: (N, 3, 3);  tensions: (N, 3) N.
         true_q: (N, 3), true_wrench: (N, 6), true_tensions: (N, 3), true_tip_position: (N, 3),
-        true_tip_rotation: (N, 3, 3): all given (simulation) or all None (real robot).
+        true_tip_rotation: (N, 3, 3): each given or None (a reference wrench alone is fine).
+        q_position, q_orientation: (N, 3), derived from the pose at construction.
     """
 
     time: np.ndarray
     tip_position: np.ndarray
     tip_rotation: np.ndarray
     tensions: np.ndarray
-    q_position: np.ndarray
-    q_orientation: np.ndarray
     true_q: np.ndarray | None = None
     true_wrench: np.ndarray | None = None
     true_tensions: np.ndarray | None = None
     true_tip_position: np.ndarray | None = None
     true_tip_rotation: np.ndarray | None = None
-    _n: int = field(init=False, repr=False, default=0)
+    q_position: np.ndarray = field(init=False, repr=False)
+    q_orientation: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.time = np.asarray(self.time, dtype=float)
@@ -111,54 +124,45 @@ class MeasurementLog:
         n = self.time.size
         if not np.all(np.isfinite(self.time)) or np.any(np.diff(self.time) <= 0):
             raise ValueError("time must be finite and strictly increasing")
-        for name, shape in (("tip_position", (n, 3)), ("tip_rotation", (n, 3, 3)),
-                            ("tensions", (n, 3)), ("q_position", (n, 3)), ("q_orientation", (n, 3)),
-                            ("true_q", (n, 3)), ("true_wrench", (n, 6)), ("true_tensions", (n, 3)),
-                            ("true_tip_position", (n, 3)), ("true_tip_rotation", (n, 3, 3))):
-            value = getattr(self, name)
-            if value is None and name.startswith("true_"):
-                continue
-            setattr(self, name, _vec(name, value, shape))
-        given = [getattr(self, k) is not None for k in _TRUTH_FIELDS]
-        if any(given) and not all(given):
-            raise ValueError(f"truth fields {_TRUTH_FIELDS} must be all given or all None")
-        self._n = n
+        for name, shape in (("tip_position", (n, 3)), ("tip_rotation", (n, 3, 3)), ("tensions", (n, 3))):
+            setattr(self, name, array(name, getattr(self, name), shape))
+        for key, shape in _TRUTH_SHAPES.items():
+            name = f"true_{key}"
+            if getattr(self, name) is not None:
+                setattr(self, name, array(name, getattr(self, name), (n, *shape)))
+        self.q_position = q_from_tip_position(self.tip_position)
+        self.q_orientation = q_from_tip_pose(self.tip_position, self.tip_rotation)
 
     @property
     def has_truth(self) -> bool:
-        return self.true_q is not None
+        """True if any truth field is given."""
+        return any(getattr(self, k) is not None for k in TRUTH_FIELDS)
 
     def __len__(self) -> int:
-        return self._n
+        return self.time.size
 
     @classmethod
     def from_measurements(cls, measurements) -> "MeasurementLog":
-        """Stack a sequence of :class:`Measurement` (truth kept if every sample has it)."""
+        """Stack a sequence of :class:`Measurement`; a truth field is kept if every sample has it."""
         ms = list(measurements)
         if not ms:
             raise ValueError("measurements must contain at least one Measurement")
-        has_truth = all(m.truth is not None for m in ms)
-        return cls(
-            time=np.array([m.time for m in ms]),
-            tip_position=np.array([m.tip_position for m in ms]),
-            tip_rotation=np.array([m.tip_rotation for m in ms]),
-            tensions=np.array([m.tensions for m in ms]),
-            q_position=np.array([m.q_position for m in ms]),
-            q_orientation=np.array([m.q_orientation for m in ms]),
-            true_q=np.array([m.truth.q for m in ms]) if has_truth else None,
-            true_wrench=np.array([m.truth.wrench for m in ms]) if has_truth else None,
-            true_tensions=np.array([m.truth.tensions for m in ms]) if has_truth else None,
-            true_tip_position=np.array([m.truth.tip_position for m in ms]) if has_truth else None,
-            true_tip_rotation=np.array([m.truth.tip_rotation for m in ms]) if has_truth else None,
-        )
+        truth = {}
+        for key in _TRUTH_SHAPES:
+            values = [None if m.truth is None else getattr(m.truth, key) for m in ms]
+            truth[f"true_{key}"] = None if any(v is None for v in values) else np.array(values)
+        return cls(time=np.array([m.time for m in ms]), tip_position=np.array([m.tip_position for m in ms]),
+                   tip_rotation=np.array([m.tip_rotation for m in ms]),
+                   tensions=np.array([m.tensions for m in ms]), **truth)
 
     def __getitem__(self, i: int) -> Measurement:
-        """Sample i as a :class:`Measurement`."""
+        """Sample i as a :class:`Measurement` (its q taken from this log)."""
         truth = None
         if self.has_truth:
-            truth = Truth(q=self.true_q[i], wrench=self.true_wrench[i], tensions=self.true_tensions[i],
-                          tip_position=self.true_tip_position[i], tip_rotation=self.true_tip_rotation[i])
-        return Measurement(time=self.time[i], tip_position=self.tip_position[i],
-                           tip_rotation=self.tip_rotation[i], tensions=self.tensions[i],
-                           q_position=self.q_position[i], q_orientation=self.q_orientation[i],
-                           truth=truth)
+            truth = Truth(**{k: None if getattr(self, f"true_{k}") is None else getattr(self, f"true_{k}")[i]
+                             for k in _TRUTH_SHAPES})
+        m = Measurement(time=self.time[i], tip_position=self.tip_position[i],
+                        tip_rotation=self.tip_rotation[i], tensions=self.tensions[i], truth=truth)
+        m.__dict__["q_position"] = self.q_position[i]
+        m.__dict__["q_orientation"] = self.q_orientation[i]
+        return m

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from scenarios.config import (check_config, config_from_dict, config_to_dict, describe_config,
+from scenarios.io.config import (check_config, config_from_dict, config_to_dict, describe_config,
                               load_config, parse_override)
 
 

@@ -5,7 +5,7 @@ import pytest
 
 from models import load_robot
 from scenarios import error_budget
-from scenarios.config import load_config
+from scenarios.io.config import load_config
 
 
 @pytest.fixture(scope="module")

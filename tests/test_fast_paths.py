@@ -168,7 +168,7 @@ def test_velocity_filter_scalar_update_equals_batch_and_checks_shape():
 @pytest.mark.parametrize("routing,discs", [("arc", True), ("chord", False), ("chord", True)])
 def test_efogm_loop_equals_batch_on_disc_and_chord_models(routing, discs):
     """The float recurrence of EFOGM.update against the vectorised batch (both routings, discs)."""
-    from scenarios.bench_estimators import synthetic_log
+    from scenarios.bench.estimators import synthetic_log
     model = _model(routing, discs, (0.0, 0.0, 0.0))
     log = synthetic_log(model, 300, seed=4)
     est = EFOGM(model, lc_mode="measured")

@@ -11,8 +11,8 @@ import pytest
 
 from models import load_robot
 from scenarios import cli
-from scenarios.config import config_from_dict
-from scenarios.hanging_weights import CONFIG, PAPER_DC_GAIN, format_table, run
+from scenarios.io.config import config_from_dict
+from scenarios.experiments.hanging_weights import CONFIG, PAPER_DC_GAIN, format_table, run
 
 WEIGHTS = [100.0, 500.0, 1000.0, 1500.0]
 
@@ -122,7 +122,7 @@ def test_cli_writes_summary_and_rrd(tmp_path, capsys):
 
 
 def test_bad_input_one_line():
-    p = subprocess.run([sys.executable, "-m", "scenarios.hanging_weights", "--set", "cable=4"],
+    p = subprocess.run([sys.executable, "-m", "scenarios.experiments.hanging_weights", "--set", "cable=4"],
                        capture_output=True, text=True)
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "'cable' = 4" in p.stderr
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from scenarios import recording as R
-from scenarios.recording import (close_recording, color_for, default_blueprint, log_result,
+from scenarios.io.recording import (close_recording, color_for, default_blueprint, log_result,
                                  open_recording, quat_xyzw, synthetic_result)
 
 

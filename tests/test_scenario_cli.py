@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from scenarios import results as results_mod
-from scenarios.results import Frame, FrameSampler, ScenarioResult, write_outputs
-from scenarios.scenario_cli import Progress, add_common_arguments, run_scenario, script_main
+from scenarios.io.results import Frame, FrameSampler, ScenarioResult, write_outputs
+from scenarios.cli.common import Progress, add_common_arguments, run_scenario, script_main
 
 
 def _result(**kw):
@@ -142,7 +142,7 @@ def _fake_module():
     mod.DEFAULT_ROBOTS = ("paper-3disc",)
 
     def run(config, *, robot, seed, progress=None):
-        from scenarios.recording import synthetic_result
+        from scenarios.io.recording import synthetic_result
 
         res = synthetic_result(n=50, n_frames=3, seed=seed)
         t = np.linspace(0, config.duration, 50)

@@ -9,8 +9,8 @@ import pytest
 
 from models import load_robot
 from scenarios import cli
-from scenarios.config import config_from_dict
-from scenarios.step_response import (CONFIG, PAPER, format_table, identify_second_order, planar_beta,
+from scenarios.io.config import config_from_dict
+from scenarios.experiments.step_response import (CONFIG, PAPER, format_table, identify_second_order, planar_beta,
                                      run)
 
 
@@ -118,7 +118,7 @@ def test_twin_release(release_7disc):
 
 
 def test_outputs_and_table(release_7disc, tmp_path):
-    from scenarios.results import write_outputs
+    from scenarios.io.results import write_outputs
 
     write_outputs(release_7disc, tmp_path)
     doc = json.loads((tmp_path / "summary.json").read_text())

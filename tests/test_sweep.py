@@ -16,9 +16,9 @@ import pytest
 
 from models import load_robot
 from scenarios import sweep_exec
-from scenarios.results import ScenarioResult
-from scenarios.sweep import POINTS_DIR, read_point, run_sweep
-from scenarios.sweep_points import parse_param, plan_sweep, split_top_level
+from scenarios.io.results import ScenarioResult
+from scenarios.sweeps.sweep import POINTS_DIR, read_point, run_sweep
+from scenarios.sweeps.sweep_points import parse_param, plan_sweep, split_top_level
 
 # ---------------------------------------------------------------- the fake scenario
 
@@ -154,7 +154,7 @@ def test_unknown_scenario_and_protocol():
     with pytest.raises(ValueError, match="neither a ctwin command"):
         plan_sweep("no-such-scenario")
     with pytest.raises(ValueError, match="lacks"):
-        plan_sweep("scenarios.results")
+        plan_sweep("scenarios.io.results")
 
 
 # ---------------------------------------------------------------- running

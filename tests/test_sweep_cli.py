@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from scenarios.cli import main
-from scenarios.sweep import POINTS_DIR
+from scenarios.sweeps.sweep import POINTS_DIR
 
 FAKE = "test_sweep"  # the fake scenario module (tests/test_sweep.py)
 ROOT = Path(__file__).resolve().parents[1]
@@ -67,7 +67,7 @@ def test_failed_point_sets_the_exit_code(tmp_path, capsys):
 def test_interrupted_sweep_resumes_without_recomputing(tmp_path, sig):
     log, out = tmp_path / "log", tmp_path / "out"
     log.mkdir()
-    argv = [sys.executable, "-m", "scenarios.sweep", FAKE, "--set", f"log_dir={str(log)!r}",
+    argv = [sys.executable, "-m", "scenarios.sweeps.sweep", FAKE, "--set", f"log_dir={str(log)!r}",
             "--set", "sleep_s=0.4", "--param", "a=1,2,3,4,5,6,7,8", "--workers", "2",
             "--out", str(out), "--quiet"]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(ROOT / "tests")])}
@@ -95,9 +95,9 @@ def test_interrupted_sweep_resumes_without_recomputing(tmp_path, sig):
 def test_real_scenario_end_to_end(tmp_path, capsys):
     from models import load_robot
     from scenarios import hanging_weights
-    from scenarios.config import load_config
-    from scenarios.results import to_jsonable
-    from scenarios.sweep_exec import flatten_metrics
+    from scenarios.io.config import load_config
+    from scenarios.io.results import to_jsonable
+    from scenarios.sweeps.sweep_exec import flatten_metrics
 
     sets = ["--set", "weights_g=[100.0]", "--set", "measure_s=0.05"]
     rc, stdout, _ = _cli(capsys, ["hanging-weights", "--robot", "paper-3disc", *sets,

@@ -8,8 +8,8 @@ import pytest
 
 ray = pytest.importorskip("ray")
 
-from scenarios.sweep import run_sweep  # noqa: E402
-from scenarios.sweep_points import plan_sweep  # noqa: E402
+from scenarios.sweeps.sweep import run_sweep  # noqa: E402
+from scenarios.sweeps.sweep_points import plan_sweep  # noqa: E402
 
 
 def test_ray_sweep_equals_serial(tmp_path):

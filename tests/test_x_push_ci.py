@@ -16,7 +16,7 @@ import pytest
 
 from models import load_robot
 from scenarios import x_push
-from scenarios.config import load_config
+from scenarios.io.config import load_config
 
 # (estimator, lc mode) -> |ΔF| MAE threshold, N
 THRESHOLD_NORM = {("IFS", "constant"): 0.042, ("IFS", "oracle"): 0.042,

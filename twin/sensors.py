@@ -1,17 +1,27 @@
-"""The lab's sensors: motion capture of the end disc and tension gauges, with seeded noise."""
+"""The lab's sensors: motion capture of the end disc and tension gauges, with seeded noise.
+
+The twin's lab gives only what the sensors give — time, the end-disc pose and the gauge
+tensions (:class:`LabSample`) — plus the simulation truth beside it (:class:`TwinTruth`).
+Turning the pose into configuration variables is the estimators' job, not the lab's.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from estimators import kinematics
-from estimators.measurement import Measurement, Truth
+from models.validation import array
 
-__all__ = ["small_rotation", "bend_from_rotation", "Lab"]
+__all__ = ["small_rotation", "bend_from_rotation", "TwinTruth", "LabSample", "Lab"]
 
 
 def small_rotation(rng: np.random.Generator, sigma: float) -> np.ndarray:
-    """exp([ω]×), ω ~ N(0, σ² I₃) rad (Rodrigues): a random rotation (3, 3) of size ~σ."""
+    """exp([ω]×), ω ~ N(0, σ² I₃) rad (Rodrigues): a random rotation (3, 3) of size ~σ.
+
+    Written out rather than ``Rotation.from_rotvec``: scipy's quaternion route differs in
+    the last bit, and the lab's noise stream is part of the reproducible record.
+    """
     w = rng.normal(0.0, sigma, 3)
     a = float(np.linalg.norm(w))
     k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
@@ -21,9 +31,56 @@ def small_rotation(rng: np.random.Generator, sigma: float) -> np.ndarray:
 
 
 def bend_from_rotation(rotation: np.ndarray) -> tuple[float, float]:
-    """(β, γ) rad of an end disc whose axis is z = R[:, 2] = [sβcγ, sβsγ, cβ]; γ = 0 at β = 0."""
+    """(β, γ) rad of an end disc whose axis is z = R[:, 2] = [sβcγ, sβsγ, cβ]; γ = 0 at β = 0.
+
+    The twin's truth. The estimators derive their own β, γ from the measured pose
+    (``estimators.kinematics``); the two sides share no code (docs/architecture.md).
+    """
     z = rotation[:, 2]
     return float(np.arctan2(np.hypot(z[0], z[1]), z[2])), float(np.arctan2(z[1], z[0]))
+
+
+@dataclass(frozen=True)
+class TwinTruth:
+    """Ground truth of the twin at one instant.
+
+    Attributes:
+        q: (3,) [β rad, γ rad, Lc m], β, γ from the end disc, Lc = L0 + Σ axial.
+        wrench: (6,) external wrench on the end-disc centre [F N, M N·m], base frame.
+        tensions: (3,) N, true cable tensions at the base.
+        tip_position: (3,) m, end-disc centre, base frame.
+        tip_rotation: (3, 3), columns = end-disc axes in the base frame.
+    """
+
+    q: np.ndarray
+    wrench: np.ndarray
+    tensions: np.ndarray
+    tip_position: np.ndarray
+    tip_rotation: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name, shape in (("q", (3,)), ("wrench", (6,)), ("tensions", (3,)),
+                            ("tip_position", (3,)), ("tip_rotation", (3, 3))):
+            object.__setattr__(self, name, array(f"truth.{name}", getattr(self, name), shape))
+
+
+@dataclass(frozen=True)
+class LabSample:
+    """One reading of every lab sensor, with the twin's truth at that instant.
+
+    Attributes:
+        time: s.
+        tip_position: (3,) m, mocap end-disc centre, base frame.
+        tip_rotation: (3, 3), mocap end-disc orientation (columns = disc axes), base frame.
+        tensions: (3,) N, tension-gauge readings of cables 1..3.
+        truth: :class:`TwinTruth`.
+    """
+
+    time: float
+    tip_position: np.ndarray
+    tip_rotation: np.ndarray
+    tensions: np.ndarray
+    truth: TwinTruth
 
 
 class Lab:
@@ -38,11 +95,9 @@ class Lab:
         self.orientation_noise = float(orientation_noise)
         self.tension_noise = float(tension_noise)
 
-    def measure(self, rng: np.random.Generator, time: float, truth: Truth) -> Measurement:
+    def measure(self, rng: np.random.Generator, time: float, truth: TwinTruth) -> LabSample:
         """One sample of all sensors around ``truth`` at ``time`` s."""
         p = truth.tip_position + rng.normal(0.0, self.position_noise, 3)
         r = truth.tip_rotation @ small_rotation(rng, self.orientation_noise)
         tensions = truth.tensions + rng.normal(0.0, self.tension_noise, 3)
-        return Measurement(time=time, tip_position=p, tip_rotation=r, tensions=tensions,
-                           q_position=kinematics.q_from_tip_position(p),
-                           q_orientation=kinematics.q_from_tip_pose(p, r), truth=truth)
+        return LabSample(time=float(time), tip_position=p, tip_rotation=r, tensions=tensions, truth=truth)

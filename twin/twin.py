@@ -12,7 +12,6 @@ import math
 import mujoco
 import numpy as np
 
-from estimators.measurement import Measurement, Truth
 from models import RobotParams, load_robot
 from models.mjcf import WEIGHT_DROP, build_spec
 from models.mjcf_layout import ChainLayout
@@ -21,7 +20,7 @@ from .errors import SimulationDiverged, diagnose, warning_counts
 from .friction import CableFriction, capstan_friction, wrap_angles
 from .material import BendingMaterial
 from .options import TwinOptions
-from .sensors import Lab, bend_from_rotation
+from .sensors import Lab, LabSample, TwinTruth, bend_from_rotation
 
 __all__ = ["Twin"]
 
@@ -199,7 +198,7 @@ class Twin:
         d.qfrc_applied[:] += self._friction.forces(m, d, f_max)
         mujoco.mj_step2(m, d)
 
-    def run(self, duration: float, *, callback=None) -> list[Measurement]:
+    def run(self, duration: float, *, callback=None) -> list[LabSample]:
         """Simulate ``duration`` s, sampling the lab at the mocap rate (samples at k/rate s).
 
         ``callback(twin, measurement)``, if given, runs after every sample (it may change
@@ -289,7 +288,7 @@ class Twin:
     def _sync(self) -> None:
         mujoco.mj_forward(self.model, self.data)   # derived quantities at the current state
 
-    def truth(self) -> Truth:
+    def truth(self) -> TwinTruth:
         """Ground truth now: q (β, γ from the end disc; Lc = L0 + Σ axial), wrench, tensions, tip pose."""
         self._sync()
         d = self.data
@@ -297,11 +296,11 @@ class Twin:
         r = d.site_xmat[self._tip_site].reshape(3, 3).copy()
         beta, gamma = bend_from_rotation(r)
         lc = self.robot.length + float(np.sum(d.qpos[self._axial_q]))
-        return Truth(q=np.array([beta, gamma, lc]), wrench=self._wrench.copy(), tensions=self._tensions(),
+        return TwinTruth(q=np.array([beta, gamma, lc]), wrench=self._wrench.copy(), tensions=self._tensions(),
                      tip_position=p, tip_rotation=r)
 
-    def measure(self) -> Measurement:
-        """One noisy lab sample now (mocap pose, gauges, q from position and orientation) with truth."""
+    def measure(self) -> LabSample:
+        """One noisy lab sample now (mocap pose, gauge tensions) with the truth beside it."""
         return self._lab.measure(self.rng, self.time, self.truth())
 
     def backbone_points(self) -> np.ndarray:

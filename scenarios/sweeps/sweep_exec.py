@@ -74,8 +74,8 @@ def run_point(task: dict) -> dict:
     try:
         from models import RobotParams
 
-        from .config import config_from_dict
-        from .results import to_jsonable
+        from scenarios.io.config import config_from_dict
+        from scenarios.io.results import to_jsonable
 
         module = importlib.import_module(task["scenario"])
         config = config_from_dict(module.CONFIG, task["config"])

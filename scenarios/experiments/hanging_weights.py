@@ -16,8 +16,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .results import Frame, ScenarioResult, format_text_table
-from .scenario_cli import entry_points, script_main
+from estimators.analytic_model import AnalyticModel
+from scenarios.cli.common import entry_points, script_main
+from scenarios.experiments.lab import to_log
+from scenarios.io import names
+from scenarios.io.config import config_to_dict
+from scenarios.io.results import Frame, ScenarioResult, format_text_table
+from twin import Twin
 
 __all__ = ["CONFIG", "HangingWeightsConfig", "DEFAULT_ROBOTS", "PAPER_DC_GAIN", "run",
            "format_table", "add_arguments", "main"]
@@ -77,9 +82,6 @@ def _slope(force: np.ndarray, beta: np.ndarray) -> float:
 
 def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
     """Run the calibration-weight experiment on one robot (see the module doc)."""
-    from estimators.analytic_model import AnalyticModel
-    from twin import Twin
-
     progress = progress or (lambda *_: None)
     material = _auto(config.material, robot, _AUTO_CORRECTION)
     law = _auto(config.correction, robot, _AUTO_CORRECTION)
@@ -104,7 +106,7 @@ def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) ->
         masses[j] = w_g / 1000.0
         twin.set_hanging_masses(masses)
         twin.settle(tol=config.settle_tol, max_time=config.settle_max_s)
-        samples = twin.run(config.measure_s)
+        log = to_log(twin.run(config.measure_s))
         frames.append(Frame.from_twin(twin))
         force = masses[j] * g                      # N, the weight's pull on cable j at rest
         tension = np.zeros(3)
@@ -112,20 +114,17 @@ def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) ->
         # the model's static map β(F1), path-independent (its default start, not continuation:
         # the printed eq 44-46 laws jump, so a continued solve could stay on another branch)
         beta_model = {name: float(model.solve_static(tension)[0]) for name, model in models.items()}
-        meas = np.array([s.q_position for s in samples])
-        true = np.array([s.truth.q for s in samples])
-        per = {
-            "q/beta/measured": meas[:, 0], "q/beta/true": true[:, 0],
-            "q/gamma/measured": meas[:, 1], "q/gamma/true": true[:, 1],
-            "q/Lc/measured": meas[:, 2], "q/Lc/true": true[:, 2],
-            f"tension/{config.cable}/measured": np.array([s.tensions[j] for s in samples]),
-            f"tension/{config.cable}/true": np.array([s.truth.tensions[j] for s in samples]),
-            "q/beta/model_constant": np.full(len(samples), beta_model["constant"]),
-            f"q/beta/model_{law}": np.full(len(samples), beta_model[law]),
-        }
+        meas, true, n = log.q_position, log.true_q, len(log)
+        per = {}
+        for i in range(3):
+            per[names.q(i, "measured")], per[names.q(i, "true")] = meas[:, i], true[:, i]
+        per[names.tension(config.cable, "measured")] = log.tensions[:, j]
+        per[names.tension(config.cable, "true")] = log.true_tensions[:, j]
+        per[names.q("beta", "model_constant")] = np.full(n, beta_model["constant"])
+        per[names.q("beta", f"model_{law}")] = np.full(n, beta_model[law])
         if gain is not None:
-            per["q/beta/formula"] = np.full(len(samples), gain * force)
-        per["time"] = np.array([s.time for s in samples])
+            per[names.q("beta", "formula")] = np.full(n, gain * force)
+        per["time"] = log.time
         for key, v in per.items():
             cols.setdefault(key, []).append(v)
         b_true = float(np.mean(true[:, 0]))
@@ -165,8 +164,6 @@ def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) ->
     }
     time = np.concatenate(cols.pop("time"))
     series = {k: np.concatenate(v) for k, v in cols.items()}
-    from .config import config_to_dict
-
     return ScenarioResult(
         name="hanging-weights",
         config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},

@@ -13,20 +13,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .results import Frame, FrameSampler, ScenarioResult
+from estimators import AnalyticModel, MeasurementLog
+from estimators.projection import PAPER_PRIOR, Prior
+from scenarios.experiments.lab import to_log
+from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces
+from scenarios.io import names
+from scenarios.io.config import config_to_dict
+from scenarios.io.results import Frame, FrameSampler, ScenarioResult
+from twin import Twin
 
-__all__ = ["PushConfig", "push_profile", "run_push", "PRIOR_NAMES", "AXES"]
+__all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers", "estimate",
+           "score", "simulate_model", "to_result", "run_push", "PRIOR_NAMES", "PRIORS", "AXES"]
 
-AXES = ("x", "y", "z")
 # eq 31 priors: "paper" = Se diag(0,1,0,1,1,1), Wse [1,0,1,0,0,0] (Fy = 0, no moments);
 # "force" = no moments only (a pure tip force of any direction)
-def _priors() -> dict:
-    from estimators.projection import PAPER_PRIOR, Prior
+PRIORS = {"paper": PAPER_PRIOR, "force": Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))}
+PRIOR_NAMES = tuple(PRIORS)
 
-    return {"paper": PAPER_PRIOR, "force": Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))}
-
-
-PRIOR_NAMES = ("paper", "force")
 _AUTO_LAW = {3: "eq45", 7: "eq46"}  # the paper's with-external-force corrections
 
 
@@ -122,43 +125,87 @@ def _weights(config: PushConfig) -> np.ndarray:
     return masses
 
 
+
 def _twin_material(value: str, robot) -> str:
     return _AUTO_LAW.get(robot.n_discs, "eq46") if value == "auto" else value
 
 
-def _twin_run(config, robot, seed, progress, direction):
-    """Settle with the weight, then push; returns (log, frames, t0)."""
-    from estimators import MeasurementLog
-    from twin import Twin
+@dataclass
+class PushRun:
+    """The simulate stage's output.
 
+    Attributes:
+        log: the lab's measurements (raw sensors + truth), time in twin time.
+        frames: 3D snapshots, time relative to the push start ``t0``.
+        t: (N,) s, sample times relative to ``t0`` (the settled twin).
+        t0: s, twin time when the pre-roll starts.
+        material: the twin's NiTi law actually used ("auto" resolved).
+        direction: (3,) unit push direction, base frame.
+        window: (N,) bool, the push (ramp, hold [, unloading]) where the MAE is taken.
+    """
+
+    log: MeasurementLog
+    frames: list
+    t: np.ndarray
+    t0: float
+    material: str
+    direction: np.ndarray
+    window: np.ndarray
+
+
+def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
+    """Settle the twin with the weight, then push: the lab log, 3D frames and time base."""
+    progress = progress or (lambda *_: None)
+    direction = _unit(config.direction)
     material = _twin_material(config.material, robot)
-    masses = _weights(config)
     twin = Twin.from_robot(robot, material=material, hysteresis=config.hysteresis,
                            friction=config.friction, gravity_on_robot=config.gravity_on_robot,
                            mocap_rate=config.mocap_rate, mocap_position_noise=config.mocap_position_noise,
                            mocap_orientation_noise=config.mocap_orientation_noise,
-                           tension_noise=config.tension_noise, hanging_masses=tuple(masses), seed=seed)
+                           tension_noise=config.tension_noise, hanging_masses=tuple(_weights(config)), seed=seed)
     twin.settle()
     t0, total = twin.time, _duration(config)
     sampler, frames = FrameSampler(config.frame_interval_s), []
 
-    def on_sample(tw, m):
-        t = m.time - t0
+    def on_sample(tw, sample):
+        t = sample.time - t0
         progress(t / total, f"t = {t:.1f} s")
         if sampler.due(t):
-            frames.append(Frame.from_twin(tw, forces={"true": (m.truth.tip_position, m.truth.wrench[:3])}))
+            frames.append(Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])}))
         # the push for the next interval, evaluated at its midpoint
         f = push_profile(config, np.array([t + 0.5 / config.mocap_rate]))[0]
         tw.set_tip_wrench(np.concatenate([f * direction, np.zeros(3)]))
 
-    samples = twin.run(total, callback=on_sample)
-    return MeasurementLog.from_measurements(samples), frames, t0, material
+    log = to_log(twin.run(total, callback=on_sample))
+    for fr in frames:
+        fr.time -= t0
+    t = log.time - t0
+    return PushRun(log=log, frames=frames, t=t, t0=t0, material=material, direction=direction,
+                   window=t >= config.preroll_s - 1e-9)
 
 
-def _simulate(config, robot, law, direction, t_rel):
-    """The analytic model's dynamics with the same weight and push: q (N, 3)."""
-    from estimators import AnalyticModel
+def estimator_model(config: PushConfig, robot, material: str) -> tuple[str, AnalyticModel]:
+    """The estimators' modulus law ("auto": the twin's; constant for a linear twin) and model."""
+    law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
+    return law, AnalyticModel(robot, modulus=law, friction=config.friction,
+                              include_disc_mass=config.estimator_disc_mass, routing=config.routing)
 
+
+def observers(config: PushConfig, model: AnalyticModel) -> dict:
+    """{ObserverKey: fresh observer} for every configured estimator × Lc mode."""
+    return build_observers(model, estimators=config.estimators, lc_modes=config.lc_modes,
+                           q_source=config.q_source, prior=PRIORS[config.prior],
+                           efogm={"gain": config.kp, "velocity_cutoff_hz": config.velocity_cutoff_hz,
+                                  "friction": config.estimator_friction})
+
+
+def score(run: PushRun, estimates: dict) -> dict[ObserverKey, ForceScore]:
+    """Force error of every estimate against the true push, MAE over the push window."""
+    return score_forces(estimates, run.log.true_wrench[:, :3], run.window)
+
+
+def simulate_model(config: PushConfig, robot, law: str, direction: np.ndarray, t_rel: np.ndarray) -> np.ndarray:
+    """The analytic model's dynamics with the same weight and push: q (N, 3) at ``t_rel`` s."""
     model = AnalyticModel(robot, modulus=law, hanging_masses=_weights(config), include_disc_mass=config.model_disc_mass,
                           friction=config.friction, routing=config.routing)
     q0 = model.solve_static(np.zeros(3))
@@ -171,73 +218,39 @@ def _simulate(config, robot, law, direction, t_rel):
     return traj.q
 
 
-def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) -> ScenarioResult:
-    """Run one push experiment on ``robot`` (RobotParams); see the module doc."""
-    from estimators import AnalyticModel
-    from estimators.observers import ESTIMATORS
-
-    from .config import config_to_dict
-
-    progress = progress or (lambda *_: None)
-    direction = _unit(config.direction)
-    log, frames, t0, material = _twin_run(config, robot, seed, progress, direction)
-    t = log.time - t0
-    law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
-    model = AnalyticModel(robot, modulus=law, friction=config.friction,
-                          include_disc_mass=config.estimator_disc_mass, routing=config.routing)
-    prior = _priors()[config.prior]
-
-    true_f = log.true_wrench[:, :3]
+def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, law: str, estimates: dict,
+              scores: dict, q_model: np.ndarray | None) -> ScenarioResult:
+    """Series (named by ``scenarios.io.names``), frames with the estimated forces, summary, MAE table."""
+    log, t = run.log, run.t
+    q_measured = log.q_position if config.q_source == "position" else log.q_orientation  # what the estimators use
     series = {}
-    for k, name_q in enumerate(("beta", "gamma", "Lc")):
-        series[f"q/{name_q}/true"] = log.true_q[:, k]
-        # "measured": the mocap q the estimators use (config.q_source)
-        series[f"q/{name_q}/measured"] = (log.q_position if config.q_source == "position"
-                                          else log.q_orientation)[:, k]
+    for k in range(3):
+        series[names.q(k, "true")] = log.true_q[:, k]
+        series[names.q(k, "measured")] = q_measured[:, k]
     for j in range(3):
-        series[f"tension/{j + 1}/true"] = log.true_tensions[:, j]
-        series[f"tension/{j + 1}/measured"] = log.tensions[:, j]
+        series[names.tension(j + 1, "true")] = log.true_tensions[:, j]
+        series[names.tension(j + 1, "measured")] = log.tensions[:, j]
+    true_f = log.true_wrench[:, :3]
     for a, ax in enumerate(AXES):
-        series[f"force/{ax}/true"] = true_f[:, a]
-
-    # MAE over the push (ramp, hold [, unloading]), not the pre-roll
-    window = t >= config.preroll_s - 1e-9
+        series[names.force(ax, "true")] = true_f[:, a]
     mae: dict = {}
-    estimates = {}
-    for est_name in config.estimators:
-        cls = ESTIMATORS[est_name]
-        for mode in config.lc_modes:
-            if mode not in cls.lc_modes:
-                continue
-            kwargs = {"lc_mode": mode, "q_source": config.q_source, "prior": prior}
-            if est_name == "EFOGM":
-                kwargs.update(gain=config.kp, velocity_cutoff_hz=config.velocity_cutoff_hz,
-                              friction=config.estimator_friction)
-            out = cls(model, **kwargs).batch(log)
-            err = out.wrench[:, :3] - true_f
-            label = f"{est_name}/{mode}"
-            estimates[label] = out.wrench[:, :3]
-            mae.setdefault(est_name, {})[mode] = {
-                **{ax: float(np.mean(np.abs(err[window, a]))) for a, ax in enumerate(AXES)},
-                "norm": float(np.mean(np.linalg.norm(err[window], axis=1)))}
-            for a, ax in enumerate(AXES):
-                series[f"force/{ax}/{label}"] = out.wrench[:, a]
-                series[f"error/{ax}/{label}"] = err[:, a]
-            if est_name == "EIFS" or (est_name == "EFOGM" and "EIFS" not in config.estimators):
-                series[f"q/Lc/{mode}"] = out.q[:, 2]
-    for fr in frames:
-        k = int(np.argmin(np.abs(t - (fr.time - t0))))
-        fr.time -= t0
-        for label, f in estimates.items():
-            if not label.endswith("/measured"):  # ~100 N of mocap-Lc noise: it would swamp the 3D view
-                fr.forces[label] = (fr.tip_position, f[k])
-    if config.simulate_model:
-        progress(1.0, "analytic dynamic simulation")
-        q_sim = _simulate(config, robot, law, direction, t)
-        for k, name_q in enumerate(("beta", "gamma", "Lc")):
-            series[f"q/{name_q}/analytic"] = q_sim[:, k]
-
-    summary = {"robot": robot.name, "direction": direction.tolist(), "twin_material": material,
+    for key, out in estimates.items():
+        mae.setdefault(key.estimator, {})[key.lc_mode] = scores[key].as_dict()
+        for a, ax in enumerate(AXES):
+            series[names.force(ax, key.label)] = out.wrench[:, a]
+            series[names.error(ax, key.label)] = scores[key].error[:, a]
+        if key.estimator == "EIFS" or (key.estimator == "EFOGM" and "EIFS" not in config.estimators):
+            series[names.q("Lc", key.lc_mode)] = out.q[:, 2]
+    for fr in run.frames:
+        k = int(np.argmin(np.abs(t - fr.time)))
+        for key, out in estimates.items():
+            if key.lc_mode != "measured":  # ~100 N of mocap-Lc noise: it would swamp the 3D view
+                fr.forces[key.label] = (fr.tip_position, out.wrench[k, :3])
+    if q_model is not None:
+        for k in range(3):
+            series[names.q(k, "analytic")] = q_model[:, k]
+    window = run.window
+    summary = {"robot": robot.name, "direction": run.direction.tolist(), "twin_material": run.material,
                "estimator_modulus": law, "routing": config.routing, "q_source": config.q_source,
                "prior": config.prior, "n_samples": len(t), "n_samples_mae": int(window.sum()),
                "mae_window_s": [float(t[window][0]), float(t[window][-1])],
@@ -246,4 +259,19 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
-                          time=t, series=series, frames=frames, summary=summary, tables={"mae": (header, rows)})
+                          time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)})
+
+
+def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) -> ScenarioResult:
+    """Run one push experiment on ``robot`` (RobotParams): simulate → estimate → score → result."""
+    progress = progress or (lambda *_: None)
+    run = simulate(config, robot=robot, seed=seed, progress=progress)
+    law, model = estimator_model(config, robot, run.material)
+    estimates = estimate(run.log, observers(config, model))
+    scores = score(run, estimates)
+    q_model = None
+    if config.simulate_model:
+        progress(1.0, "analytic dynamic simulation")
+        q_model = simulate_model(config, robot, law, run.direction, run.t)
+    return to_result(config, robot=robot, seed=seed, name=name, run=run, law=law, estimates=estimates,
+                     scores=scores, q_model=q_model)

@@ -18,9 +18,16 @@ import sys
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import eigh
+from scipy.optimize import least_squares
 
-from .results import Frame, FrameSampler, ScenarioResult, format_text_table
-from .scenario_cli import entry_points, script_main
+from estimators.analytic_model import AnalyticModel
+from scenarios.cli.common import entry_points, script_main
+from scenarios.experiments.lab import to_log
+from scenarios.io import names
+from scenarios.io.config import config_to_dict
+from scenarios.io.results import Frame, FrameSampler, ScenarioResult, format_text_table
+from twin import Twin
 
 __all__ = ["CONFIG", "StepResponseConfig", "DEFAULT_ROBOTS", "PAPER", "SecondOrderFit",
            "identify_second_order", "linearised_omega_n", "planar_beta", "run", "format_table",
@@ -118,8 +125,6 @@ def identify_second_order(t, y, *, t0: float | None = None) -> SecondOrderFit:
     Raises:
         ValueError: shapes differ, fewer than ~2 oscillation periods, or no oscillation.
     """
-    from scipy.optimize import least_squares
-
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     if t.shape != y.shape or t.ndim != 1:
@@ -169,8 +174,6 @@ def linearised_omega_n(model, q, tensions) -> float:
     actuator ``tensions`` (3,) N: the lower root of det(K_t − ω² M) = 0 on the (β, Lc)
     block, K_t = ∂(K(q) − D(q) F_tot)/∂q by central differences (γ decouples in the
     bending plane of a single loaded cable)."""
-    from scipy.linalg import eigh
-
     f_tot = model.total_tensions(tensions)
     q = np.asarray(q, dtype=float)
 
@@ -215,11 +218,6 @@ def _fit_record(fit: SecondOrderFit, gain: float, **extra) -> dict:
 
 def run(config: StepResponseConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
     """Step or release response on the twin and the analytic model (see the module doc)."""
-    from estimators.analytic_model import AnalyticModel
-    from twin import Twin
-
-    from .config import config_to_dict
-
     progress = progress or (lambda *_: None)
     j = config.cable - 1
     masses = np.zeros(3)
@@ -230,9 +228,9 @@ def run(config: StepResponseConfig, *, robot, seed: int = 0, progress=None) -> S
     extra = np.zeros(3)
     if config.mode == "step":
         twin.settle(tol=config.settle_tol, max_time=config.settle_max_s)
-        base = twin.run(config.baseline_s)
-        beta0 = {"measured": float(np.mean([planar_beta(s.q_position, config.cable) for s in base])),
-                 "true": float(np.mean([planar_beta(s.truth.q, config.cable) for s in base]))}
+        base = to_log(twin.run(config.baseline_s))
+        beta0 = {"measured": float(np.mean([planar_beta(q, config.cable) for q in base.q_position])),
+                 "true": float(np.mean([planar_beta(q, config.cable) for q in base.true_q]))}
         extra[j] = config.step_N
         twin.set_tensions(extra)
         delta_f = config.step_N
@@ -247,20 +245,18 @@ def run(config: StepResponseConfig, *, robot, seed: int = 0, progress=None) -> S
             frames.append(Frame.from_twin(tw))
         progress((sample.time - t_step) / config.duration_s, "twin")
 
-    samples = twin.run(config.duration_s, callback=on_sample)
-    t = np.array([s.time for s in samples])
-    meas = np.array([s.q_position for s in samples])
-    true = np.array([s.truth.q for s in samples])
-    series = {"q/beta/measured": meas[:, 0], "q/beta/true": true[:, 0],
-              "q/Lc/measured": meas[:, 2], "q/Lc/true": true[:, 2],
-              f"tension/{config.cable}/measured": np.array([s.tensions[j] for s in samples]),
-              f"tension/{config.cable}/true": np.array([s.truth.tensions[j] for s in samples])}
+    log = to_log(twin.run(config.duration_s, callback=on_sample))
+    t, meas, true = log.time, log.q_position, log.true_q
+    series = {names.q("beta", "measured"): meas[:, 0], names.q("beta", "true"): true[:, 0],
+              names.q("Lc", "measured"): meas[:, 2], names.q("Lc", "true"): true[:, 2],
+              names.tension(config.cable, "measured"): log.tensions[:, j],
+              names.tension(config.cable, "true"): log.true_tensions[:, j]}
     identified, fits = {}, {}
     for src, y in (("measured", planar_beta(meas, config.cable)), ("true", planar_beta(true, config.cable))):
         fit = identify_second_order(t, y, t0=t_step)
         fits[f"twin_{src}"] = fit
         identified[f"twin_{src}"] = _fit_record(fit, (fit.y_final - beta0[src]) / delta_f)
-        series[f"q/beta/fit_{src}"] = fit.evaluate(t)
+        series[names.q("beta", f"fit_{src}")] = fit.evaluate(t)
 
     group_time = {}
     if config.model_duration_s > 0:
@@ -272,7 +268,7 @@ def run(config: StepResponseConfig, *, robot, seed: int = 0, progress=None) -> S
                                      include_disc_mass=True, hanging_masses=masses), np.zeros(3)),
         }
         t_model = np.arange(0.0, config.model_duration_s + 1e-12, 1.0 / config.mocap_rate)
-        group_time["model"] = t_step + t_model
+        group_time[names.MODEL_GROUP] = t_step + t_model
         for k, (name, (model, before)) in enumerate(variants.items()):
             progress(k / len(variants), f"analytic model ({name})")
             after = before + extra
@@ -288,8 +284,8 @@ def run(config: StepResponseConfig, *, robot, seed: int = 0, progress=None) -> S
                 omega_n_linearised_rad_s=linearised_omega_n(model, q_eq, after),
                 dc_gain_static_rad_per_N=float(planar_beta(q_eq, config.cable)
                                                - planar_beta(q0, config.cable)) / delta_f)
-            series[f"model/beta/{name}"] = planar_beta(traj.q, config.cable)
-            series[f"model/Lc/{name}"] = traj.q[:, 2]
+            series[names.model_q("beta", name)] = planar_beta(traj.q, config.cable)
+            series[names.model_q("Lc", name)] = traj.q[:, 2]
 
     paper = PAPER.get(robot.n_discs)
     labels = {"twin_measured": "twin, mocap β", "twin_true": "twin, true β",

@@ -10,7 +10,7 @@ A scenario module exposes::
     main(args) -> int           # return run_scenario(module, args)
 
 and ends with ``if __name__ == "__main__": sys.exit(script_main(sys.modules[__name__]))``,
-so ``python -m scenarios.X`` builds the very parser ``ctwin X`` builds.
+so ``python -m scenarios.experiments.X`` builds the very parser ``ctwin X`` builds.
 
 ``progress(fraction, message)`` is a callable the scenario calls as often as it likes;
 it prints a line to stderr at most every few seconds (nothing with ``--quiet``).
@@ -24,9 +24,12 @@ import sys
 import time
 from pathlib import Path
 
-from .config import describe_config, load_config, parse_override
-from .recording import DEFAULT_CONNECT_URL, close_recording, default_blueprint, log_result, open_recording
-from .results import ScenarioResult, write_outputs
+from models import load_robot
+from scenarios.cli.registry import command_of_module
+from scenarios.io.config import describe_config, load_config, parse_override
+from scenarios.io.recording import (DEFAULT_CONNECT_URL, close_recording, default_blueprint, log_result,
+                                    open_recording)
+from scenarios.io.results import ScenarioResult, write_outputs
 
 __all__ = ["add_common_arguments", "run_scenario", "execute", "script_main", "run_guarded",
            "entry_points", "Progress", "command_name"]
@@ -92,8 +95,6 @@ def _per_robot_path(path: Path, robot_name: str, multi: bool) -> Path:
 def execute(module, args) -> list[ScenarioResult]:
     """Load config and robots, run the scenario per robot, write outputs, log to rerun,
     print tables. Returns the results (one per robot)."""
-    from models import load_robot
-
     overrides = dict(parse_override(s) for s in args.set)
     config = load_config(module.CONFIG, args.config, overrides)
     robots = [load_robot(r) for r in args.robot]
@@ -151,18 +152,12 @@ def run_scenario(module, args) -> int:
 
 def command_name(module) -> str:
     """The ``ctwin`` sub-command of a scenario module (its module name if not registered)."""
-    from .cli import COMMANDS
-
     spec = getattr(module, "__spec__", None)
-    modname = spec.name if spec is not None else module.__name__
-    for name, (mod, _) in COMMANDS.items():
-        if mod == modname:
-            return name
-    return modname.rsplit(".", 1)[-1].replace("_", "-")
+    return command_of_module(spec.name if spec is not None else module.__name__)
 
 
 def script_main(module, argv: list[str] | None = None) -> int:
-    """``python -m scenarios.X``: the same parser as ``ctwin X``; bad input -> one line
+    """``python -m scenarios.<package>.X``: the same parser as ``ctwin X``; bad input -> one line
     on stderr and exit code 2."""
     name = command_name(module)
     parser = argparse.ArgumentParser(prog=f"ctwin {name}", description=(module.__doc__ or name).strip())

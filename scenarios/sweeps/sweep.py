@@ -22,10 +22,15 @@ import sys
 import threading
 import time
 from dataclasses import dataclass
+from fnmatch import fnmatch
 from pathlib import Path
 
-from .sweep_exec import EXECUTORS, task_of
-from .sweep_points import import_root, plan_sweep
+from scenarios.cli.common import Progress
+from scenarios.io.config import parse_override
+from scenarios.io.results import _atomic_write
+from scenarios.io.results import format_text_table
+from scenarios.sweeps.sweep_exec import EXECUTORS, task_of
+from scenarios.sweeps.sweep_points import import_root, plan_sweep
 
 __all__ = ["SweepReport", "run_sweep", "read_point", "format_sweep_table", "POINTS_DIR",
            "add_arguments", "main"]
@@ -53,8 +58,6 @@ class SweepReport:
 
 
 def _write(path: Path, text: str) -> None:
-    from .results import _atomic_write  # temp file + fsync + rename
-
     try:
         _atomic_write(path, text)
     except OSError as err:
@@ -181,10 +184,6 @@ def format_sweep_table(report: SweepReport, *, show=(), max_metrics: int = 4) ->
     """Plain-text table: status, robot, seed, swept keys, wall time and the metrics
     ``show`` (fnmatch patterns; default the first ``max_metrics`` numeric ones that
     differ between points, else the first numeric ones)."""
-    from fnmatch import fnmatch
-
-    from .results import format_text_table
-
     base, metrics = _columns(report)
 
     def values(k):
@@ -247,9 +246,6 @@ def _raise_interrupt(signum, frame):
 
 
 def main(args) -> int:
-    from .config import parse_override
-    from .scenario_cli import Progress
-
     if args.ray_address and args.executor != "ray":
         raise ValueError("--ray-address needs --executor ray")
     overrides = dict(parse_override(s) for s in args.set)
@@ -280,6 +276,6 @@ def main(args) -> int:
 
 
 if __name__ == "__main__":
-    from .scenario_cli import script_main
+    from scenarios.cli.common import script_main
 
     sys.exit(script_main(sys.modules[__name__]))

@@ -10,10 +10,10 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, field
 
-from .push_run import PRIOR_NAMES, PushConfig, run_push
-from .results import ScenarioResult
-from .scenario_cli import entry_points, script_main
-from .x_push import format_table
+from scenarios.experiments.push_pipeline import PRIOR_NAMES, PushConfig, run_push
+from scenarios.cli.common import entry_points, script_main
+from scenarios.io.results import ScenarioResult
+from scenarios.experiments.x_push import format_table
 
 __all__ = ["CONFIG", "PushAnyConfig", "DEFAULT_ROBOTS", "run", "format_table", "add_arguments", "main"]
 

@@ -6,9 +6,8 @@ import importlib
 
 __all__ = ["add_arguments", "main"]
 
-TARGETS = {"twin": "scenarios.bench_twin", "estimators": "scenarios.bench_estimators"}
-TARGETS["sweep"] = "scenarios.bench_sweep"
-TARGETS["recording"] = "scenarios.bench_recording"
+TARGETS = {"twin": "scenarios.bench.twin", "estimators": "scenarios.bench.estimators",
+           "sweep": "scenarios.bench.sweep", "recording": "scenarios.bench.recording"}
 
 
 def add_arguments(parser) -> None:

@@ -23,7 +23,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from .config import config_to_dict, load_config
+import numpy as np
+
+from models import load_robot
+from scenarios.cli.registry import COMMANDS
+from scenarios.io.config import config_to_dict, load_config
 
 __all__ = ["SweepPoint", "ParamAxis", "parse_param", "split_top_level", "resolve_scenario",
            "import_root", "plan_sweep", "point_id", "SPECIAL_KEYS"]
@@ -47,7 +51,7 @@ class SweepPoint:
     Attributes:
         id: 16 hex digits, sha256 of the canonical (scenario, robot parameters, seed, config).
         index: position in the sweep (row order of the aggregated table).
-        scenario: module name, e.g. "scenarios.x_push".
+        scenario: module name, e.g. "scenarios.experiments.x_push".
         params: {swept key: resolved value}, in ``--param`` order.
         robot: robot preset name; robot_params: RobotParams fields (JSON-able dict).
         seed: int >= 0; config: full resolved scenario config (nested dict).
@@ -115,15 +119,13 @@ def parse_param(text: str) -> ParamAxis:
 
 def resolve_scenario(scenario) -> ModuleType:
     """A scenario module from a module object, a ``ctwin`` command name (``x-push``), a
-    dotted module path (``scenarios.x_push``) or ``scenarios.<name with _>``."""
+    dotted module path (``scenarios.experiments.x_push``) or ``scenarios.<name with _>``."""
     if isinstance(scenario, ModuleType):
         module = scenario
     else:
-        from .cli import COMMANDS
-
         name = str(scenario)
         candidates = [COMMANDS[name][0]] if name in COMMANDS else []
-        candidates += [name, f"scenarios.{name.replace('-', '_')}"]
+        candidates += [name, f"scenarios.experiments.{name.replace('-', '_')}"]
         module, why = None, ""
         for cand in candidates:
             try:
@@ -211,10 +213,6 @@ def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=
         (module, points in sweep order, duplicates removed). Raises ValueError naming the
         key (and the point) for anything invalid.
     """
-    import numpy as np
-
-    from models import load_robot
-
     module = resolve_scenario(scenario)
     overrides = dict(overrides or {})
     axes = [a if isinstance(a, ParamAxis) else parse_param(a) for a in params]

@@ -12,12 +12,13 @@ Layout of a recording (timeline ``sim_time``, a duration in s):
 Nothing is logged unless a sink is asked for (``--rrd``, ``--spawn``, ``--connect``);
 no viewer is ever opened otherwise.
 
-``python -m scenarios.recording`` benchmarks the logging of a synthetic x-push-sized result.
+``python -m scenarios.io.recording`` benchmarks the logging of a synthetic x-push-sized result.
 """
 
 from __future__ import annotations
 
 import json
+import tempfile
 import time as _time
 import uuid
 import zlib
@@ -25,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .results import ScenarioResult
+from scenarios.io.results import Frame
+from scenarios.io.results import ScenarioResult
 
 __all__ = [
     "TIMELINE", "APPLICATION_ID", "WORLD", "BACKBONE", "DISCS", "CABLES", "TIP", "FORCES",
@@ -239,8 +241,6 @@ def log_result(result: ScenarioResult, recording, *, disc_radius: float = 0.03,
 
 def synthetic_result(n: int = 2000, n_frames: int = 50, *, seed: int = 0) -> ScenarioResult:
     """A result with every standard group and ``n_frames`` frames (tests, benchmark)."""
-    from .results import Frame
-
     rng = np.random.default_rng(seed)
     t = np.linspace(0.0, 10.0, n)
     series = {}
@@ -277,8 +277,6 @@ def benchmark(sizes=((10_000, 200), (50_000, 400))) -> list[dict]:
     Compare with a scenario's own run time (``run … s, rerun logging … s`` on stderr):
     logging must stay below the run time (at most 2x slower in total).
     """
-    import tempfile
-
     t0 = _time.perf_counter()
     import rerun  # noqa: F401
 

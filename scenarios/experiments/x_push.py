@@ -13,9 +13,9 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass
 
-from .push_run import PushConfig, run_push
-from .results import ScenarioResult, format_text_table
-from .scenario_cli import entry_points, script_main
+from scenarios.experiments.push_pipeline import PushConfig, run_push
+from scenarios.cli.common import entry_points, script_main
+from scenarios.io.results import ScenarioResult, format_text_table
 
 __all__ = ["CONFIG", "XPushConfig", "DEFAULT_ROBOTS", "PAPER_MAE_N", "run", "format_table",
            "add_arguments", "main"]

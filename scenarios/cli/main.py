@@ -10,18 +10,10 @@ import argparse
 import importlib
 import sys
 
-__all__ = ["COMMANDS", "build_parser", "main"]
+from scenarios.cli.common import run_guarded
+from scenarios.cli.registry import COMMANDS
 
-# name -> (module, one-line help)
-COMMANDS: dict[str, tuple[str, str]] = {}
-COMMANDS["x-push"] = ("scenarios.x_push", "paper Fig 4-6: 500 g on cable 1, push along +X, estimators' MAE (main job)")
-COMMANDS["push"] = ("scenarios.push", "tip push in any direction (3D), all estimators")
-COMMANDS["error-budget"] = ("scenarios.error_budget", "x-push error sources switched on one at a time, over seeds")
-COMMANDS["bench"] = ("scenarios.bench", "benchmarks (JSON): twin, estimators, sweep, recording")
-COMMANDS["model"] = ("scenarios.model_report", "analytic static beta under calibration weights (eq 42-46)")
-COMMANDS["hanging-weights"] = ("scenarios.hanging_weights", "paper Fig 2: calibration weights on cable 1, beta twin vs models")
-COMMANDS["step-response"] = ("scenarios.step_response", "paper eq 42-43: identify omega_n, zeta, G(s) from twin and model")
-COMMANDS["sweep"] = ("scenarios.sweep", "grid / random sweep of any scenario, parallel (local or Ray), resumable")
+__all__ = ["COMMANDS", "build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -43,8 +35,6 @@ def main(argv: list[str] | None = None) -> int:
         for name, (_, help_text) in COMMANDS.items():
             print(f"{name:16s} {help_text}")
         return 0
-    from .scenario_cli import run_guarded
-
     return run_guarded(args.command, args._module.main, args)
 
 

@@ -31,9 +31,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .push_run import PushConfig, run_push
-from .results import ScenarioResult, format_text_table
-from .scenario_cli import entry_points, script_main
+from scenarios.experiments import push_pipeline as push
+from scenarios.experiments.pipeline import ObserverKey
+from scenarios.experiments.push_pipeline import PushConfig
+from scenarios.cli.common import entry_points, script_main
+from scenarios.io import names
+from scenarios.io.config import config_to_dict
+from scenarios.io.results import ScenarioResult, format_text_table
 
 __all__ = ["CONFIG", "ErrorBudgetConfig", "SOURCES", "DEFAULT_ROBOTS", "run", "format_table",
            "add_arguments", "main"]
@@ -98,18 +102,20 @@ def _is_noisy(overrides: dict) -> bool:
 
 
 def _one(args):
-    """Worker: one (variant, seed) run → ({estimator: {mode: norm MAE}}, |ΔF|(t) per estimator)."""
+    """Worker: one (variant, seed) run → ({estimator: {mode: |ΔF| MAE}}, {estimator: |ΔF|(t)}, t)."""
     push_kwargs, robot, seed, mode = args
-    result = run_push(PushConfig(**push_kwargs), robot=robot, seed=seed, name="error-budget")
-    mae = {e: {m: v["norm"] for m, v in modes.items()} for e, modes in result.summary["mae_N"].items()}
-    err = {e: np.linalg.norm([result.series[f"error/{ax}/{e}/{mode}"] for ax in "xyz"], axis=0)
-           for e in mae}
-    return mae, err, result.time
+    config = PushConfig(**push_kwargs)
+    run = push.simulate(config, robot=robot, seed=seed)
+    _, model = push.estimator_model(config, robot, run.material)
+    scores = push.score(run, push.estimate(run.log, push.observers(config, model)))
+    mae: dict = {}
+    for key, sc in scores.items():
+        mae.setdefault(key.estimator, {})[key.lc_mode] = sc.mae_norm
+    err = {e: np.linalg.norm(np.ascontiguousarray(scores[ObserverKey(e, mode)].error.T), axis=0) for e in mae}
+    return mae, err, run.t
 
 
 def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
-    from .config import config_to_dict
-
     progress = progress or (lambda *_: None)
     base = {**IDEAL, "force_max_N": config.force_max_N, "ramp_s": config.ramp_s, "hold_s": config.hold_s,
             "unload": config.unload, "kp": config.kp, "simulate_model": False,
@@ -149,7 +155,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
     for (name, s), (_, err, _) in zip(keys, results):
         if s == seed:
             for e in estimators:
-                series[f"error/norm/{e}/{name}"] = err[e][:n]
+                series[names.error_norm(e, name)] = err[e][:n]
     header = ["variant", "Lc mode"] + [f"{e} MAE" for e in estimators] + [f"{e} contrib" for e in estimators]
     rows = []
     for name in stats:

@@ -13,6 +13,8 @@ import platform
 import statistics
 import time
 
+from twin import Twin
+
 __all__ = ["add_arguments", "main", "bench_one"]
 
 PRESETS = ("paper-7disc", "paper-3disc")
@@ -31,8 +33,6 @@ def add_arguments(parser) -> None:
 
 def bench_one(robot: str, *, duration: float, repeats: int, **options) -> dict:
     """Median steps/s and real-time factor of ``repeats`` runs of ``duration`` s."""
-    from twin import Twin
-
     twin = Twin.from_robot(robot, hanging_masses=(0.5, 0.0, 0.0), **options)
     h = twin.model.opt.timestep
     n = max(1, round(duration / h))

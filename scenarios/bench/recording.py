@@ -12,16 +12,15 @@ import tempfile
 import time
 from pathlib import Path
 
+from models import load_robot
+from scenarios.experiments import x_push
+from scenarios.io.config import load_config
+from scenarios.io.recording import close_recording, default_blueprint, log_result, open_recording
+
 __all__ = ["main"]
 
 
 def main(args) -> int:
-    from models import load_robot
-
-    from . import x_push
-    from .config import load_config
-    from .recording import close_recording, default_blueprint, log_result, open_recording
-
     robot = load_robot("paper-7disc")
     ramp = 1.0 if args.quick else 5.0
     config = load_config(x_push.CONFIG, None, {"ramp_s": ramp, "simulate_model": False})

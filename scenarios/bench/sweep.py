@@ -19,6 +19,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from scenarios.sweeps.sweep import run_sweep
+from scenarios.sweeps.sweep_points import plan_sweep
+
 __all__ = ["add_arguments", "main", "TARGET_RATIO"]
 
 TARGET_RATIO = 1.8
@@ -33,8 +36,6 @@ def add_arguments(parser) -> None:
 
 def _sweep_seconds(module, points, workers: int) -> tuple[float, list, float]:
     """(wall s, per-point wall s, CPU share of the workers)."""
-    from .sweep import run_sweep
-
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         c0, t0 = os.times(), time.perf_counter()
         report = run_sweep(module, points, Path(tmp), workers=workers)
@@ -49,8 +50,6 @@ def _sweep_seconds(module, points, workers: int) -> tuple[float, list, float]:
 
 
 def main(args) -> int:
-    from .sweep_points import plan_sweep
-
     repeats = int(args.repeats)
     n = getattr(args, "points", None) or (4 if args.quick else 24)
     if repeats < 1 or n < 2:
@@ -104,6 +103,6 @@ def main(args) -> int:
 if __name__ == "__main__":
     import argparse
 
-    parser = argparse.ArgumentParser(prog="python -m scenarios.bench_sweep", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m scenarios.bench.sweep", description=__doc__)
     add_arguments(parser)
     sys.exit(main(parser.parse_args()))

@@ -14,6 +14,9 @@ import json
 
 import numpy as np
 
+from estimators import AnalyticModel
+from models import load_robot
+
 __all__ = ["add_arguments", "main", "report"]
 
 # (numerator, ω_n) of the identified transfer functions G(s) = b/(s² + 2ζω s + ω²)
@@ -43,9 +46,6 @@ def _sweep(model, forces):
 
 def report(robot: str = "paper-7disc", modulus: str = "paper") -> dict:
     """The table as a dict (JSON-ready); ValueError for an unknown robot or law."""
-    from estimators import AnalyticModel
-    from models import load_robot
-
     params = load_robot(robot)
     n = params.n_discs
     if modulus == "paper":

@@ -1,0 +1,1 @@
+"""Benchmarks that print JSON: twin, estimators, sweep, recording (``ctwin bench TARGET``)."""

@@ -1,0 +1,7 @@
+"""``python -m scenarios.cli`` = ``ctwin``."""
+
+import sys
+
+from scenarios.cli.main import main
+
+sys.exit(main())
