@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from models.validation import number
+
 __all__ = [
     "CABLE_PHASES", "cable_angles", "tip_position", "tip_rotation", "jacobian",
     "backbone_points", "backbone_rotations", "cable_lengths", "actuation_displacements",
@@ -207,10 +209,8 @@ def backbone_rotations(q, s) -> np.ndarray:
 
 # ---- cables (eq 4, 5, 7, and D = ∂ΔL/∂q) ----------------------------------------------------
 def _check_length(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
-            or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} = {value!r} is out of range: must be a finite number > 0 (m)")
-    return float(value)
+    """A length in m: finite and > 0."""
+    return number(name, value, 0.0, math.inf, lo_open=True)
 
 
 def _check_sections(n_sections):
@@ -273,8 +273,8 @@ def actuation_displacements(q, length: float, pitch_radius: float, *,
 def actuation_matrix(q, pitch_radius: float, *, n_sections: int | None = None) -> np.ndarray:
     """D (..., 3, 3), D[i, j] = ∂ΔL_j/∂q_i.
 
-    Arc (eq 7): rows [d cos α_j; −d β sin α_j; −1]. Eq 13 prints +dβ sin α_j in row 2
-    (paper-notes discrepancy 3). Chords (eq 5), ΔL_j = L0 − S (Lc − dβ cos α_j):
+    Arc (eq 7): rows [d cos α_j; −d β sin α_j; −1]. Eq 13 prints +dβ sin α_j in row 2,
+    a sign misprint: row 2 is ∂ΔL_j/∂γ of eq 7. Chords (eq 5), ΔL_j = L0 − S (Lc − dβ cos α_j):
     rows [d c cos α_j − S1 Lc; −d sn sin α_j; −S] with S, S1, c, sn of :func:`chord_factors`
     (d c = d (S + β S1): the lever grows by Lc β/(12 n² d) relative to d).
     """

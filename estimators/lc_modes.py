@@ -87,7 +87,7 @@ class LcSelector:
             q[2] = axial_equilibrium_lc(self.model, q[:2], m.tensions)
         elif self.lc_mode == "oracle":
             if m.truth is None or m.truth.q is None:
-                raise ValueError("lc_mode = 'oracle' needs measurements with the true q (simulation only)")
+                raise ValueError("lc_mode = 'oracle' needs the true q (truth.q; simulation only)")
             q[2] = m.truth.q[2]
         return q
 
@@ -100,6 +100,6 @@ class LcSelector:
             q[:, 2] = axial_equilibrium_lc(self.model, q[:, :2], log.tensions)
         elif self.lc_mode == "oracle":
             if log.true_q is None:
-                raise ValueError("lc_mode = 'oracle' needs measurements with the true q (simulation only)")
+                raise ValueError("lc_mode = 'oracle' needs the true q (truth.q; simulation only)")
             q[:, 2] = log.true_q[:, 2]
         return q

@@ -6,15 +6,9 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from .validation import integer, number, out_of_range
+
 __all__ = ["RobotParams"]
-
-
-def _check_positive(name: str, value: float, *, upper: float = math.inf) -> None:
-    if not isinstance(value, (int, float)) or isinstance(value, bool):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    if not math.isfinite(value) or not 0.0 < value < upper:
-        bound = "" if upper == math.inf else f" and < {upper}"
-        raise ValueError(f"{name} = {value!r} is out of range: must be finite, > 0{bound}")
 
 
 @dataclass(frozen=True)
@@ -61,34 +55,24 @@ class RobotParams:
     friction_coefficient: float = 0.0
 
     def __post_init__(self) -> None:
-        if not isinstance(self.n_discs, int) or isinstance(self.n_discs, bool) or self.n_discs < 2:
-            raise ValueError(f"n_discs = {self.n_discs!r} is out of range: must be an integer >= 2")
+        integer("n_discs", self.n_discs, 2)
         for field in (
             "length", "backbone_diameter", "backbone_youngs_modulus",
             "backbone_martensite_modulus", "backbone_density", "cable_diameter",
             "cable_youngs_modulus", "cable_density", "pitch_radius", "disc_mass",
             "disc_radius", "disc_thickness",
         ):
-            _check_positive(field, getattr(self, field))
-        _check_positive("backbone_poisson_ratio", self.backbone_poisson_ratio, upper=0.5)
-        mu = self.friction_coefficient
-        if not isinstance(mu, (int, float)) or not math.isfinite(mu) or mu < 0.0:
-            raise ValueError(f"friction_coefficient = {mu!r} is out of range: must be finite, >= 0")
+            number(field, getattr(self, field), 0.0, math.inf, lo_open=True)
+        number("backbone_poisson_ratio", self.backbone_poisson_ratio, 0.0, 0.5, lo_open=True, hi_open=True)
+        number("friction_coefficient", self.friction_coefficient, 0.0)
         if self.pitch_radius <= self.backbone_diameter / 2:
-            raise ValueError(
-                f"pitch_radius = {self.pitch_radius!r} is out of range: must be > backbone "
-                f"radius {self.backbone_diameter / 2!r}"
-            )
+            raise out_of_range("pitch_radius", self.pitch_radius,
+                               f"> backbone radius {self.backbone_diameter / 2!r}")
         if self.disc_radius <= self.pitch_radius:
-            raise ValueError(
-                f"disc_radius = {self.disc_radius!r} is out of range: must be > pitch_radius "
-                f"{self.pitch_radius!r}"
-            )
+            raise out_of_range("disc_radius", self.disc_radius, f"> pitch_radius {self.pitch_radius!r}")
         if self.disc_thickness >= self.length / self.n_sections:
-            raise ValueError(
-                f"disc_thickness = {self.disc_thickness!r} is out of range: must be < section "
-                f"length {self.length / self.n_sections!r}"
-            )
+            raise out_of_range("disc_thickness", self.disc_thickness,
+                               f"< section length {self.length / self.n_sections!r}")
 
     # ---- derived quantities (all SI) ---------------------------------------------------
     @property

@@ -7,6 +7,7 @@ import tomllib
 from pathlib import Path
 
 from .params import RobotParams
+from .validation import integer, number
 
 __all__ = ["PRESET_DIR", "available_robots", "load_robot"]
 
@@ -52,12 +53,8 @@ def load_robot(name_or_path: str | Path) -> RobotParams:
     )
     if missing:
         raise ValueError(f"robot file {str(path)!r}: missing key(s) {missing}")
-    for key in ("n_discs",):
-        if not isinstance(data[key], int):
-            raise ValueError(f"{key} = {data[key]!r} must be an integer")
+    integer("n_discs", data["n_discs"])
     for key, value in data.items():
         if key not in ("name", "n_discs"):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{key} = {value!r} must be a number")
-            data[key] = float(value)
+            data[key] = number(key, value)
     return RobotParams(**data)

@@ -149,6 +149,7 @@ def test_batch_paths_equal_single():
             np.testing.assert_allclose(b[i], s, rtol=1e-12, atol=1e-16)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("weights", [(0.0, 0.0, 0.0), (0.5, 0.0, 0.2)])
 def test_energy_conservation_free_motion(weights):
     """Constant tensions, no wrench, no friction: T + V − F_tot·ΔL is conserved (drift ≤ 1e-6)."""

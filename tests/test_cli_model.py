@@ -24,7 +24,7 @@ def test_model_json(capsys, robot, law, n_beyond):
     rows = rep["rows"]
     assert [r["mass_kg"] for r in rows] == pytest.approx(np.arange(1, 16) * 0.1)
     assert rep["correction"] == law and rep["validity_limit_beta"] == pytest.approx(0.2 * (rep["n_discs"] - 1))
-    # eq 42/43 DC gains are both ≈ 0.0345 rad/N (paper-notes, checked)
+    # the paper's eq 42/43 DC gains are both ≈ 0.0345 rad/N
     assert rep["identified_gain_rad_per_N"] == pytest.approx(0.0345, rel=2e-3)
     for r in rows:
         assert r["force_N"] == pytest.approx(9.81 * r["mass_kg"])

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from models import load_robot
-from scenarios import error_budget
+from scenarios.experiments import error_budget
 from scenarios.io.config import load_config
 
 

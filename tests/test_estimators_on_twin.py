@@ -11,22 +11,15 @@ that. With constant Lc the axial compression of the push is missed and Fz is off
 −0.1 to −0.27 N: asserted as well, as the paper's main error source.
 """
 
-import numpy as np
 import pytest
 
-from estimators import AnalyticModel, MeasurementLog
 from estimators.observers import EFOGM, EIFS
-from models import load_robot
-from twin import Twin
 
 
-@pytest.fixture(scope="module", params=[0.5, 1.0])
-def settled(request):
-    robot = load_robot("paper-7disc")
-    tw = Twin.from_robot(robot, hanging_masses=(0.5, 0, 0), seed=0)
-    tw.set_tip_wrench([request.param, 0, 0, 0, 0, 0])
-    tw.settle()
-    return request.param, MeasurementLog.from_measurements(tw.run(1.0)), AnalyticModel(robot)
+@pytest.fixture
+def settled(settled_push_log, model7):
+    fx, log = settled_push_log
+    return fx, log, model7
 
 
 @pytest.mark.parametrize("cls", [EIFS, EFOGM])

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from estimators import AnalyticModel, Measurement, MeasurementLog, Truth
-from estimators.kinematics import q_from_tip_pose, q_from_tip_position, tip_position, tip_rotation
+from estimators.kinematics import tip_position, tip_rotation
 from estimators.observers import EFOGM, EIFS, ESTIMATORS, IFS, estimate_batch
 from models import load_robot
 
@@ -21,7 +21,6 @@ def sample(t, q, tensions, wrench=np.zeros(6), noise=0.0, rng=None):
     p, r = tip_position(q), tip_rotation(q)
     pm = p + (rng.normal(scale=noise, size=3) if noise else 0.0)
     return Measurement(time=t, tip_position=pm, tip_rotation=r, tensions=tensions,
-                       q_position=q_from_tip_position(pm), q_orientation=q_from_tip_pose(pm, r),
                        truth=Truth(q=q, wrench=wrench, tensions=tensions, tip_position=p, tip_rotation=r))
 
 
@@ -165,14 +164,11 @@ def test_bad_input(model):
     with pytest.raises(ValueError, match="truth"):
         m = sample(0.0, q, np.ones(3))
         EIFS(model, lc_mode="oracle").update(Measurement(
-            time=0.0, tip_position=m.tip_position, tip_rotation=m.tip_rotation, tensions=m.tensions,
-            q_position=m.q_position, q_orientation=m.q_orientation))
+            time=0.0, tip_position=m.tip_position, tip_rotation=m.tip_rotation, tensions=m.tensions))
     with pytest.raises(ValueError, match="shape"):
-        Measurement(time=0.0, tip_position=np.zeros(2), tip_rotation=np.eye(3), tensions=np.zeros(3),
-                    q_position=np.zeros(3), q_orientation=np.zeros(3))
+        Measurement(time=0.0, tip_position=np.zeros(2), tip_rotation=np.eye(3), tensions=np.zeros(3))
     with pytest.raises(ValueError, match="NaN"):
-        Measurement(time=0.0, tip_position=[np.nan, 0, 0.3], tip_rotation=np.eye(3), tensions=np.zeros(3),
-                    q_position=np.zeros(3), q_orientation=np.zeros(3))
+        Measurement(time=0.0, tip_position=[np.nan, 0, 0.3], tip_rotation=np.eye(3), tensions=np.zeros(3))
 
 
 @pytest.mark.parametrize("routing", ["arc", "chord"])

@@ -24,7 +24,7 @@ def test_preset_values(name, n, length):
 
 @pytest.mark.parametrize("name", ["paper-3disc", "paper-7disc"])
 def test_diameter_reading_matches_measured_slope(name):
-    """Paper-notes discrepancy 1: with diameters, d / (EIp/L0 + 3 EsIs/L0) ~ 0.0345 rad/N."""
+    """§4 prints radii; read as diameters, d / (EIp/L0 + 3 EsIs/L0) ~ 0.0345 rad/N."""
     r = load_robot(name)
     k = (r.backbone_youngs_modulus * r.backbone_second_moment
          + 3 * r.cable_youngs_modulus * r.cable_second_moment) / r.length

@@ -7,7 +7,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from scenarios import recording as R
+from scenarios.io import recording as R
 from scenarios.io.recording import (close_recording, color_for, default_blueprint, log_result,
                                  open_recording, quat_xyzw, synthetic_result)
 
@@ -61,16 +61,18 @@ def test_bad_sinks(tmp_path):
         open_recording(connect="http://127.0.0.1:9876")
 
 
-def test_quaternion_matches_scipy():
+def test_quaternion_rebuilds_the_matrix():
+    """Unit [x, y, z, w] with R = I + 2w[v]x + 2[v]x² (v = [x, y, z]) — the half-turns included."""
     from scipy.spatial.transform import Rotation
 
     mats = np.concatenate([Rotation.random(200, random_state=3).as_matrix(),
                            np.diag([1.0, 1, 1])[None], np.diag([1.0, -1, -1])[None],
                            np.diag([-1.0, 1, -1])[None], np.diag([-1.0, -1, 1])[None]])
     q = quat_xyzw(mats)
-    ref = Rotation.from_matrix(mats).as_quat()
-    err = np.minimum(np.abs(q - ref).max(axis=1), np.abs(q + ref).max(axis=1))  # q ~ -q
-    assert err.max() < 1e-12
+    assert np.linalg.norm(q, axis=1) == pytest.approx(np.ones(len(q)), abs=1e-12)
+    for m, (x, y, z, w) in zip(mats, q):
+        k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+        assert np.eye(3) + 2 * w * k + 2 * k @ k == pytest.approx(m, abs=1e-12)
 
 
 def test_colours_distinct_per_estimator_and_mode():

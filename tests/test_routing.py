@@ -220,6 +220,7 @@ def test_chord_friction_is_capstan_on_chord_sliding():
     assert model.friction_force(q, qd, f) @ qd == pytest.approx(expect, rel=1e-7)
 
 
+@pytest.mark.slow
 def test_chord_energy_conservation_free_motion():
     """Constant tensions, unequal weights, no friction: T + V − F_tot·ΔL_chord conserved (≤ 1e-6)."""
     model = AnalyticModel(P3, routing="chord", hanging_masses=(0.5, 0.0, 0.2), include_disc_mass=True,

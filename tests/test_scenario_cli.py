@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from scenarios import results as results_mod
+from scenarios.io import results as results_mod
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult, write_outputs
 from scenarios.cli.common import Progress, add_common_arguments, run_scenario, script_main
 
@@ -206,9 +206,10 @@ _SCENARIO_HELP = {"x-push": "ramp_s", "push": "direction", "hanging-weights": "w
                   "step-response": "duration_s", "error-budget": "sources"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command, key", sorted(_SCENARIO_HELP.items()))
 def test_help_is_one_parser(command, key):
-    """`python -m scenarios.X --help` is byte-identical to `ctwin X --help`."""
+    """`python -m scenarios.<package>.X --help` is byte-identical to `ctwin X --help`."""
     import subprocess
     import sys
 

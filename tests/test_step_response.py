@@ -86,6 +86,7 @@ def release_7disc():
     return run(cfg, robot=load_robot("paper-7disc"), seed=1)
 
 
+@pytest.mark.slow
 def test_model_fit_matches_its_linearisation(release_7disc):
     """simulate() + fit vs the small-oscillation eigenproblem: two independent routes."""
     ident = release_7disc.summary["identified"]
@@ -97,6 +98,7 @@ def test_model_fit_matches_its_linearisation(release_7disc):
         assert r["zeta"] < 1e-3  # the model has no structural damping
 
 
+@pytest.mark.slow
 def test_twin_release(release_7disc):
     ident = release_7disc.summary["identified"]
     twin, mocap = ident["twin_true"], ident["twin_measured"]
@@ -117,6 +119,7 @@ def test_twin_release(release_7disc):
     assert 0.0 < twin["zeta"] < 0.05  # lightly damped, as the lab's 0.0076 / 0.0128
 
 
+@pytest.mark.slow
 def test_outputs_and_table(release_7disc, tmp_path):
     from scenarios.io.results import write_outputs
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from models import load_robot
-from scenarios import sweep_exec
+from scenarios.sweeps import sweep_exec
 from scenarios.io.results import ScenarioResult
 from scenarios.sweeps.sweep import POINTS_DIR, read_point, run_sweep
 from scenarios.sweeps.sweep_points import parse_param, plan_sweep, split_top_level
@@ -170,6 +170,7 @@ def _metrics(report):
     return {r["id"]: r["metrics"] for r in report.records}
 
 
+@pytest.mark.slow
 def test_parallel_equals_serial_and_the_formula(tmp_path):
     module, points = _plan(tmp_path, ["a=1,2,3", "seed=0,1"], fail_at=2.0)
     serial = run_sweep(module, points, tmp_path / "serial", executor="serial")
@@ -199,6 +200,7 @@ def test_parallel_equals_serial_and_the_formula(tmp_path):
     assert "mae_N.EIFS.constant.x" in header and header[-2:] == ["error_type", "error_message"]
 
 
+@pytest.mark.slow
 def test_a_failed_point_keeps_its_parameters_and_loses_nothing(tmp_path):
     module, points = _plan(tmp_path, ["a=1,2,3"], fail_at=2.0)
     rep = run_sweep(module, points, tmp_path / "out", workers=2)
@@ -212,6 +214,7 @@ def test_a_failed_point_keeps_its_parameters_and_loses_nothing(tmp_path):
     assert rows[2].endswith(",RuntimeError,fake failure at a=2.0") and len(rows) == 4
 
 
+@pytest.mark.slow
 def test_a_crashing_worker_fails_only_its_point(tmp_path):
     module, points = _plan(tmp_path, ["a=1,2,3,4"], crash_at=2.0)
     rep = run_sweep(module, points, tmp_path / "out", workers=2)
@@ -220,6 +223,7 @@ def test_a_crashing_worker_fails_only_its_point(tmp_path):
     assert "worker process died" in rep.records[1]["error"]["message"]
 
 
+@pytest.mark.slow
 def test_resume_skips_finished_points_and_retries_failed(tmp_path):
     flag = tmp_path / "flag"
     flag.touch()

@@ -63,6 +63,7 @@ def test_failed_point_sets_the_exit_code(tmp_path, capsys):
     assert (doc["n_points"], doc["n_ok"], doc["n_failed"], doc["params"]) == (6, 4, 2, ["a", "seed"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "kill"])
 def test_interrupted_sweep_resumes_without_recomputing(tmp_path, sig):
     log, out = tmp_path / "log", tmp_path / "out"
@@ -92,9 +93,10 @@ def test_interrupted_sweep_resumes_without_recomputing(tmp_path, sig):
     assert len(list((out / POINTS_DIR).iterdir())) == 8
 
 
+@pytest.mark.slow
 def test_real_scenario_end_to_end(tmp_path, capsys):
     from models import load_robot
-    from scenarios import hanging_weights
+    from scenarios.experiments import hanging_weights
     from scenarios.io.config import load_config
     from scenarios.io.results import to_jsonable
     from scenarios.sweeps.sweep_exec import flatten_metrics

@@ -105,6 +105,7 @@ def test_damping_ratio_is_the_stiffness_proportional_value():
     assert zeta == pytest.approx(twin.options.damping_time * w / 2, rel=0.05)
 
 
+@pytest.mark.slow
 def test_armature_changes_the_first_mode_by_less_than_half_a_percent():
     w_default, _ = _ringdown(Twin.from_robot("paper-7disc", hanging_masses=(0.5, 0, 0)), duration=0.8)
     w_bare, _ = _ringdown(Twin.from_robot("paper-7disc", hanging_masses=(0.5, 0, 0), armature_time=0.0,

@@ -117,6 +117,7 @@ def test_hysteresis_never_creates_energy():
         assert work >= -1e-12
 
 
+@pytest.mark.slow
 def test_loading_unloading_loop_of_the_twin_leaves_a_residual_bend():
     twin = Twin.from_robot("paper-3disc", material="eq44", hysteresis=True)
     up, down = {}, {}
@@ -142,6 +143,7 @@ def test_capstan_term():
     assert wrap_angles(square) == pytest.approx([math.pi / 2])
 
 
+@pytest.mark.slow
 def test_friction_holds_the_robot_within_the_capstan_band():
     """Loading to F stops where the elastic pull balances F − f; unloading to F at F + f, with
     f = F(e^{μη} − 1) (eq 24–25); the frictionless twin gives β(F ± f)."""

@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from estimators.measurement import Measurement, MeasurementLog
+from scenarios.experiments.lab import to_measurement
 from twin import SimulationDiverged, Twin, TwinOptions
+from twin.sensors import LabSample
 
 
 def _push_later(twin, sample):
@@ -14,15 +15,24 @@ def _push_later(twin, sample):
         twin.set_tip_wrench([0.5, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
+class _Stacked:
+    """The twin's samples as arrays: time, tip_position, ..., true_q, true_wrench, true_tensions."""
+
+    def __init__(self, samples):
+        for name in ("time", "tip_position", "tip_rotation", "tensions"):
+            setattr(self, name, np.array([getattr(s, name) for s in samples]))
+        for name in ("q", "wrench", "tensions"):
+            setattr(self, f"true_{name}", np.array([getattr(s.truth, name) for s in samples]))
+
+
 def _log(seed, **options):
     twin = Twin.from_robot("paper-7disc", hanging_masses=(0.5, 0, 0), seed=seed, **options)
-    return MeasurementLog.from_measurements(twin.run(0.25, callback=_push_later))
+    return _Stacked(twin.run(0.25, callback=_push_later))
 
 
 def test_same_seed_gives_identical_measurements():
     a, b = _log(3), _log(3)
-    for name in ("time", "tip_position", "tip_rotation", "tensions", "q_position", "q_orientation",
-                 "true_q", "true_wrench", "true_tensions"):
+    for name in ("time", "tip_position", "tip_rotation", "tensions", "true_q", "true_wrench", "true_tensions"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     c = _log(4)
     assert np.array_equal(a.true_q, c.true_q)                   # the physics does not depend on the seed
@@ -50,7 +60,7 @@ def test_mocap_rate_and_sample_times():
     # sample k is taken at the first step at or after k/120 s
     assert np.all(t >= np.arange(len(t)) / 120 - 1e-12) and np.all(t < np.arange(len(t)) / 120 + h)
     assert twin.time == pytest.approx(0.5)
-    assert all(isinstance(s, Measurement) and s.truth is not None for s in samples)
+    assert all(isinstance(s, LabSample) and s.truth is not None for s in samples)
 
 
 def test_noise_has_the_configured_spread():
@@ -76,7 +86,7 @@ def test_noise_free_lab_reads_the_truth_and_q_as_the_paper():
     twin = Twin.from_robot("paper-7disc", hanging_masses=(0.5, 0, 0), mocap_position_noise=0.0,
                            mocap_orientation_noise=0.0, tension_noise=0.0)
     twin.settle()
-    m = twin.measure()
+    m = to_measurement(twin.measure())   # q from the estimators' CC inverse, truth from the twin
     assert np.array_equal(m.tip_position, m.truth.tip_position)
     assert np.array_equal(m.tensions, m.truth.tensions)
     assert m.q_orientation[:2] == pytest.approx(m.truth.q[:2], abs=1e-12)   # same definition of β, γ
@@ -91,7 +101,7 @@ def test_truth_q_is_finite_and_gamma_zero_when_straight():
     twin = Twin.from_robot("paper-3disc")
     truth = twin.truth()
     assert truth.q.tolist() == [0.0, 0.0, twin.robot.length]
-    m = twin.measure()
+    m = to_measurement(twin.measure())
     assert np.all(np.isfinite(m.q_position)) and np.all(np.isfinite(m.q_orientation))
 
 

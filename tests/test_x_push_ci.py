@@ -15,8 +15,10 @@ import numpy as np
 import pytest
 
 from models import load_robot
-from scenarios import x_push
+from scenarios.experiments import x_push
 from scenarios.io.config import load_config
+
+pytestmark = pytest.mark.slow  # a 27 s simulated push with the analytic simulation
 
 # (estimator, lc mode) -> |ΔF| MAE threshold, N
 THRESHOLD_NORM = {("IFS", "constant"): 0.042, ("IFS", "oracle"): 0.042,

@@ -3,29 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from models.mjcf_layout import MAX_TIMESTEP, default_elements_per_section
+from models.validation import boolean, choice, integer, number, out_of_range, vector
 
 __all__ = ["TwinOptions", "MATERIALS"]
 
 MATERIALS = ("linear", "eq44", "eq45", "eq46")
-
-
-def _bad(name, value, allowed):
-    return ValueError(f"{name} = {value!r} is out of range: allowed {allowed}")
-
-
-def _num(name, value, lo, hi, *, lo_open=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} = {value!r} must be a number")
-    v = float(value)
-    if not math.isfinite(v) or not ((lo < v) if lo_open else (lo <= v)) or v > hi:
-        raise _bad(name, value, f"{'(' if lo_open else '['}{lo}, {hi}]")
-    return v
 
 
 @dataclass(frozen=True)
@@ -70,34 +55,29 @@ class TwinOptions:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        k = self.elements_per_section
-        if k is not None and (not isinstance(k, (int, np.integer)) or isinstance(k, bool) or not 1 <= k <= 64):
-            raise _bad("elements_per_section", k, "None or an integer in [1, 64]")
+        if self.elements_per_section is not None:
+            try:
+                integer("elements_per_section", self.elements_per_section, 1, 64)
+            except ValueError:
+                raise out_of_range("elements_per_section", self.elements_per_section,
+                                   "None or an integer in [1, 64]") from None
         for name in ("gravity_on_robot", "friction", "hysteresis"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise ValueError(f"{name} = {getattr(self, name)!r} must be True or False")
-        if self.material not in MATERIALS:
-            raise _bad("material", self.material, f"one of {MATERIALS}")
+            boolean(name, getattr(self, name))
+        choice("material", self.material, MATERIALS)
         if self.hysteresis and self.material == "linear":
             raise ValueError("hysteresis = True needs a non-linear material (eq44, eq45 or eq46); "
                              "material = 'linear' has no loading branch to depart from")
-        ts = _num("timestep", self.timestep, 1e-5, MAX_TIMESTEP)
-        _num("mocap_rate", self.mocap_rate, 0.0, 1.0 / ts, lo_open=True)
-        _num("mocap_position_noise", self.mocap_position_noise, 0.0, 0.1)
-        _num("mocap_orientation_noise", self.mocap_orientation_noise, 0.0, 1.0)
-        _num("tension_noise", self.tension_noise, 0.0, 100.0)
-        _num("max_tension", self.max_tension, 0.0, 1e4, lo_open=True)
+        ts = number("timestep", self.timestep, 1e-5, MAX_TIMESTEP)
+        number("mocap_rate", self.mocap_rate, 0.0, 1.0 / ts, lo_open=True)
+        number("mocap_position_noise", self.mocap_position_noise, 0.0, 0.1)
+        number("mocap_orientation_noise", self.mocap_orientation_noise, 0.0, 1.0)
+        number("tension_noise", self.tension_noise, 0.0, 100.0)
+        number("max_tension", self.max_tension, 0.0, 1e4, lo_open=True)
         for name in ("damping_time", "axial_damping_time", "armature_time"):
-            _num(name, getattr(self, name), 0.0, 1.0)
-        hm = self.hanging_masses
-        arr = None if isinstance(hm, str) else np.asarray(hm, dtype=float) if np.ndim(hm) == 1 else None
-        if arr is None or arr.shape != (3,):
-            raise _bad("hanging_masses", hm, "three masses in [0, 10] kg")
-        for j, m in enumerate(arr):
-            _num(f"hanging_masses[{j}]", float(m), 0.0, 10.0)
-        object.__setattr__(self, "hanging_masses", tuple(float(m) for m in arr))
-        if not isinstance(self.seed, (int, np.integer)) or isinstance(self.seed, bool) or self.seed < 0:
-            raise _bad("seed", self.seed, "an integer >= 0")
+            number(name, getattr(self, name), 0.0, 1.0)
+        masses = vector("hanging_masses", self.hanging_masses, 3, 0.0, 10.0)
+        object.__setattr__(self, "hanging_masses", tuple(float(m) for m in masses))
+        integer("seed", self.seed, 0)
 
     def replace(self, **changes) -> "TwinOptions":
         """A validated copy with some fields changed."""

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import importlib
 
+from models.validation import integer
+
 __all__ = ["add_arguments", "main"]
 
 TARGETS = {"twin": "scenarios.bench.twin", "estimators": "scenarios.bench.estimators",
@@ -17,6 +19,5 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
-    if args.repeats < 1:
-        raise ValueError(f"--repeats = {args.repeats} is out of range: must be >= 1")
+    integer("--repeats", args.repeats, 1)
     return importlib.import_module(TARGETS[args.target]).main(args)

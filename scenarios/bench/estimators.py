@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
-from estimators.kinematics import q_from_tip_pose, q_from_tip_position, tip_position, tip_rotation
+from estimators.kinematics import tip_position, tip_rotation
 from estimators.observers import ESTIMATORS
 from models import load_robot
 
@@ -29,8 +29,7 @@ def synthetic_log(model, n: int, *, rate: float = 120.0, seed: int = 0) -> Measu
     pos = tip_position(q) + rng.normal(scale=2e-4, size=(n, 3))
     rot = tip_rotation(q)
     tensions = np.column_stack([np.full(n, 4.905), np.zeros(n), np.zeros(n)]) + rng.normal(scale=0.01, size=(n, 3)).clip(0)
-    return MeasurementLog(time=t, tip_position=pos, tip_rotation=rot, tensions=np.abs(tensions),
-                          q_position=q_from_tip_position(pos), q_orientation=q_from_tip_pose(pos, rot))
+    return MeasurementLog(time=t, tip_position=pos, tip_rotation=rot, tensions=np.abs(tensions))
 
 
 def _median_time(fn, repeats: int) -> float:

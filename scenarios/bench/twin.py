@@ -13,6 +13,7 @@ import platform
 import statistics
 import time
 
+from models.validation import integer, number
 from twin import Twin
 
 __all__ = ["add_arguments", "main", "bench_one"]
@@ -53,10 +54,8 @@ def main(args) -> int:
     duration = float(getattr(args, "duration", 2.0))
     if getattr(args, "quick", False):
         duration = min(duration, 0.2)
-    if repeats < 1:
-        raise ValueError(f"--repeats = {repeats} is out of range: must be >= 1")
-    if not 0.0 < duration <= 600.0:
-        raise ValueError(f"--duration = {duration} is out of range: allowed (0, 600] s")
+    integer("--repeats", repeats, 1)
+    number("--duration", duration, 0.0, 600.0, lo_open=True)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     runs = [bench_one(r, duration=duration, repeats=repeats) for r in PRESETS]
     if getattr(args, "variants", False):

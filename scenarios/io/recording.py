@@ -26,8 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scenarios.io.results import Frame
-from scenarios.io.results import ScenarioResult
+from scenarios.io.results import Frame, ScenarioResult
 
 __all__ = [
     "TIMELINE", "APPLICATION_ID", "WORLD", "BACKBONE", "DISCS", "CABLES", "TIP", "FORCES",
@@ -153,30 +152,11 @@ def close_recording(rec) -> None:
 
 
 def quat_xyzw(rotations: np.ndarray) -> np.ndarray:
-    """(D, 3, 3) rotation matrices -> (D, 4) unit quaternions [x, y, z, w].
+    """(D, 3, 3) rotation matrices -> (D, 4) unit quaternions [x, y, z, w] (scipy's order)."""
+    # imported here like rerun: scipy.spatial is ~half the start-up of `ctwin --help`
+    from scipy.spatial.transform import Rotation
 
-    Shepperd: pick the largest of (w, x, y, z)^2 = (1 + trace terms)/4 for stability.
-    """
-    R = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
-    tr = np.trace(R, axis1=1, axis2=2)
-    d = np.stack([tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=1)
-    pick = np.argmax(d, axis=1)
-    q = np.empty((R.shape[0], 4))
-    for i, (Ri, k) in enumerate(zip(R, pick)):
-        if k == 0:  # 4 w^2 = 1 + tr
-            w = 0.5 * np.sqrt(max(1.0 + tr[i], 0.0))
-            q[i] = [(Ri[2, 1] - Ri[1, 2]) / (4 * w), (Ri[0, 2] - Ri[2, 0]) / (4 * w),
-                    (Ri[1, 0] - Ri[0, 1]) / (4 * w), w]
-        else:  # 4 a^2 = 1 + 2 R_aa - tr for the axis a = k - 1
-            a = k - 1
-            b, c = (a + 1) % 3, (a + 2) % 3
-            s = 0.5 * np.sqrt(max(1.0 + 2 * Ri[a, a] - tr[i], 0.0))
-            v = np.empty(3)
-            v[a] = s
-            v[b] = (Ri[b, a] + Ri[a, b]) / (4 * s)
-            v[c] = (Ri[c, a] + Ri[a, c]) / (4 * s)
-            q[i] = [*v, (Ri[c, b] - Ri[b, c]) / (4 * s)]
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
+    return Rotation.from_matrix(np.asarray(rotations, dtype=float).reshape(-1, 3, 3)).as_quat()
 
 
 def _markdown_table(header, rows) -> str:

@@ -21,7 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "to_jsonable", "format_text_table",
+from models.validation import number
+
+__all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "atomic_write", "to_jsonable",
+           "format_text_table",
            "SUMMARY_FILE"]
 
 SUMMARY_FILE = "summary.json"
@@ -87,9 +90,7 @@ class FrameSampler:
     of sim time [k·interval, (k+1)·interval), so at most one per slot and no drift."""
 
     def __init__(self, interval: float) -> None:
-        if not interval > 0:
-            raise ValueError(f"frame interval = {interval!r} s is out of range: must be > 0")
-        self.interval = float(interval)
+        self.interval = number("frame interval", interval, 0.0, lo_open=True)
         self._next = -math.inf
 
     def due(self, t: float) -> bool:
@@ -186,7 +187,7 @@ def _safe_name(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.\-]+", "_", name)
 
 
-def _atomic_write(path: Path, text: str) -> None:
+def atomic_write(path: Path, text: str) -> None:
     """Write via a temp file in the same directory + rename: readers never see half a file."""
     tmp = path.parent / f".{path.name}.{uuid.uuid4().hex}.tmp"  # O_EXCL, umask permissions
     try:
@@ -259,7 +260,7 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
     try:
         # series and tables first, summary last: a complete summary.json means a complete run
         for fname in sorted(texts, key=lambda n: n == SUMMARY_FILE):
-            _atomic_write(out / fname, texts[fname])
+            atomic_write(out / fname, texts[fname])
             written[fname] = out / fname
     except OSError as err:
         raise ValueError(f"--out {str(out)!r} cannot be written: {err.strerror or err}") from None

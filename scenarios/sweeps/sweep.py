@@ -25,10 +25,10 @@ from dataclasses import dataclass
 from fnmatch import fnmatch
 from pathlib import Path
 
+from models.validation import integer
 from scenarios.cli.common import Progress
 from scenarios.io.config import parse_override
-from scenarios.io.results import _atomic_write
-from scenarios.io.results import format_text_table
+from scenarios.io.results import atomic_write, format_text_table
 from scenarios.sweeps.sweep_exec import EXECUTORS, task_of
 from scenarios.sweeps.sweep_points import import_root, plan_sweep
 
@@ -59,7 +59,7 @@ class SweepReport:
 
 def _write(path: Path, text: str) -> None:
     try:
-        _atomic_write(path, text)
+        atomic_write(path, text)
     except OSError as err:
         raise ValueError(f"--out: {str(path)!r} cannot be written: {err.strerror or err}") from None
 
@@ -90,8 +90,7 @@ def run_sweep(scenario, points, out_dir, *, workers: int | None = None, executor
         SweepReport. Raises ValueError for bad arguments or an unwritable ``out_dir``.
     """
     workers = (os.cpu_count() or 1) if workers is None else workers
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"--workers = {workers!r} is out of range: must be an integer >= 1")
+    integer("--workers", workers, 1)
     if executor not in EXECUTORS:
         raise ValueError(f"--executor = {executor!r} is not one of {sorted(EXECUTORS)}")
     out = Path(out_dir)

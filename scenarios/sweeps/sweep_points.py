@@ -26,6 +26,7 @@ from types import ModuleType
 import numpy as np
 
 from models import load_robot
+from models.validation import integer
 from scenarios.cli.registry import COMMANDS
 from scenarios.io.config import config_to_dict, load_config
 
@@ -226,19 +227,18 @@ def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=
         raise ValueError("robot is given with both --robot and --param robot=...")
     if "seed" in keys and seeds is not None:
         raise ValueError("seed is given with both --seeds and --param seed=...")
-    if seeds is not None and not (isinstance(seeds, int) and seeds >= 1):
-        raise ValueError(f"--seeds = {seeds!r} is out of range: must be an integer >= 1")
+    if seeds is not None:
+        integer("--seeds", seeds, 1)
     types_ = {a.key: (str if a.key == "robot" else int if a.key == "seed" else
                       _field_type(module.CONFIG, a.key)) for a in axes}
     randoms = [a for a in axes if a.bounds is not None]
     if randoms and random is None:
         raise ValueError(f"--param {randoms[0].key}=LO:HI needs --random N")
-    if random is not None and not (isinstance(random, int) and random >= 1):
-        raise ValueError(f"--random = {random!r} is out of range: must be an integer >= 1")
+    if random is not None:
+        integer("--random", random, 1)
     if random is not None and not randoms:
         raise ValueError("--random N needs at least one --param KEY=LO:HI")
-    if not (isinstance(sample_seed, int) and sample_seed >= 0):
-        raise ValueError(f"--sample-seed = {sample_seed!r} is out of range: must be an integer >= 0")
+    integer("--sample-seed", sample_seed, 0)
 
     rng = np.random.default_rng(sample_seed)
     draws = [{a.key: _draw(a, types_[a.key], rng) for a in randoms} for _ in range(random or 0)]
@@ -261,8 +261,7 @@ def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=
             values.update(combo[-1])
         label = ", ".join(f"{k}={values[k]!r}" for k in keys) or "defaults"
         rname, seed = values.pop("robot"), values.pop("seed")
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ValueError(f"point ({label}): seed = {seed!r} is out of range: must be an integer >= 0")
+        integer(f"point ({label}): seed", seed, 0)
         if str(rname) not in robot_cache:
             robot_cache[str(rname)] = load_robot(str(rname))
         robot = robot_cache[str(rname)]

@@ -1,0 +1,98 @@
+"""The push experiment's typed stages: simulate → estimate → score → to_result."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from estimators import MeasurementLog
+from scenarios import cli
+from scenarios.experiments import error_budget, push_pipeline
+from scenarios.experiments.pipeline import ForceScore, ObserverKey, estimate
+from scenarios.io import names
+
+
+def _lab_only(log: MeasurementLog) -> MeasurementLog:
+    """The same raw sensor log as a lab without any reference sensor records it."""
+    return MeasurementLog(time=log.time, tip_position=log.tip_position, tip_rotation=log.tip_rotation,
+                          tensions=log.tensions)
+
+
+def test_simulate_gives_a_log_with_truth_and_the_push_profile(short_push):
+    config, run, *_ = short_push
+    assert run.log.has_truth and len(run.log) == len(run.t)
+    assert 0.0 <= run.t[0] < 1.0 / config.mocap_rate     # the first mocap sample after settling
+    # after sample k the twin holds the push of the next interval's midpoint, profile(t_k + ½/rate)
+    expected = push_pipeline.push_profile(config, run.t[:-1] + 0.5 / config.mocap_rate)
+    assert np.linalg.norm(run.log.true_wrench[1:, :3], axis=1) == pytest.approx(expected, abs=1e-12)
+    assert run.log.true_wrench[1:, :3] / expected[:, None].clip(1e-12) == pytest.approx(
+        np.where(expected[:, None] > 0, run.direction, 0.0), abs=1e-12)
+    assert np.array_equal(run.window, run.t >= config.preroll_s - 1e-9)
+
+
+def test_scores_are_typed_and_equal_the_error_they_summarise(short_push):
+    config, run, _, estimates, scores = short_push
+    assert set(scores) == set(estimates) and all(isinstance(k, ObserverKey) for k in scores)
+    assert list(scores) == [ObserverKey(e, m) for e in config.estimators for m in config.lc_modes]
+    for key, sc in scores.items():
+        assert isinstance(sc, ForceScore)
+        err = estimates[key].wrench[:, :3] - run.log.true_wrench[:, :3]
+        assert np.array_equal(sc.error, err)
+        assert sc.mae == pytest.approx(np.abs(err[run.window]).mean(axis=0), rel=1e-12)
+        assert sc.mae_norm == pytest.approx(np.linalg.norm(err[run.window], axis=1).mean(), rel=1e-12)
+
+
+def test_estimate_runs_on_a_lab_log_without_truth(short_push, robot7):
+    """The estimate stage needs only raw sensors (every Lc mode but the oracle)."""
+    config, run, law, estimates, _ = short_push
+    _, model = push_pipeline.estimator_model(config, robot7, run.material)
+    observers = {k: o for k, o in push_pipeline.observers(config, model).items() if k.lc_mode != "oracle"}
+    lab = estimate(_lab_only(run.log), observers)
+    for key, out in lab.items():
+        assert np.array_equal(out.wrench, estimates[key].wrench), key
+
+
+def test_to_result_names_series_at_the_output_boundary(short_push, robot7):
+    config, run, law, estimates, scores = short_push
+    result = push_pipeline.to_result(config, robot=robot7, seed=0, name="x-push", run=run, law=law,
+                                     estimates=estimates, scores=scores, q_model=None)
+    key = ObserverKey("EFOGM", "constant")
+    assert np.array_equal(result.series[names.force("x", key.label)], estimates[key].wrench[:, 0])
+    assert np.array_equal(result.series[names.error("z", key.label)], scores[key].error[:, 2])
+    assert result.summary["mae_N"]["EFOGM"]["constant"] == scores[key].as_dict()
+    assert names.q("beta", "analytic") not in result.series
+
+
+def test_error_budget_worker_reads_the_typed_scores(short_push, robot7):
+    config, run, _, _, scores = short_push
+    kwargs = {f: getattr(config, f) for f in config.__dataclass_fields__}
+    mae, err, t = error_budget._one((kwargs, robot7, 0, "oracle"))
+    assert np.array_equal(t, run.t)
+    assert mae["EIFS"]["constant"] == scores[ObserverKey("EIFS", "constant")].mae_norm
+    assert err["EFOGM"] == pytest.approx(np.linalg.norm(scores[ObserverKey("EFOGM", "oracle")].error, axis=1),
+                                         rel=1e-14)
+
+
+@pytest.mark.parametrize("command", ["x-push", "push"])
+def test_push_commands_end_to_end_short(command, tmp_path, capsys):
+    out = tmp_path / command
+    code = cli.main([command, "--set", "preroll_s=0.1", "--set", "ramp_s=0.3", "--set", "hold_s=0.0",
+                     "--set", "simulate_model=false", "--quiet", "--out", str(out)])
+    assert code == 0
+    doc = json.loads((out / "summary.json").read_text())
+    assert doc["scenario"] == command and set(doc["mae_N"]) == {"IFS", "EIFS", "EFOGM"}
+    assert ("paper_mae_N" in doc) == (command == "x-push")
+    assert "MAE |ΔF|" in capsys.readouterr().out
+
+
+def test_ctwin_list_imports_no_scenario_code():
+    """The registry is a leaf: listing the commands loads neither the twin nor the estimators."""
+    code = ("import sys; from scenarios.cli import main; main(['list']); "
+            "print(sorted(m for m in ('twin', 'mujoco', 'estimators', 'scipy') if m in sys.modules))")
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env).stdout
+    assert "x-push" in out and out.strip().splitlines()[-1] == "[]"
