@@ -110,7 +110,7 @@ def test_twin_release(release_7disc):
     tw.settle()
     beta_static = tw.truth().q[0]
     assert twin["dc_gain_rad_per_N"] * 0.5 * 9.81 == pytest.approx(beta_static, rel=5e-3)
-    # notes discrepancy 8: the weight's inertia dominates. The paper's model (cable mass
+    # docs/model.md, discrepancy 8: the weight's inertia dominates. The paper's model (cable mass
     # only) is > 2x too fast; with the weight and discs it is close (measured 10.1 %
     # above the twin; issue 3 asks <= 10 %: the twin is a little softer in inertia terms).
     wn = twin["omega_n_rad_s"]

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from estimators import MeasurementLog
 from estimators.analytic_model import AnalyticModel
 from scenarios.cli.common import entry_points, script_main
 from scenarios.experiments.lab import to_log
@@ -24,7 +25,8 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, ScenarioResult, format_text_table
 from twin import Twin
 
-__all__ = ["CONFIG", "HangingWeightsConfig", "DEFAULT_ROBOTS", "PAPER_DC_GAIN", "run",
+__all__ = ["CONFIG", "HangingWeightsConfig", "DEFAULT_ROBOTS", "PAPER_DC_GAIN", "WeightStep", "load_sequence",
+           "simulate", "model_betas", "score", "to_result", "run",
            "format_table", "add_arguments", "main"]
 
 DEFAULT_ROBOTS = ("paper-3disc", "paper-7disc")
@@ -80,62 +82,87 @@ def _slope(force: np.ndarray, beta: np.ndarray) -> float:
     return float(np.sum(beta * force) / np.sum(force**2))
 
 
-def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
-    """Run the calibration-weight experiment on one robot (see the module doc)."""
-    progress = progress or (lambda *_: None)
-    material = _auto(config.material, robot, _AUTO_CORRECTION)
-    law = _auto(config.correction, robot, _AUTO_CORRECTION)
-    twin = Twin.from_robot(robot, material=material, hysteresis=config.hysteresis,
-                           friction=config.friction, mocap_rate=config.mocap_rate, seed=seed)
-    g = float(-twin.model.opt.gravity[2])
-    j = config.cable - 1
-    models = {"constant": AnalyticModel(robot, modulus="constant", gravity=g),
-              law: AnalyticModel(robot, modulus=law, gravity=g)}
-    gain = PAPER_DC_GAIN.get(robot.n_discs)
+@dataclass
+class WeightStep:
+    """One calibration weight at rest (the simulate stage's output per weight).
+
+    Attributes:
+        weight_g: g.  phase: "loading" or "unloading".  force_N: N, the weight's pull m·g.
+        log: the lab's samples over ``measure_s`` at rest.  frame: 3D snapshot at the end.
+    """
+
+    weight_g: float
+    phase: str
+    force_N: float
+    log: MeasurementLog
+    frame: Frame
+
+
+def load_sequence(config: HangingWeightsConfig) -> list[tuple[float, str]]:
+    """(weight g, phase) in order: the weights, then (``unload``) back down."""
     loads = list(config.weights_g)
     phases = ["loading"] * len(loads)
     if config.unload:
         back = loads[-2::-1]
         loads, phases = loads + back, phases + ["unloading"] * len(back)
-    limit = robot.validity_beta
+    return list(zip(loads, phases))
 
-    cols: dict[str, list] = {}
-    rows, frames = [], []
-    for k, (w_g, phase) in enumerate(zip(loads, phases)):
+
+def simulate(config: HangingWeightsConfig, *, robot, seed: int, material: str,
+             progress=None) -> tuple[list[WeightStep], float]:
+    """Hang each weight on the twin, settle, sample: ([WeightStep], gravity m/s²)."""
+    progress = progress or (lambda *_: None)
+    twin = Twin.from_robot(robot, material=material, hysteresis=config.hysteresis,
+                           friction=config.friction, mocap_rate=config.mocap_rate, seed=seed)
+    g = float(-twin.model.opt.gravity[2])
+    j = config.cable - 1
+    sequence = load_sequence(config)
+    steps = []
+    for k, (w_g, phase) in enumerate(sequence):
         masses = np.zeros(3)
         masses[j] = w_g / 1000.0
         twin.set_hanging_masses(masses)
         twin.settle(tol=config.settle_tol, max_time=config.settle_max_s)
         log = to_log(twin.run(config.measure_s))
-        frames.append(Frame.from_twin(twin))
-        force = masses[j] * g                      # N, the weight's pull on cable j at rest
-        tension = np.zeros(3)
-        tension[j] = force
-        # the model's static map β(F1), path-independent (its default start, not continuation:
-        # the printed eq 44-46 laws jump, so a continued solve could stay on another branch)
-        beta_model = {name: float(model.solve_static(tension)[0]) for name, model in models.items()}
-        meas, true, n = log.q_position, log.true_q, len(log)
-        per = {}
-        for i in range(3):
-            per[names.q(i, "measured")], per[names.q(i, "true")] = meas[:, i], true[:, i]
-        per[names.tension(config.cable, "measured")] = log.tensions[:, j]
-        per[names.tension(config.cable, "true")] = log.true_tensions[:, j]
-        per[names.q("beta", "model_constant")] = np.full(n, beta_model["constant"])
-        per[names.q("beta", f"model_{law}")] = np.full(n, beta_model[law])
-        if gain is not None:
-            per[names.q("beta", "formula")] = np.full(n, gain * force)
-        per["time"] = log.time
-        for key, v in per.items():
-            cols.setdefault(key, []).append(v)
-        b_true = float(np.mean(true[:, 0]))
-        rows.append([w_g, force, float(np.mean(meas[:, 0])), float(np.std(meas[:, 0])), b_true,
-                     beta_model["constant"], beta_model[law],
-                     None if gain is None else gain * force, bool(b_true <= limit), phase])
-        progress((k + 1) / len(loads), f"{w_g:g} g ({phase}): beta true {b_true:.4f} rad")
+        steps.append(WeightStep(weight_g=w_g, phase=phase, force_N=masses[j] * g, log=log,
+                                frame=Frame.from_twin(twin)))
+        progress((k + 1) / len(sequence),
+                 f"{w_g:g} g ({phase}): beta true {float(np.mean(log.true_q[:, 0])):.4f} rad")
+    return steps, g
 
-    header = ["weight_g", "F_N", "beta_measured_rad", "beta_measured_std_rad", "beta_true_rad",
-              "beta_model_constE_rad", f"beta_model_{law}_rad", "beta_formula_rad",
-              "within_validity", "phase"]
+
+def model_betas(config: HangingWeightsConfig, robot, law: str, g: float, steps) -> list[dict[str, float]]:
+    """The analytic model's static β (rad) per weight: {"constant": …, law: …}.
+
+    Path-independent (the solver's default start, not continuation: the printed eq 44-46
+    laws jump, so a continued solve could stay on another branch).
+    """
+    models = {"constant": AnalyticModel(robot, modulus="constant", gravity=g),
+              law: AnalyticModel(robot, modulus=law, gravity=g)}
+    out = []
+    for step in steps:
+        tension = np.zeros(3)
+        tension[config.cable - 1] = step.force_N
+        out.append({name: float(model.solve_static(tension)[0]) for name, model in models.items()})
+    return out
+
+
+TABLE_HEADER = ("weight_g", "F_N", "beta_measured_rad", "beta_measured_std_rad", "beta_true_rad",
+                "beta_model_constE_rad", "beta_model_{law}_rad", "beta_formula_rad", "within_validity", "phase")
+
+
+def score(steps, betas, *, law: str, gain: float | None, limit: float) -> tuple[list[str], list[list]]:
+    """The β-vs-weight table: header and one row per weight (mocap mean ± std, true, models, formula)."""
+    rows = []
+    for step, beta_model in zip(steps, betas):
+        meas, b_true = step.log.q_position[:, 0], float(np.mean(step.log.true_q[:, 0]))
+        rows.append([step.weight_g, step.force_N, float(np.mean(meas)), float(np.std(meas)), b_true,
+                     beta_model["constant"], beta_model[law],
+                     None if gain is None else gain * step.force_N, bool(b_true <= limit), step.phase])
+    return [h.format(law=law) for h in TABLE_HEADER], rows
+
+
+def _summary(header, rows, *, robot, config, material, law, g, gain, limit) -> dict:
     arr = {h: np.array([r[i] for r in rows], dtype=object) for i, h in enumerate(header)}
     load_valid = np.array([r[9] == "loading" and r[8] for r in rows])
     force = arr["F_N"].astype(float)
@@ -149,7 +176,7 @@ def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) ->
     b_const = arr["beta_model_constE_rad"].astype(float)
     b_corr = arr[f"beta_model_{law}_rad"].astype(float)
     rel = lambda a, b: float(np.max(np.abs(a - b) / np.abs(b)))  # noqa: E731
-    summary = {
+    return {
         "robot": robot.name, "cable": config.cable, "twin_material": material,
         "correction_law": law, "gravity_m_s2": g, "validity_beta_rad": limit,
         "paper_dc_gain_rad_per_N": gain,
@@ -162,13 +189,47 @@ def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) ->
                               f"true_vs_model_{law}": rel(b_true, b_corr)},
         "n_beyond_validity": int(np.sum(~arr["within_validity"].astype(bool))),
     }
-    time = np.concatenate(cols.pop("time"))
-    series = {k: np.concatenate(v) for k, v in cols.items()}
+
+
+def to_result(config: HangingWeightsConfig, *, robot, seed: int, material: str, law: str, g: float,
+              steps, betas, table) -> ScenarioResult:
+    """Series per weight window (named by ``scenarios.io.names``), frames, summary, table."""
+    gain = PAPER_DC_GAIN.get(robot.n_discs)
+    j = config.cable - 1
+    cols: dict[str, list] = {}
+    for step, beta_model in zip(steps, betas):
+        log, n = step.log, len(step.log)
+        per = {}
+        for i in range(3):
+            per[names.q(i, "measured")], per[names.q(i, "true")] = log.q_position[:, i], log.true_q[:, i]
+        per[names.tension(config.cable, "measured")] = log.tensions[:, j]
+        per[names.tension(config.cable, "true")] = log.true_tensions[:, j]
+        per[names.q("beta", "model_constant")] = np.full(n, beta_model["constant"])
+        per[names.q("beta", f"model_{law}")] = np.full(n, beta_model[law])
+        if gain is not None:
+            per[names.q("beta", "formula")] = np.full(n, gain * step.force_N)
+        for key, v in per.items():
+            cols.setdefault(key, []).append(v)
+    header, rows = table
+    summary = _summary(header, rows, robot=robot, config=config, material=material, law=law, g=g,
+                       gain=gain, limit=robot.validity_beta)
     return ScenarioResult(
         name="hanging-weights",
         config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
-        time=time, series=series, frames=frames, summary=summary,
-        tables={"beta_vs_weight": (header, rows)})
+        time=np.concatenate([step.log.time for step in steps]),
+        series={k: np.concatenate(v) for k, v in cols.items()}, frames=[step.frame for step in steps],
+        summary=summary, tables={"beta_vs_weight": (header, rows)})
+
+
+def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
+    """Run the calibration-weight experiment on one robot: simulate → model β → score → result."""
+    material = _auto(config.material, robot, _AUTO_CORRECTION)
+    law = _auto(config.correction, robot, _AUTO_CORRECTION)
+    steps, g = simulate(config, robot=robot, seed=seed, material=material, progress=progress)
+    betas = model_betas(config, robot, law, g, steps)
+    table = score(steps, betas, law=law, gain=PAPER_DC_GAIN.get(robot.n_discs), limit=robot.validity_beta)
+    return to_result(config, robot=robot, seed=seed, material=material, law=law, g=g, steps=steps,
+                     betas=betas, table=table)
 
 
 def format_table(result: ScenarioResult) -> str:
@@ -178,7 +239,7 @@ def format_table(result: ScenarioResult) -> str:
     show = ["weight_g", "beta_measured_rad", "beta_true_rad", "beta_model_constE_rad",
             f"beta_model_{law}_rad", "beta_formula_rad", "within_validity", "phase"]
     idx = [header.index(h) for h in show]
-    names = ["weight g", "β mocap", "β true", "β const E", f"β {law}", "β formula", "β≤0.2n", "phase"]
+    labels = ["weight g", "β mocap", "β true", "β const E", f"β {law}", "β formula", "β≤0.2n", "phase"]
     body = [[r[i] for i in idx] for r in rows]
     body = [[f"{r[0]:g}"] + r[1:6] + ["yes" if r[6] else "NO *"] + r[7:] for r in body]
     notes = [f"{'* beyond' if s['n_beyond_validity'] else 'all within'} the validity limit "
@@ -190,7 +251,7 @@ def format_table(result: ScenarioResult) -> str:
         notes.append(f"paper formula (eq 42/43): β = {s['paper_dc_gain_rad_per_N']:.5f} rad/N · F1")
     title = (f"hanging weights (Fig 2) — {s['robot']}, cable {s['cable']}, "
              f"twin material {s['twin_material']}")
-    return format_text_table(names, body, title=title, notes=notes)
+    return format_text_table(labels, body, title=title, notes=notes)
 
 
 add_arguments, main = entry_points(__name__)
