@@ -4,20 +4,20 @@ import json
 
 import pytest
 
-from scenarios import cli
+from scenarios.cli.main import main as cli_main
 
 
 @pytest.mark.parametrize("target", ["twin", "estimators",
                                     pytest.param("recording", marks=pytest.mark.slow),
                                     pytest.param("sweep", marks=pytest.mark.slow)])
 def test_bench_quick_prints_json(target, capsys):
-    assert cli.main(["bench", target, "--quick", "--repeats", "1"]) == 0
+    assert cli_main(["bench", target, "--quick", "--repeats", "1"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc
 
 
 def test_bench_rejects_zero_repeats(capsys):
-    assert cli.main(["bench", "twin", "--repeats", "0"]) == 2
+    assert cli_main(["bench", "twin", "--repeats", "0"]) == 2
     assert "--repeats = 0 is out of range" in capsys.readouterr().err
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from estimators import AnalyticModel
 from models import load_robot
-from scenarios.cli import main
+from scenarios.cli.main import main
 
 
 def _run(capsys, argv):

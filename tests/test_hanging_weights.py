@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from models import load_robot
-from scenarios import cli
+from scenarios.cli.main import main as cli_main
 from scenarios.io.config import config_from_dict
 from scenarios.experiments.hanging_weights import CONFIG, PAPER_DC_GAIN, format_table, run
 
@@ -104,7 +104,7 @@ def test_table_and_frames(results):
 def test_cli_writes_summary_and_rrd(tmp_path, capsys):
     from rerun.chunk import RrdReader
 
-    code = cli.main(["hanging-weights", "--robot", "paper-7disc", "--set", "weights_g=[300, 600]",
+    code = cli_main(["hanging-weights", "--robot", "paper-7disc", "--set", "weights_g=[300, 600]",
                      "--set", "measure_s=0.1", "--out", str(tmp_path), "--rrd", str(tmp_path / "hw.rrd"),
                      "--quiet"])
     assert code == 0

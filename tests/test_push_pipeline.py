@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from estimators import MeasurementLog
-from scenarios import cli
+from scenarios.cli.main import main as cli_main
 from scenarios.experiments import error_budget, push_pipeline
 from scenarios.experiments.pipeline import ForceScore, ObserverKey, estimate
 from scenarios.io import names
@@ -80,7 +80,7 @@ def test_error_budget_worker_reads_the_typed_scores(short_push, robot7):
 @pytest.mark.parametrize("command", ["x-push", "push"])
 def test_push_commands_end_to_end_short(command, tmp_path, capsys):
     out = tmp_path / command
-    code = cli.main([command, "--set", "preroll_s=0.1", "--set", "ramp_s=0.3", "--set", "hold_s=0.0",
+    code = cli_main([command, "--set", "preroll_s=0.1", "--set", "ramp_s=0.3", "--set", "hold_s=0.0",
                      "--set", "simulate_model=false", "--quiet", "--out", str(out)])
     assert code == 0
     doc = json.loads((out / "summary.json").read_text())
@@ -91,7 +91,7 @@ def test_push_commands_end_to_end_short(command, tmp_path, capsys):
 
 def test_ctwin_list_imports_no_scenario_code():
     """The registry is a leaf: listing the commands loads neither the twin nor the estimators."""
-    code = ("import sys; from scenarios.cli import main; main(['list']); "
+    code = ("import sys; from scenarios.cli.main import main; main(['list']); "
             "print(sorted(m for m in ('twin', 'mujoco', 'estimators', 'scipy') if m in sys.modules))")
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env).stdout

@@ -213,7 +213,7 @@ def test_help_is_one_parser(command, key):
     import subprocess
     import sys
 
-    from scenarios.cli import COMMANDS
+    from scenarios.cli.registry import COMMANDS
 
     module = COMMANDS[command][0]
     a = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True, text=True,

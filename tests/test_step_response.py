@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from models import load_robot
-from scenarios import cli
+from scenarios.cli.main import main as cli_main
 from scenarios.io.config import config_from_dict
 from scenarios.experiments.step_response import (CONFIG, PAPER, format_table, identify_second_order, planar_beta,
                                      run)
@@ -134,7 +134,7 @@ def test_outputs_and_table(release_7disc, tmp_path):
 
 
 def test_cli_step_mode(tmp_path, capsys):
-    code = cli.main(["step-response", "--robot", "paper-3disc", "--set", "mode=step",
+    code = cli_main(["step-response", "--robot", "paper-3disc", "--set", "mode=step",
                      "--set", "step_N=1.0", "--set", "duration_s=1.0", "--set", "model_duration_s=0",
                      "--set", "baseline_s=0.2", "--out", str(tmp_path), "--quiet"])
     assert code == 0

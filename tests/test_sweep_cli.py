@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from scenarios.cli import main
+from scenarios.cli.main import main
 from scenarios.sweeps.sweep import POINTS_DIR
 
 FAKE = "test_sweep"  # the fake scenario module (tests/test_sweep.py)

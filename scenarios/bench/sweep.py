@@ -11,6 +11,7 @@ processes took the cores), with the ratio over the uncontended runs alone.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import statistics
@@ -101,8 +102,6 @@ def main(args) -> int:
 
 
 if __name__ == "__main__":
-    import argparse
-
     parser = argparse.ArgumentParser(prog="python -m scenarios.bench.sweep", description=__doc__)
     add_arguments(parser)
     sys.exit(main(parser.parse_args()))

@@ -7,6 +7,7 @@ the JSON reports the median over ``--repeats``.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
@@ -72,8 +73,6 @@ def main(args) -> int:
 
 
 if __name__ == "__main__":
-    import argparse
-
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_arguments(p)
     raise SystemExit(main(p.parse_args()))

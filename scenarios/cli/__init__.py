@@ -1,5 +1,2 @@
-"""The ``ctwin`` command line: registry (leaf), shared scenario plumbing, entry point."""
-
-from scenarios.cli.main import COMMANDS, build_parser, main
-
-__all__ = ["COMMANDS", "build_parser", "main"]
+"""The ``ctwin`` command line: ``registry`` (command names → modules; a leaf), ``common``
+(the scenarios' shared arguments, run, write and log), ``main`` (the entry point)."""

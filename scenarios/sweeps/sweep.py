@@ -26,7 +26,7 @@ from fnmatch import fnmatch
 from pathlib import Path
 
 from models.validation import integer
-from scenarios.cli.common import Progress
+from scenarios.cli.common import Progress, script_main
 from scenarios.io.config import parse_override
 from scenarios.io.results import atomic_write, format_text_table
 from scenarios.sweeps.sweep_exec import EXECUTORS, task_of
@@ -275,6 +275,4 @@ def main(args) -> int:
 
 
 if __name__ == "__main__":
-    from scenarios.cli.common import script_main
-
     sys.exit(script_main(sys.modules[__name__]))
