@@ -203,7 +203,8 @@ def test_help_lists_config_keys(capsys):
 
 # every scenario command with a config key its --help must list
 _SCENARIO_HELP = {"x-push": "ramp_s", "push": "direction", "hanging-weights": "weights_g",
-                  "step-response": "duration_s", "error-budget": "sources"}
+                  "step-response": "duration_s", "error-budget": "sources", "model": "--modulus",
+                  "sweep": "--param", "bench": "--quick"}
 
 
 @pytest.mark.slow
@@ -221,3 +222,23 @@ def test_help_is_one_parser(command, key):
     b = subprocess.run([sys.executable, "-m", "scenarios.cli", command, "--help"], capture_output=True,
                        text=True, check=True).stdout
     assert a == b and key in a
+
+
+def test_every_experiment_declares_its_registered_command():
+    """Each experiment module names its command; the leaf registry points back at the module."""
+    import importlib
+    import pkgutil
+
+    import scenarios.experiments as pkg
+    from scenarios.cli.common import command_name
+    from scenarios.cli.registry import COMMANDS
+
+    declared = {}
+    for info in pkgutil.iter_modules(pkg.__path__):
+        module = importlib.import_module(f"{pkg.__name__}.{info.name}")
+        if hasattr(module, "COMMAND"):
+            declared[module.COMMAND] = module.__name__
+            assert command_name(module) == module.COMMAND
+    assert set(declared) == {"x-push", "push", "error-budget", "hanging-weights", "step-response", "model"}
+    for command, module in declared.items():
+        assert COMMANDS[command][0] == module

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import importlib
+import sys
 
 from models.validation import integer
+from scenarios.cli.common import script_main
 
 __all__ = ["add_arguments", "main"]
 
@@ -21,3 +23,7 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     integer("--repeats", args.repeats, 1)
     return importlib.import_module(TARGETS[args.target]).main(args)
+
+
+if __name__ == "__main__":
+    sys.exit(script_main(sys.modules[__name__]))

@@ -2,6 +2,7 @@
 
 A scenario module exposes::
 
+    COMMAND                     # its ctwin sub-command, as registered in scenarios.cli.registry
     CONFIG                      # frozen config dataclass type (defaults built in)
     DEFAULT_ROBOTS              # tuple of preset names run when --robot is not given
     run(config, *, robot, seed, progress=None) -> ScenarioResult
@@ -152,6 +153,8 @@ def run_scenario(module, args) -> int:
 
 def command_name(module) -> str:
     """The ``ctwin`` sub-command of a scenario module (its module name if not registered)."""
+    if isinstance(getattr(module, "COMMAND", None), str):
+        return module.COMMAND
     spec = getattr(module, "__spec__", None)
     return command_of_module(spec.name if spec is not None else module.__name__)
 

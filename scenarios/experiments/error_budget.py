@@ -39,8 +39,10 @@ from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import ScenarioResult, format_text_table
 
-__all__ = ["CONFIG", "ErrorBudgetConfig", "SOURCES", "DEFAULT_ROBOTS", "run", "format_table",
-           "add_arguments", "main"]
+__all__ = ["COMMAND", "CONFIG", "ErrorBudgetConfig", "SOURCES", "DEFAULT_ROBOTS", "run",
+           "format_table", "add_arguments", "main"]
+
+COMMAND = "error-budget"  # the ctwin sub-command (scenarios.cli.registry)
 
 DEFAULT_ROBOTS = ("paper-7disc",)
 

@@ -25,9 +25,11 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, ScenarioResult, format_text_table
 from twin import Twin
 
-__all__ = ["CONFIG", "HangingWeightsConfig", "DEFAULT_ROBOTS", "PAPER_DC_GAIN", "WeightStep", "load_sequence",
-           "simulate", "model_betas", "score", "to_result", "run",
+__all__ = ["COMMAND", "CONFIG", "HangingWeightsConfig", "DEFAULT_ROBOTS", "PAPER_DC_GAIN",
+           "WeightStep", "load_sequence", "simulate", "model_betas", "score", "to_result", "run",
            "format_table", "add_arguments", "main"]
+
+COMMAND = "hanging-weights"  # the ctwin sub-command (scenarios.cli.registry)
 
 DEFAULT_ROBOTS = ("paper-3disc", "paper-7disc")
 

@@ -11,13 +11,17 @@ continuation along the loading path (the previous solution starts the next solve
 from __future__ import annotations
 
 import json
+import sys
 
 import numpy as np
 
 from estimators import AnalyticModel
 from models import load_robot
+from scenarios.cli.common import script_main
 
-__all__ = ["add_arguments", "main", "report"]
+__all__ = ["COMMAND", "add_arguments", "main", "report"]
+
+COMMAND = "model"  # the ctwin sub-command (scenarios.cli.registry)
 
 # (numerator, ω_n) of the identified transfer functions G(s) = b/(s² + 2ζω s + ω²)
 _IDENTIFIED = {3: (32.0, 30.456, "eq 42"), 7: (79.126, 47.892, "eq 43")}
@@ -97,3 +101,7 @@ def main(args) -> int:
               f"{_fmt(r['beta_corrected_E']):>8} {_fmt(r['beta_identified']):>8}"
               f"{' *' if r['beyond_validity'] else ''}")
     return 0
+
+
+if __name__ == "__main__":
+    sys.exit(script_main(sys.modules[__name__]))

@@ -15,7 +15,10 @@ from scenarios.cli.common import entry_points, script_main
 from scenarios.io.results import ScenarioResult
 from scenarios.experiments.x_push import format_table
 
-__all__ = ["CONFIG", "PushAnyConfig", "DEFAULT_ROBOTS", "run", "format_table", "add_arguments", "main"]
+__all__ = ["COMMAND", "CONFIG", "PushAnyConfig", "DEFAULT_ROBOTS", "run", "format_table",
+           "add_arguments", "main"]
+
+COMMAND = "push"  # the ctwin sub-command (scenarios.cli.registry)
 
 DEFAULT_ROBOTS = ("paper-7disc",)
 

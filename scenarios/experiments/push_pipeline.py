@@ -22,8 +22,9 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult
 from twin import Twin
 
-__all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers", "estimate",
-           "score", "simulate_model", "to_result", "run_push", "PRIOR_NAMES", "PRIORS", "AXES"]
+__all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers",
+           "estimate", "score", "simulate_model", "to_result", "run_push", "PRIOR_NAMES", "PRIORS",
+           "AXES"]
 
 # eq 31 priors: "paper" = Se diag(0,1,0,1,1,1), Wse [1,0,1,0,0,0] (Fy = 0, no moments);
 # "force" = no moments only (a pure tip force of any direction)

@@ -30,10 +30,12 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult, format_text_table
 from twin import Twin
 
-__all__ = ["CONFIG", "StepResponseConfig", "DEFAULT_ROBOTS", "PAPER", "StepRun", "simulate", "identify_twin",
-           "simulate_models", "to_result", "SecondOrderFit",
+__all__ = ["COMMAND", "CONFIG", "StepResponseConfig", "DEFAULT_ROBOTS", "PAPER", "StepRun",
+           "simulate", "identify_twin", "simulate_models", "to_result", "SecondOrderFit",
            "identify_second_order", "linearised_omega_n", "planar_beta", "run", "format_table",
            "add_arguments", "main"]
+
+COMMAND = "step-response"  # the ctwin sub-command (scenarios.cli.registry)
 
 DEFAULT_ROBOTS = ("paper-3disc", "paper-7disc")
 

@@ -17,8 +17,10 @@ from scenarios.experiments.push_pipeline import PushConfig, run_push
 from scenarios.cli.common import entry_points, script_main
 from scenarios.io.results import ScenarioResult, format_text_table
 
-__all__ = ["CONFIG", "XPushConfig", "DEFAULT_ROBOTS", "PAPER_MAE_N", "run", "format_table",
-           "add_arguments", "main"]
+__all__ = ["COMMAND", "CONFIG", "XPushConfig", "DEFAULT_ROBOTS", "PAPER_MAE_N", "run",
+           "format_table", "add_arguments", "main"]
+
+COMMAND = "x-push"  # the ctwin sub-command (scenarios.cli.registry)
 
 DEFAULT_ROBOTS = ("paper-7disc",)
 # §4.2: MAE of the force estimate, N; the paper's "real-time Lc" came from its dynamic
