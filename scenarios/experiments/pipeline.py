@@ -16,6 +16,7 @@ import numpy as np
 from estimators import AnalyticModel, MeasurementLog
 from estimators.observers import ESTIMATORS, EstimateLog
 from estimators.projection import Prior
+from scenarios.io import names
 
 __all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "AXES"]
 
@@ -31,8 +32,8 @@ class ObserverKey:
 
     @property
     def label(self) -> str:
-        """Display label, e.g. ``EIFS/constant``."""
-        return f"{self.estimator}/{self.lc_mode}"
+        """Series source / arrow label, e.g. ``EIFS/constant`` (spelled by ``scenarios.io.names``)."""
+        return names.observer(self.estimator, self.lc_mode)
 
 
 @dataclass(frozen=True)

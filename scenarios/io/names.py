@@ -6,10 +6,15 @@ and the rerun view (``scenarios.io.results``, ``scenarios.io.recording``).
 
 from __future__ import annotations
 
-__all__ = ["Q_NAMES", "MODEL_GROUP", "q", "model_q", "tension", "force", "error", "error_norm"]
+__all__ = ["Q_NAMES", "MODEL_GROUP", "observer", "q", "model_q", "tension", "force", "error", "error_norm"]
 
 Q_NAMES = ("beta", "gamma", "Lc")  # q = [β rad, γ rad, Lc m]
 MODEL_GROUP = "model"  # series on the analytic simulation's own time base
+
+
+def observer(estimator: str, lc_mode: str) -> str:
+    """An observer run as a series source / force-arrow label: ``<estimator>/<lc_mode>``."""
+    return f"{estimator}/{lc_mode}"
 
 
 def q(k: int | str, source: str) -> str:
