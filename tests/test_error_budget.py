@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from models import load_robot
-from scenarios import error_budget
-from scenarios.config import load_config
+from scenarios.experiments import error_budget
+from scenarios.io.config import load_config
 
 
 @pytest.fixture(scope="module")

@@ -17,15 +17,8 @@ def eifs_fn(lc_mode):
 
     def fn(p, r, f):
         est.reset()
-        m = Measurement(time=0.0, tip_position=p, tip_rotation=r, tensions=f,
-                        q_position=np.zeros(3), q_orientation=_q(p, r))
-        return est.update(m).wrench
+        return est.update(Measurement(time=0.0, tip_position=p, tip_rotation=r, tensions=f)).wrench
     return fn
-
-
-def _q(p, r):
-    from estimators.kinematics import q_from_tip_pose
-    return q_from_tip_pose(p, r)
 
 
 def pose():

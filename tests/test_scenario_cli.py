@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from scenarios import results as results_mod
-from scenarios.results import Frame, FrameSampler, ScenarioResult, write_outputs
-from scenarios.scenario_cli import Progress, add_common_arguments, run_scenario, script_main
+from scenarios.io import results as results_mod
+from scenarios.io.results import Frame, FrameSampler, ScenarioResult, write_outputs
+from scenarios.cli.common import Progress, add_common_arguments, run_scenario, script_main
 
 
 def _result(**kw):
@@ -142,7 +142,7 @@ def _fake_module():
     mod.DEFAULT_ROBOTS = ("paper-3disc",)
 
     def run(config, *, robot, seed, progress=None):
-        from scenarios.recording import synthetic_result
+        from scenarios.io.recording import synthetic_result
 
         res = synthetic_result(n=50, n_frames=3, seed=seed)
         t = np.linspace(0, config.duration, 50)
@@ -203,16 +203,18 @@ def test_help_lists_config_keys(capsys):
 
 # every scenario command with a config key its --help must list
 _SCENARIO_HELP = {"x-push": "ramp_s", "push": "direction", "hanging-weights": "weights_g",
-                  "step-response": "duration_s", "error-budget": "sources"}
+                  "step-response": "duration_s", "error-budget": "sources", "model": "--modulus",
+                  "sweep": "--param", "bench": "--quick"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command, key", sorted(_SCENARIO_HELP.items()))
 def test_help_is_one_parser(command, key):
-    """`python -m scenarios.X --help` is byte-identical to `ctwin X --help`."""
+    """`python -m scenarios.<package>.X --help` is byte-identical to `ctwin X --help`."""
     import subprocess
     import sys
 
-    from scenarios.cli import COMMANDS
+    from scenarios.cli.registry import COMMANDS
 
     module = COMMANDS[command][0]
     a = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True, text=True,
@@ -220,3 +222,23 @@ def test_help_is_one_parser(command, key):
     b = subprocess.run([sys.executable, "-m", "scenarios.cli", command, "--help"], capture_output=True,
                        text=True, check=True).stdout
     assert a == b and key in a
+
+
+def test_every_experiment_declares_its_registered_command():
+    """Each experiment module names its command; the leaf registry points back at the module."""
+    import importlib
+    import pkgutil
+
+    import scenarios.experiments as pkg
+    from scenarios.cli.common import command_name
+    from scenarios.cli.registry import COMMANDS
+
+    declared = {}
+    for info in pkgutil.iter_modules(pkg.__path__):
+        module = importlib.import_module(f"{pkg.__name__}.{info.name}")
+        if hasattr(module, "COMMAND"):
+            declared[module.COMMAND] = module.__name__
+            assert command_name(module) == module.COMMAND
+    assert set(declared) == {"x-push", "push", "error-budget", "hanging-weights", "step-response", "model"}
+    for command, module in declared.items():
+        assert COMMANDS[command][0] == module

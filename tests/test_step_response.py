@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from models import load_robot
-from scenarios import cli
-from scenarios.config import config_from_dict
-from scenarios.step_response import (CONFIG, PAPER, format_table, identify_second_order, planar_beta,
+from scenarios.cli.main import main as cli_main
+from scenarios.io.config import config_from_dict
+from scenarios.experiments.step_response import (CONFIG, PAPER, format_table, identify_second_order, planar_beta,
                                      run)
 
 
@@ -86,6 +86,7 @@ def release_7disc():
     return run(cfg, robot=load_robot("paper-7disc"), seed=1)
 
 
+@pytest.mark.slow
 def test_model_fit_matches_its_linearisation(release_7disc):
     """simulate() + fit vs the small-oscillation eigenproblem: two independent routes."""
     ident = release_7disc.summary["identified"]
@@ -97,6 +98,7 @@ def test_model_fit_matches_its_linearisation(release_7disc):
         assert r["zeta"] < 1e-3  # the model has no structural damping
 
 
+@pytest.mark.slow
 def test_twin_release(release_7disc):
     ident = release_7disc.summary["identified"]
     twin, mocap = ident["twin_true"], ident["twin_measured"]
@@ -108,7 +110,7 @@ def test_twin_release(release_7disc):
     tw.settle()
     beta_static = tw.truth().q[0]
     assert twin["dc_gain_rad_per_N"] * 0.5 * 9.81 == pytest.approx(beta_static, rel=5e-3)
-    # notes discrepancy 8: the weight's inertia dominates. The paper's model (cable mass
+    # docs/model.md, discrepancy 8: the weight's inertia dominates. The paper's model (cable mass
     # only) is > 2x too fast; with the weight and discs it is close (measured 10.1 %
     # above the twin; issue 3 asks <= 10 %: the twin is a little softer in inertia terms).
     wn = twin["omega_n_rad_s"]
@@ -117,8 +119,9 @@ def test_twin_release(release_7disc):
     assert 0.0 < twin["zeta"] < 0.05  # lightly damped, as the lab's 0.0076 / 0.0128
 
 
+@pytest.mark.slow
 def test_outputs_and_table(release_7disc, tmp_path):
-    from scenarios.results import write_outputs
+    from scenarios.io.results import write_outputs
 
     write_outputs(release_7disc, tmp_path)
     doc = json.loads((tmp_path / "summary.json").read_text())
@@ -131,7 +134,7 @@ def test_outputs_and_table(release_7disc, tmp_path):
 
 
 def test_cli_step_mode(tmp_path, capsys):
-    code = cli.main(["step-response", "--robot", "paper-3disc", "--set", "mode=step",
+    code = cli_main(["step-response", "--robot", "paper-3disc", "--set", "mode=step",
                      "--set", "step_N=1.0", "--set", "duration_s=1.0", "--set", "model_duration_s=0",
                      "--set", "baseline_s=0.2", "--out", str(tmp_path), "--quiet"])
     assert code == 0

@@ -23,7 +23,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from .config import config_to_dict, load_config
+import numpy as np
+
+from models import load_robot
+from models.validation import integer
+from scenarios.cli.registry import COMMANDS
+from scenarios.io.config import config_to_dict, load_config
 
 __all__ = ["SweepPoint", "ParamAxis", "parse_param", "split_top_level", "resolve_scenario",
            "import_root", "plan_sweep", "point_id", "SPECIAL_KEYS"]
@@ -47,7 +52,7 @@ class SweepPoint:
     Attributes:
         id: 16 hex digits, sha256 of the canonical (scenario, robot parameters, seed, config).
         index: position in the sweep (row order of the aggregated table).
-        scenario: module name, e.g. "scenarios.x_push".
+        scenario: module name, e.g. "scenarios.experiments.x_push".
         params: {swept key: resolved value}, in ``--param`` order.
         robot: robot preset name; robot_params: RobotParams fields (JSON-able dict).
         seed: int >= 0; config: full resolved scenario config (nested dict).
@@ -115,15 +120,13 @@ def parse_param(text: str) -> ParamAxis:
 
 def resolve_scenario(scenario) -> ModuleType:
     """A scenario module from a module object, a ``ctwin`` command name (``x-push``), a
-    dotted module path (``scenarios.x_push``) or ``scenarios.<name with _>``."""
+    dotted module path (``scenarios.experiments.x_push``) or ``scenarios.<name with _>``."""
     if isinstance(scenario, ModuleType):
         module = scenario
     else:
-        from .cli import COMMANDS
-
         name = str(scenario)
         candidates = [COMMANDS[name][0]] if name in COMMANDS else []
-        candidates += [name, f"scenarios.{name.replace('-', '_')}"]
+        candidates += [name, f"scenarios.experiments.{name.replace('-', '_')}"]
         module, why = None, ""
         for cand in candidates:
             try:
@@ -211,10 +214,6 @@ def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=
         (module, points in sweep order, duplicates removed). Raises ValueError naming the
         key (and the point) for anything invalid.
     """
-    import numpy as np
-
-    from models import load_robot
-
     module = resolve_scenario(scenario)
     overrides = dict(overrides or {})
     axes = [a if isinstance(a, ParamAxis) else parse_param(a) for a in params]
@@ -228,19 +227,18 @@ def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=
         raise ValueError("robot is given with both --robot and --param robot=...")
     if "seed" in keys and seeds is not None:
         raise ValueError("seed is given with both --seeds and --param seed=...")
-    if seeds is not None and not (isinstance(seeds, int) and seeds >= 1):
-        raise ValueError(f"--seeds = {seeds!r} is out of range: must be an integer >= 1")
+    if seeds is not None:
+        integer("--seeds", seeds, 1)
     types_ = {a.key: (str if a.key == "robot" else int if a.key == "seed" else
                       _field_type(module.CONFIG, a.key)) for a in axes}
     randoms = [a for a in axes if a.bounds is not None]
     if randoms and random is None:
         raise ValueError(f"--param {randoms[0].key}=LO:HI needs --random N")
-    if random is not None and not (isinstance(random, int) and random >= 1):
-        raise ValueError(f"--random = {random!r} is out of range: must be an integer >= 1")
+    if random is not None:
+        integer("--random", random, 1)
     if random is not None and not randoms:
         raise ValueError("--random N needs at least one --param KEY=LO:HI")
-    if not (isinstance(sample_seed, int) and sample_seed >= 0):
-        raise ValueError(f"--sample-seed = {sample_seed!r} is out of range: must be an integer >= 0")
+    integer("--sample-seed", sample_seed, 0)
 
     rng = np.random.default_rng(sample_seed)
     draws = [{a.key: _draw(a, types_[a.key], rng) for a in randoms} for _ in range(random or 0)]
@@ -263,8 +261,7 @@ def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=
             values.update(combo[-1])
         label = ", ".join(f"{k}={values[k]!r}" for k in keys) or "defaults"
         rname, seed = values.pop("robot"), values.pop("seed")
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ValueError(f"point ({label}): seed = {seed!r} is out of range: must be an integer >= 0")
+        integer(f"point ({label}): seed", seed, 0)
         if str(rname) not in robot_cache:
             robot_cache[str(rname)] = load_robot(str(rname))
         robot = robot_cache[str(rname)]

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import importlib
+import sys
+
+from models.validation import integer
+from scenarios.cli.common import script_main
 
 __all__ = ["add_arguments", "main"]
 
-TARGETS = {"twin": "scenarios.bench_twin", "estimators": "scenarios.bench_estimators"}
-TARGETS["sweep"] = "scenarios.bench_sweep"
-TARGETS["recording"] = "scenarios.bench_recording"
+TARGETS = {"twin": "scenarios.bench.twin", "estimators": "scenarios.bench.estimators",
+           "sweep": "scenarios.bench.sweep", "recording": "scenarios.bench.recording"}
 
 
 def add_arguments(parser) -> None:
@@ -18,6 +21,9 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
-    if args.repeats < 1:
-        raise ValueError(f"--repeats = {args.repeats} is out of range: must be >= 1")
+    integer("--repeats", args.repeats, 1)
     return importlib.import_module(TARGETS[args.target]).main(args)
+
+
+if __name__ == "__main__":
+    sys.exit(script_main(sys.modules[__name__]))

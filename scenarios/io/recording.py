@@ -12,12 +12,13 @@ Layout of a recording (timeline ``sim_time``, a duration in s):
 Nothing is logged unless a sink is asked for (``--rrd``, ``--spawn``, ``--connect``);
 no viewer is ever opened otherwise.
 
-``python -m scenarios.recording`` benchmarks the logging of a synthetic x-push-sized result.
+``python -m scenarios.io.recording`` benchmarks the logging of a synthetic x-push-sized result.
 """
 
 from __future__ import annotations
 
 import json
+import tempfile
 import time as _time
 import uuid
 import zlib
@@ -25,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .results import ScenarioResult
+from scenarios.io.results import Frame, ScenarioResult
 
 __all__ = [
     "TIMELINE", "APPLICATION_ID", "WORLD", "BACKBONE", "DISCS", "CABLES", "TIP", "FORCES",
@@ -151,30 +152,11 @@ def close_recording(rec) -> None:
 
 
 def quat_xyzw(rotations: np.ndarray) -> np.ndarray:
-    """(D, 3, 3) rotation matrices -> (D, 4) unit quaternions [x, y, z, w].
+    """(D, 3, 3) rotation matrices -> (D, 4) unit quaternions [x, y, z, w] (scipy's order)."""
+    # imported here like rerun: scipy.spatial is ~half the start-up of `ctwin --help`
+    from scipy.spatial.transform import Rotation
 
-    Shepperd: pick the largest of (w, x, y, z)^2 = (1 + trace terms)/4 for stability.
-    """
-    R = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
-    tr = np.trace(R, axis1=1, axis2=2)
-    d = np.stack([tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=1)
-    pick = np.argmax(d, axis=1)
-    q = np.empty((R.shape[0], 4))
-    for i, (Ri, k) in enumerate(zip(R, pick)):
-        if k == 0:  # 4 w^2 = 1 + tr
-            w = 0.5 * np.sqrt(max(1.0 + tr[i], 0.0))
-            q[i] = [(Ri[2, 1] - Ri[1, 2]) / (4 * w), (Ri[0, 2] - Ri[2, 0]) / (4 * w),
-                    (Ri[1, 0] - Ri[0, 1]) / (4 * w), w]
-        else:  # 4 a^2 = 1 + 2 R_aa - tr for the axis a = k - 1
-            a = k - 1
-            b, c = (a + 1) % 3, (a + 2) % 3
-            s = 0.5 * np.sqrt(max(1.0 + 2 * Ri[a, a] - tr[i], 0.0))
-            v = np.empty(3)
-            v[a] = s
-            v[b] = (Ri[b, a] + Ri[a, b]) / (4 * s)
-            v[c] = (Ri[c, a] + Ri[a, c]) / (4 * s)
-            q[i] = [*v, (Ri[c, b] - Ri[b, c]) / (4 * s)]
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
+    return Rotation.from_matrix(np.asarray(rotations, dtype=float).reshape(-1, 3, 3)).as_quat()
 
 
 def _markdown_table(header, rows) -> str:
@@ -239,8 +221,6 @@ def log_result(result: ScenarioResult, recording, *, disc_radius: float = 0.03,
 
 def synthetic_result(n: int = 2000, n_frames: int = 50, *, seed: int = 0) -> ScenarioResult:
     """A result with every standard group and ``n_frames`` frames (tests, benchmark)."""
-    from .results import Frame
-
     rng = np.random.default_rng(seed)
     t = np.linspace(0.0, 10.0, n)
     series = {}
@@ -277,8 +257,6 @@ def benchmark(sizes=((10_000, 200), (50_000, 400))) -> list[dict]:
     Compare with a scenario's own run time (``run … s, rerun logging … s`` on stderr):
     logging must stay below the run time (at most 2x slower in total).
     """
-    import tempfile
-
     t0 = _time.perf_counter()
     import rerun  # noqa: F401
 

@@ -7,6 +7,7 @@ the JSON reports the median over ``--repeats``.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
@@ -14,6 +15,9 @@ import statistics
 import time
 
 import numpy as np
+
+from models.validation import integer, number
+from twin import Twin
 
 __all__ = ["add_arguments", "main", "bench_one"]
 
@@ -35,8 +39,6 @@ def add_arguments(parser) -> None:
 
 def bench_one(robot: str, *, duration: float, repeats: int, **options) -> dict:
     """Median steps/s and real-time factor of ``repeats`` runs of ``duration`` s."""
-    from twin import Twin
-
     twin = Twin.from_robot(robot, hanging_masses=(0.5, 0.0, 0.0), **options)
     h = twin.model.opt.timestep
     n = max(1, round(duration / h))
@@ -97,10 +99,8 @@ def main(args) -> int:
     duration = float(getattr(args, "duration", 2.0))
     if getattr(args, "quick", False):
         duration = min(duration, 0.2)
-    if repeats < 1:
-        raise ValueError(f"--repeats = {repeats} is out of range: must be >= 1")
-    if not 0.0 < duration <= 600.0:
-        raise ValueError(f"--duration = {duration} is out of range: allowed (0, 600] s")
+    integer("--repeats", repeats, 1)
+    number("--duration", duration, 0.0, 600.0, lo_open=True)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     runs = [bench_one(r, duration=duration, repeats=repeats) for r in PRESETS]
     if getattr(args, "variants", False):
@@ -118,8 +118,6 @@ def main(args) -> int:
 
 
 if __name__ == "__main__":
-    import argparse
-
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_arguments(p)
     raise SystemExit(main(p.parse_args()))
