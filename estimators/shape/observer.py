@@ -1,0 +1,218 @@
+"""SAFE: shape-aware force estimation — a Kalman filter on the tip wrench over the rod statics.
+
+Per sample (docs/model.md, "Shape-aware estimator"), with w = w0 + B x the wrench (B a basis
+of the prior's free directions, w0 its fixed part) and T = F_gauge + φ the tensions acting on
+the rod (φ the friction state of each cable):
+
+    predict   P ← P + Qc Δt                                   (random walk, Qc = σ_w² I)
+    statics   q ← q − H⁻¹ ∇V(q; T, w)                         (one warm-started Newton step)
+    linearise C = J_b H⁻¹ J_6ᵀ B,  G = −J_b H⁻¹ ∂ℓᵀ            (implicit function theorem)
+    update    ν = [p_mocap − p(q); log(R(q)ᵀ R_mocap)],  R = Rₘ + G Σ_T Gᵀ,
+              K = P Cᵀ (C P Cᵀ + R)⁻¹,  x ← x + K ν,  P ← (I − K C) P (I − K C)ᵀ + K R Kᵀ
+    shape     q ← q + H⁻¹ J_6ᵀ B Δx
+    friction  φ_j ← clip(φ_j + φ_max,j Δℓ_j / δ, ±φ_max,j),  φ_max,j = F_j (e^{μ η_j} − 1)
+
+J_6 is the world-frame tip pose Jacobian, J_b the same with ω in the end-disc frame (the
+mocap's orientation noise is body-frame). Inputs are only the raw end-disc pose and the
+gauge tensions; no Lc, no q from constant curvature.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import cho_solve
+
+from models.validation import boolean, integer, number
+
+from .. import kinematics
+from ..measurement import Measurement, MeasurementLog
+from ..observers import Estimate, EstimateLog
+from ..projection import Prior
+from .rod import DiscreteRod
+
+__all__ = ["SAFE", "CovEstimate", "CovEstimateLog", "FORCE_PRIOR"]
+
+# a pure tip force of any direction: no moments
+FORCE_PRIOR = Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))
+
+
+@dataclass(frozen=True)
+class CovEstimate(Estimate):
+    """:class:`Estimate` plus covariance: (6, 6) [N², N²·m, N²·m²] of ``wrench``."""
+
+    covariance: np.ndarray
+
+
+@dataclass(frozen=True)
+class CovEstimateLog(EstimateLog):
+    """:class:`EstimateLog` plus covariance (N, 6, 6)."""
+
+    covariance: np.ndarray
+
+
+def _so3_log(r: np.ndarray) -> np.ndarray:
+    """Rotation vector (3,) rad of a rotation matrix (angle < π)."""
+    v = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    s = float(np.linalg.norm(v))
+    c = 0.5 * (np.trace(r) - 1.0)
+    angle = math.atan2(s, c)
+    return v if s < 1e-12 else v * (angle / s)
+
+
+def _prior_basis(prior: Prior) -> tuple[np.ndarray, np.ndarray]:
+    """B (6, k) orthonormal basis of Se's null space (free), w0 (6,) = Wse on Se's range."""
+    vals, vecs = np.linalg.eigh(prior.selection)
+    free = vals <= 1e-12 * max(1.0, float(np.abs(vals).max()))
+    basis = vecs[:, free]
+    return basis, prior.target - basis @ (basis.T @ prior.target)
+
+
+class SAFE:
+    """Shape-aware force estimator (module doc); same protocol as the other observers.
+
+    Args:
+        model_or_robot: an :class:`~estimators.AnalyticModel` (its params, modulus law and
+            friction coefficient are used) or :class:`models.RobotParams` (nominal preset).
+        prior: eq 31's Se, Wse; here the directions Se weighs are fixed to Wse, the rest
+            (Se's null space) is estimated. Default: no moments (a pure tip force).
+        modulus: backbone law for a RobotParams (default "constant"); ignored for a model.
+        elements_per_section: the rod's discretisation, independent of any other model's.
+        friction: cable friction state (μ from the model or preset); False: φ = 0.
+        process_noise: σ_w, N/√s (N·m/√s for moments), random-walk intensity of the wrench.
+        initial_std: N, σ of the wrench at the first sample (the filter starts at w = w0).
+        position_noise: m, mocap σ per axis.  orientation_noise: rad, mocap σ per body axis.
+        tension_noise: N, gauge σ.  presliding: δ, m, cable travel that takes φ across its
+            range (stick–slip).  model_noise: m, σ of model error added to the position
+            noise (rod vs. robot).
+        newton_limit: rad; a Newton step bending any joint by more is replaced by a
+            converged solve (rod.solve_static) before the update.
+        tension_tolerance: N, gauge readings down to −tolerance are clipped to 0.
+    """
+
+    name = "SAFE"
+    lc_modes = ("shape",)
+
+    def __init__(self, model_or_robot, *, prior: Prior = FORCE_PRIOR, modulus="constant",
+                 elements_per_section: int = 3, friction: bool = True, process_noise: float = 0.1,
+                 initial_std: float = 0.5, position_noise: float = 0.2e-3, orientation_noise: float = 5e-3,
+                 tension_noise: float = 0.01, presliding: float = 1e-3, model_noise: float = 0.1e-3,
+                 newton_limit: float = 2e-3, tension_tolerance: float = 0.1) -> None:
+        if hasattr(model_or_robot, "params") and hasattr(model_or_robot, "modulus"):
+            robot, modulus = model_or_robot.params, model_or_robot.modulus
+            mu = model_or_robot.friction_coefficient
+        else:
+            robot, mu = model_or_robot, model_or_robot.friction_coefficient
+        if not isinstance(prior, Prior):
+            raise ValueError(f"prior must be an estimators.Prior, got {type(prior).__name__}")
+        self.rod = DiscreteRod(robot, elements_per_section=elements_per_section, modulus=modulus)
+        self.prior = prior
+        self.basis, self.fixed = _prior_basis(prior)
+        if self.basis.shape[1] == 0:
+            raise ValueError("prior leaves no wrench direction free (Se has full rank): nothing to estimate")
+        self.mu = mu if boolean("friction", friction) else 0.0
+        self.process_noise = number("process_noise", process_noise, 0.0, 1e3)
+        self.initial_std = number("initial_std", initial_std, 0.0, 1e3, lo_open=True)
+        self.position_noise = number("position_noise", position_noise, 0.0, 1.0)
+        self.orientation_noise = number("orientation_noise", orientation_noise, 0.0, 1.0)
+        self.tension_noise = number("tension_noise", tension_noise, 0.0, 1e3)
+        self.presliding = number("presliding", presliding, 0.0, 1.0, lo_open=True)
+        self.model_noise = number("model_noise", model_noise, 0.0, 1.0)
+        self.tension_tolerance = number("tension_tolerance", tension_tolerance, 0.0, 1e3)
+        self.newton_limit = number("newton_limit", newton_limit, 0.0, 1.0, lo_open=True)
+        if not self.position_noise + self.model_noise > 0 or not self.orientation_noise > 0:
+            raise ValueError("position_noise + model_noise and orientation_noise must be > 0 "
+                             "(the filter's measurement covariance must be positive definite)")
+        self.reset()
+
+    def reset(self) -> None:
+        k = self.basis.shape[1]
+        self.x = np.zeros(k)
+        self.cov = self.initial_std**2 * np.eye(k)
+        self.q: np.ndarray | None = None
+        self.friction_state = np.zeros(3)
+        self._t = None
+
+    @property
+    def wrench(self) -> np.ndarray:
+        """(6,) current estimate, world frame."""
+        return self.fixed + self.basis @ self.x
+
+    def _tensions(self, tensions: np.ndarray) -> np.ndarray:
+        if min(tensions.tolist()) < -self.tension_tolerance:
+            raise ValueError(f"tensions must be >= 0 (a cable can only pull; gauge noise down to "
+                             f"-{self.tension_tolerance} N is accepted), got min {tensions.min()!r} N")
+        return np.maximum(tensions, 0.0)
+
+    def _start(self, gauge: np.ndarray) -> None:
+        """First sample: equilibrium from straight, friction as after monotone loading."""
+        q, st = self.rod.solve_static(gauge, self.wrench)
+        phi_max = gauge * np.expm1(self.mu * st.wrap_angles)
+        self.friction_state = phi_max * np.clip((st.cable_lengths - self.rod.robot.length) / self.presliding, -1, 1)
+        self.q, _ = self.rod.solve_static(gauge + self.friction_state, self.wrench, q)
+
+    def update(self, measurement: Measurement) -> CovEstimate:
+        gauge = self._tensions(measurement.tensions)
+        if self.q is None:
+            self._start(gauge)
+        else:  # predict: random walk
+            self.cov = self.cov + self.process_noise**2 * (measurement.time - self._t) * np.eye(len(self.x))
+        self._t = measurement.time
+        rod, b = self.rod, self.basis
+        tensions = gauge + self.friction_state
+        st = rod.state(self.q, tensions, self.wrench)
+        factor = rod.factor(st.hessian)
+        step = cho_solve(factor, st.gradient, check_finite=False)
+        if np.abs(step[1::4]).max() + np.abs(step[2::4]).max() > self.newton_limit:
+            # far from equilibrium (a load step, a stiff band of the law): converge first
+            self.q, st = rod.solve_static(tensions, self.wrench, self.q, tol=1e-10)
+            factor = rod.factor(st.hessian)
+        jac_b = rod.body_pose_jacobian(st)
+        # Newton step and the sensitivities to x and T share one factorisation
+        sol = cho_solve(factor, np.column_stack([-st.gradient, st.pose_jacobian.T @ b, -st.length_jacobian.T]),
+                        check_finite=False)
+        k = b.shape[1]
+        dq, dq_dx, dq_dt = sol[:, 0], sol[:, 1:1 + k], sol[:, 1 + k:]
+        c_mat, g_mat = jac_b @ dq_dx, jac_b @ dq_dt
+        pred = jac_b @ dq                                          # pose change of the Newton step
+        nu = np.concatenate([measurement.tip_position - st.tip_position - pred[:3],
+                             _so3_log(st.tip_rotation.T @ measurement.tip_rotation) - pred[3:]])
+        phi_max = gauge * np.expm1(self.mu * st.wrap_angles)
+        stick = np.where(phi_max > 0, 1.0 - np.abs(self.friction_state) / np.where(phi_max > 0, phi_max, 1.0), 0.0)
+        var_t = self.tension_noise**2 + (phi_max * stick) ** 2 / 3.0   # φ uniform over its free range when stuck
+        sp2 = self.position_noise**2 + self.model_noise**2
+        r_mat = np.diag([sp2] * 3 + [self.orientation_noise**2] * 3) + (g_mat * var_t) @ g_mat.T
+        pc = self.cov @ c_mat.T
+        s_mat = c_mat @ pc + r_mat
+        gain = np.linalg.solve(s_mat, pc.T).T                      # K = P Cᵀ S⁻¹
+        dx = gain @ nu
+        a = np.eye(k) - gain @ c_mat
+        self.cov = a @ self.cov @ a.T + gain @ r_mat @ gain.T
+        self.cov = 0.5 * (self.cov + self.cov.T)
+        self.x = self.x + dx
+        q_new = self.q + dq + dq_dx @ dx
+        dl = st.length_jacobian @ (q_new - self.q)
+        phi_next = self.friction_state + phi_max * dl / self.presliding
+        self.friction_state = np.clip(phi_next, -phi_max, phi_max)
+        self.q = q_new
+        return self._estimate(measurement.time, st, jac_b @ (q_new - st.q))
+
+    def _estimate(self, time: float, st, dpose: np.ndarray) -> CovEstimate:
+        w = self.wrench
+        rot = st.tip_rotation  # CC-equivalent q of the estimated shape: β, γ of the end disc
+        z = rot[:, 2] + rot @ np.cross(dpose[3:], np.array([0.0, 0.0, 1.0]))
+        beta, gamma = math.atan2(math.hypot(z[0], z[1]), z[2]), math.atan2(z[1], z[0])
+        q_cc = np.array([beta, gamma, self.rod.robot.length + float(np.sum(self.q[0::4]))])
+        tau = kinematics.jacobian(q_cc).T @ w                        # eq 28: τe = J_epᵀ Fe
+        return CovEstimate(time=time, wrench=w, tau=tau, q=q_cc,
+                           covariance=self.basis @ self.cov @ self.basis.T)
+
+    def batch(self, log: MeasurementLog) -> CovEstimateLog:
+        """reset(), then update on every sample of ``log``, stacked."""
+        self.reset()
+        out = [self.update(log[i]) for i in range(len(log))]
+        return CovEstimateLog(time=log.time.copy(), wrench=np.array([e.wrench for e in out]),
+                              tau=np.array([e.tau for e in out]), q=np.array([e.q for e in out]),
+                              covariance=np.array([e.covariance for e in out]))
