@@ -117,6 +117,7 @@ def evaluate(name: str, case: dict, seeds: int, cache: str | None) -> dict:
     safe_priors = {"force": FORCE_PRIOR}
     if name == "x_push":
         cc_priors["paper"] = PAPER_PRIOR
+    if case["direction"][2] == 0.0:  # IFS's prior Fz = 0 holds: SAFE with it too
         safe_priors["fz0"] = Prior(selection=np.diag([0.0, 0, 1, 1, 1, 1]), target=np.zeros(6))
     mae: dict = {}
     nees, cost = [], []
@@ -137,14 +138,21 @@ def evaluate(name: str, case: dict, seeds: int, cache: str | None) -> dict:
     mean = {k: {ax: float(np.mean([v[ax] for v in vals])) for ax in vals[0]} for k, vals in mae.items()}
     cc = {k: v for k, v in mean.items() if not k.startswith("SAFE") and "/oracle/" not in k}
     best = min(cc, key=lambda k: cc[k]["norm"])
+    # same information: Fz free (EIFS, EFOGM) vs SAFE/force; Fz = 0 (IFS) vs SAFE/fz0
+    free = min((k for k in cc if not k.startswith("IFS/")), key=lambda k: cc[k]["norm"])
+    ifs = min((k for k in cc if k.startswith("IFS/")), key=lambda k: cc[k]["norm"])
+    ratios = {"SAFE/force over best EIFS/EFOGM": mean["SAFE/force"]["norm"] / cc[free]["norm"],
+              "best SAFE over best CC": min(v["norm"] for k, v in mean.items() if k.startswith("SAFE"))
+              / cc[best]["norm"]}
+    if "SAFE/fz0" in mean:
+        ratios["SAFE/fz0 over best IFS"] = mean["SAFE/fz0"]["norm"] / cc[ifs]["norm"]
     nees = np.array(nees)[:, window]
     avg = nees.mean(axis=0)                                # per sample, averaged over seeds
     from scipy.stats import chi2
 
     lo, hi = chi2.ppf([0.025, 0.975], 3 * seeds) / seeds
     return {"case": case, "n_samples": int(len(times)), "seeds": seeds, "mae_N": mean,
-            "best_cc": best, "best_cc_norm_N": cc[best]["norm"],
-            "safe_over_best_cc": mean["SAFE/force"]["norm"] / cc[best]["norm"],
+            "best_cc": best, "best_eifs_efogm": free, "best_ifs": ifs, "norm_ratios": ratios,
             "nees": {"mean": float(nees.mean()), "dof": 3, "interval_95_seed_mean": [float(lo), float(hi)],
                      "fraction_in_interval": float(np.mean((avg >= lo) & (avg <= hi)))},
             "safe_ms_per_update": 1e3 * float(np.median(cost))}

@@ -89,6 +89,8 @@ class SAFE:
             noise (rod vs. robot).
         newton_limit: rad; a Newton step bending any joint by more is replaced by a
             converged solve (rod.solve_static) before the update.
+        gate: χ² (6 dof) of the innovation above which the update is iterated (IEKF:
+            relinearised at the updated wrench), at most ``max_iterations`` times.
         tension_tolerance: N, gauge readings down to −tolerance are clipped to 0.
     """
 
@@ -99,7 +101,8 @@ class SAFE:
                  elements_per_section: int = 3, friction: bool = True, process_noise: float = 0.1,
                  initial_std: float = 0.5, position_noise: float = 0.2e-3, orientation_noise: float = 5e-3,
                  tension_noise: float = 0.01, presliding: float = 1e-3, model_noise: float = 0.1e-3,
-                 newton_limit: float = 2e-3, tension_tolerance: float = 0.1) -> None:
+                 newton_limit: float = 2e-3, gate: float = 30.0, max_iterations: int = 5,
+                 tension_tolerance: float = 0.1) -> None:
         if hasattr(model_or_robot, "params") and hasattr(model_or_robot, "modulus"):
             robot, modulus = model_or_robot.params, model_or_robot.modulus
             mu = model_or_robot.friction_coefficient
@@ -122,6 +125,8 @@ class SAFE:
         self.model_noise = number("model_noise", model_noise, 0.0, 1.0)
         self.tension_tolerance = number("tension_tolerance", tension_tolerance, 0.0, 1e3)
         self.newton_limit = number("newton_limit", newton_limit, 0.0, 1.0, lo_open=True)
+        self.gate = number("gate", gate, 0.0, np.inf, lo_open=True)
+        self.max_iterations = integer("max_iterations", max_iterations, 1, 100)
         if not self.position_noise + self.model_noise > 0 or not self.orientation_noise > 0:
             raise ValueError("position_noise + model_noise and orientation_noise must be > 0 "
                              "(the filter's measurement covariance must be positive definite)")
@@ -153,21 +158,15 @@ class SAFE:
         self.friction_state = phi_max * np.clip((st.cable_lengths - self.rod.robot.length) / self.presliding, -1, 1)
         self.q, _ = self.rod.solve_static(gauge + self.friction_state, self.wrench, q)
 
-    def update(self, measurement: Measurement) -> CovEstimate:
-        gauge = self._tensions(measurement.tensions)
-        if self.q is None:
-            self._start(gauge)
-        else:  # predict: random walk
-            self.cov = self.cov + self.process_noise**2 * (measurement.time - self._t) * np.eye(len(self.x))
-        self._t = measurement.time
+    def _linearise(self, q, tensions, gauge, measurement):
+        """Newton step at q, its sensitivities, the innovation and R (module doc)."""
         rod, b = self.rod, self.basis
-        tensions = gauge + self.friction_state
-        st = rod.state(self.q, tensions, self.wrench)
+        st = rod.state(q, tensions, self.wrench)
         factor = rod.factor(st.hessian)
         step = cho_solve(factor, st.gradient, check_finite=False)
         if np.abs(step[1::4]).max() + np.abs(step[2::4]).max() > self.newton_limit:
             # far from equilibrium (a load step, a stiff band of the law): converge first
-            self.q, st = rod.solve_static(tensions, self.wrench, self.q, tol=1e-10)
+            q, st = rod.solve_static(tensions, self.wrench, q, tol=1e-10)
             factor = rod.factor(st.hessian)
         jac_b = rod.body_pose_jacobian(st)
         # Newton step and the sensitivities to x and T share one factorisation
@@ -184,20 +183,35 @@ class SAFE:
         var_t = self.tension_noise**2 + (phi_max * stick) ** 2 / 3.0   # φ uniform over its free range when stuck
         sp2 = self.position_noise**2 + self.model_noise**2
         r_mat = np.diag([sp2] * 3 + [self.orientation_noise**2] * 3) + (g_mat * var_t) @ g_mat.T
-        pc = self.cov @ c_mat.T
-        s_mat = c_mat @ pc + r_mat
-        gain = np.linalg.solve(s_mat, pc.T).T                      # K = P Cᵀ S⁻¹
-        dx = gain @ nu
+        return st, jac_b, q + dq, dq_dx, c_mat, r_mat, nu, phi_max
+
+    def update(self, measurement: Measurement) -> CovEstimate:
+        gauge = self._tensions(measurement.tensions)
+        if self.q is None:
+            self._start(gauge)
+        else:  # predict: random walk
+            self.cov = self.cov + self.process_noise**2 * (measurement.time - self._t) * np.eye(len(self.x))
+        self._t = measurement.time
+        tensions = gauge + self.friction_state
+        q_prev, x0, p0, k = self.q, self.x.copy(), self.cov, len(self.x)
+        for it in range(self.max_iterations):
+            # iterated EKF: relinearise at x_i while the innovation is implausible (χ² gate)
+            st, jac_b, q_lin, dq_dx, c_mat, r_mat, nu, phi_max = self._linearise(self.q, tensions, gauge, measurement)
+            pc = p0 @ c_mat.T
+            s_mat = c_mat @ pc + r_mat
+            gain = np.linalg.solve(s_mat, pc.T).T                  # K = P Cᵀ S⁻¹
+            dx = x0 + gain @ (nu - c_mat @ (x0 - self.x)) - self.x
+            self.x = self.x + dx
+            self.q = q_lin + dq_dx @ dx
+            if it == 0 and nu @ np.linalg.solve(s_mat, nu) <= self.gate or np.abs(dx).max() < 1e-5:
+                break
         a = np.eye(k) - gain @ c_mat
-        self.cov = a @ self.cov @ a.T + gain @ r_mat @ gain.T
+        self.cov = a @ p0 @ a.T + gain @ r_mat @ gain.T
         self.cov = 0.5 * (self.cov + self.cov.T)
-        self.x = self.x + dx
-        q_new = self.q + dq + dq_dx @ dx
-        dl = st.length_jacobian @ (q_new - self.q)
+        dl = st.length_jacobian @ (self.q - q_prev)
         phi_next = self.friction_state + phi_max * dl / self.presliding
         self.friction_state = np.clip(phi_next, -phi_max, phi_max)
-        self.q = q_new
-        return self._estimate(measurement.time, st, jac_b @ (q_new - st.q))
+        return self._estimate(measurement.time, st, jac_b @ (self.q - st.q))
 
     def _estimate(self, time: float, st, dpose: np.ndarray) -> CovEstimate:
         w = self.wrench

@@ -33,15 +33,6 @@ from .law import SmoothedMoment
 __all__ = ["DiscreteRod", "RodState"]
 
 
-def _rot(axis: int, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    if axis == 0:
-        return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
-    if axis == 1:
-        return np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
-
-
 class RodState:
     """Everything the statics and the observer need at one q (built by :meth:`DiscreteRod.state`).
 
@@ -110,21 +101,28 @@ class DiscreteRod:
         """Joint points O (3, nq), rotation axes W (3, nq; 0 for slides), slide axes U
         (3, nq; 0 for rotations), and the frames (position, rotation) after each joint."""
         n_el, le = self.n_elements, self.le
-        o_cols, w_cols, u_cols = np.zeros((3, self.nq)), np.zeros((3, self.nq)), np.zeros((3, self.nq))
         pos, rot = np.zeros((n_el, 3)), np.zeros((n_el, 3, 3))
-        p, r = np.zeros(3), np.eye(3)
-        for i in range(n_el):
-            e, a, b, c = q[4 * i: 4 * i + 4]
-            p = p + r[:, 2] * ((0.5 if i == 0 else 1.0) * le + e)
-            u_cols[:, 4 * i] = r[:, 2]
-            o_cols[:, 4 * i: 4 * i + 4] = p[:, None]
-            w_cols[:, 4 * i + 1] = r[:, 0]
-            r = r @ _rot(0, a)
-            w_cols[:, 4 * i + 2] = r[:, 1]
-            r = r @ _rot(1, b)
-            w_cols[:, 4 * i + 3] = r[:, 2]
-            r = r @ _rot(2, c)
-            pos[i], rot[i] = p, r
+        axes = np.zeros((n_el, 4, 3))                # per joint: slide, x, y, z axis (world)
+        p0, p1, p2 = 0.0, 0.0, 0.0
+        r = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]   # rows of R (float math: 3×3 is
+        for i, (e, a, b, c) in enumerate(q.reshape(-1, 4).tolist()):  # cheaper than numpy calls)
+            step = (0.5 if i == 0 else 1.0) * le + e
+            p0, p1, p2 = p0 + r[0][2] * step, p1 + r[1][2] * step, p2 + r[2][2] * step
+            ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
+            # Rx(a) Ry(b) Rz(c), composed on the right of R
+            m = [[cb * cc, -cb * sc, sb],
+                 [sa * sb * cc + ca * sc, -sa * sb * sc + ca * cc, -sa * cb],
+                 [-ca * sb * cc + sa * sc, ca * sb * sc + sa * cc, ca * cb]]
+            y_axis = [ca * row[1] + sa * row[2] for row in r]           # R Rx(a) e_y
+            axes[i] = ((r[0][2], r[1][2], r[2][2]), (r[0][0], r[1][0], r[2][0]), y_axis,
+                       (0.0, 0.0, 0.0))
+            r = [[row[0] * m[0][k] + row[1] * m[1][k] + row[2] * m[2][k] for k in range(3)] for row in r]
+            axes[i, 3] = (r[0][2], r[1][2], r[2][2])                    # R Rx Ry e_z = R_i e_z
+            pos[i], rot[i] = (p0, p1, p2), r
+        flat = axes.reshape(-1, 3).T                                    # (3, nq)
+        u_cols = np.where(self._is_slide, flat, 0.0)
+        w_cols = np.where(self._is_slide, 0.0, flat)
+        o_cols = np.repeat(pos.T, 4, axis=1)
         return o_cols, w_cols, u_cols, pos, rot
 
     def _point_jacobians(self, points, mask, o_cols, w_cols, u_cols):
@@ -190,11 +188,11 @@ class DiscreteRod:
         g = np.concatenate([g_holes.reshape(-1, 3), -f[None]])
         # ∂²p/∂q_α∂q_β = w_α × ∂p/∂q_β (α ≤ β in chain order; 0 for a slide α)
         gw = np.cross(g[:, :, None], w_cols[None], axis=1)                     # (P, 3, nq)
-        amat = np.einsum("pia,pib->ab", gw, jac)
+        amat = gw.reshape(-1, nq).T @ jac.reshape(-1, nq)                    # Σ_p (g_p × ω_α)·∂p/∂q_β
         h = np.triu(amat) + np.triu(amat, 1).T
         # chord curvature: T_j/|c| ∇cᵀ (I − ĉĉᵀ) ∇c
         proj = dchord - chat[..., None] * np.einsum("jmi,jmia->jma", chat, dchord)[:, :, None, :]
-        h += np.einsum("jm,jmia,jmib->ab", tensions[:, None] / clen, proj, dchord)
+        h += (proj * (tensions[:, None] / clen)[..., None, None]).reshape(-1, nq).T @ dchord.reshape(-1, nq)
         # elements: axial, bending (isotropic in a, b), twist
         a, b = q[1::4], q[2::4]
         safe = np.where(r > 0, r, 1.0)
@@ -206,7 +204,7 @@ class DiscreteRod:
         h[idx + 2, idx + 2] += m_r + extra * b * b
         h[idx + 1, idx + 2] += extra * a * b
         h[idx + 2, idx + 1] += extra * a * b
-        return h
+        return 0.5 * (h + h.T)
 
     # ---- statics --------------------------------------------------------------------------
     def factor(self, hessian: np.ndarray):
