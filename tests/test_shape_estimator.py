@@ -49,6 +49,17 @@ def test_gradient_and_hessian_match_finite_differences(law):
     assert np.array_equal(st.hessian, st.hessian.T)
 
 
+def test_compiled_state_equals_numpy_reference():
+    rod = DiscreteRod(ROBOT, elements_per_section=3, modulus="eq46")
+    q = _random_q(rod, 5)
+    tensions, wrench = np.array([5.0, 0.0, 0.5]), np.array([0.3, -0.5, 0.8, 0.01, 0.02, -0.03])
+    a, b = rod.state(q, tensions, wrench), rod.state_reference(q, tensions, wrench)
+    for name in ("energy", "gradient", "hessian", "tip_position", "tip_rotation", "pose_jacobian",
+                 "cable_lengths", "length_jacobian", "wrap_angles"):
+        x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+        assert np.abs(x - y).max() <= 1e-12 * max(1.0, np.abs(y).max()), name
+
+
 def test_pose_and_length_jacobians_match_finite_differences():
     rod = DiscreteRod(ROBOT, elements_per_section=3)
     q = _random_q(rod, 4)

@@ -28,6 +28,7 @@ from scipy.linalg import cho_factor, cho_solve
 from models.validation import array, integer, number
 
 from ..modulus import modulus_law
+from ._kernel import rod_state
 from .law import SmoothedMoment
 
 __all__ = ["DiscreteRod", "RodState"]
@@ -132,12 +133,25 @@ class DiscreteRod:
         return jac * mask[:, None, :]
 
     def state(self, q, tensions, wrench=np.zeros(6), *, hessian: bool = True) -> RodState:
-        """Kinematics, V, ∇V − J_ωᵀM and (optionally) ∇²V at q.
+        """Kinematics, V, ∇V − J_ωᵀM and (optionally) ∇²V at q (compiled kernel).
 
         Args:
             q: (nq,) rod coordinates. tensions: (3,) N, cable tensions acting on the rod.
             wrench: (6,) [f N, M N·m] at the end-disc centre, world frame.
         """
+        law = self.moment
+        out = rod_state(np.ascontiguousarray(q, dtype=float), self.n_sections, self.k, self.le,
+                        self.hole_offsets, self.k_axial, self.k_twist, self.k_cable_bend, self.ip_le,
+                        law.step, law.m, law.slope, law.u, np.ascontiguousarray(tensions, dtype=float),
+                        np.ascontiguousarray(wrench, dtype=float), bool(hessian))
+        s = RodState()
+        (s.energy, s.gradient, hess, s.tip_position, s.tip_rotation, s.pose_jacobian,
+         s.cable_lengths, s.length_jacobian, s.wrap_angles) = out
+        s.q, s.hessian = np.asarray(q, dtype=float), hess if hessian else None
+        return s
+
+    def state_reference(self, q, tensions, wrench=np.zeros(6), *, hessian: bool = True) -> RodState:
+        """:meth:`state` in numpy (the reference the compiled kernel is tested against)."""
         q = np.asarray(q, dtype=float)
         tensions = np.asarray(tensions, dtype=float)
         wrench = np.asarray(wrench, dtype=float)

@@ -1,0 +1,179 @@
+"""Compiled DiscreteRod state (numba): the same formulas as the numpy path of rod.py.
+
+One call per sample builds the chain, the point Jacobians, the chord lengths and wrap
+angles, V, ∇V − J_ωᵀM and ∇²V; the numpy path spends ~1.5 ms of call overhead on these
+small arrays. Checked against the numpy path and finite differences in
+tests/test_shape_estimator.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@numba.njit(cache=True)
+def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab,
+              tensions, wrench, want_hessian):
+    """Returns (energy, grad (nq,), hess (nq, nq), tip (3,), rot (3, 3), pose_jac (6, nq),
+    lengths (3,), length_jac (3, nq), wrap (3,))."""
+    n_el = n_sec * k
+    nq = 4 * n_el
+    pos = np.zeros((n_el, 3))
+    rot = np.zeros((n_el, 3, 3))
+    axes = np.zeros((n_el, 4, 3))
+    r = np.eye(3)
+    p = np.zeros(3)
+    for i in range(n_el):
+        e, a, b, c = q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]
+        stp = (0.5 * le if i == 0 else le) + e
+        for d in range(3):
+            p[d] += r[d, 2] * stp
+        ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
+        m = np.array([[cb * cc, -cb * sc, sb],
+                      [sa * sb * cc + ca * sc, -sa * sb * sc + ca * cc, -sa * cb],
+                      [-ca * sb * cc + sa * sc, ca * sb * sc + sa * cc, ca * cb]])
+        for d in range(3):
+            axes[i, 0, d] = r[d, 2]
+            axes[i, 1, d] = r[d, 0]
+            axes[i, 2, d] = ca * r[d, 1] + sa * r[d, 2]
+        r = r @ m
+        for d in range(3):
+            axes[i, 3, d] = r[d, 2]
+            pos[i, d] = p[d]
+        rot[i] = r
+    # points: holes (cable-major), then the tip; upstream joints of each
+    n_pt = 3 * n_sec + 1
+    pts = np.zeros((n_pt, 3))
+    last = np.zeros(n_pt, dtype=np.int64)
+    for mm in range(n_sec):
+        jj = (mm + 1) * k - 1
+        cen = pos[jj] + rot[jj][:, 2] * (0.5 * le)
+        for j in range(3):
+            pts[j * n_sec + mm] = cen + rot[jj] @ offsets[j]
+            last[j * n_sec + mm] = jj
+        if mm == n_sec - 1:
+            pts[3 * n_sec] = cen
+            last[3 * n_sec] = jj
+    jac = np.zeros((n_pt, 3, nq))
+    for pp in range(n_pt):
+        for al in range(4 * (last[pp] + 1)):
+            i, t = al // 4, al % 4
+            if t == 0:
+                for d in range(3):
+                    jac[pp, d, al] = axes[i, 0, d]
+            else:
+                w = axes[i, t]
+                x0, x1, x2 = _cross(w[0], w[1], w[2], pts[pp, 0] - pos[i, 0], pts[pp, 1] - pos[i, 1],
+                                    pts[pp, 2] - pos[i, 2])
+                jac[pp, 0, al], jac[pp, 1, al], jac[pp, 2, al] = x0, x1, x2
+    # chords (eq 5)
+    chat = np.zeros((3, n_sec, 3))
+    clen = np.zeros((3, n_sec))
+    dch = np.zeros((3, n_sec, 3, nq))
+    lengths = np.zeros(3)
+    ljac = np.zeros((3, nq))
+    wrap = np.zeros(3)
+    for j in range(3):
+        prev = offsets[j]
+        dprev = np.array([0.0, 0.0, 1.0])
+        for mm in range(n_sec):
+            cvec = pts[j * n_sec + mm] - prev
+            ln = math.sqrt(cvec[0] ** 2 + cvec[1] ** 2 + cvec[2] ** 2)
+            clen[j, mm] = ln
+            chat[j, mm] = cvec / ln
+            lengths[j] += ln
+            dch[j, mm] = jac[j * n_sec + mm]
+            if mm > 0:
+                dch[j, mm] -= jac[j * n_sec + mm - 1]
+            for al in range(nq):
+                ljac[j, al] += chat[j, mm, 0] * dch[j, mm, 0, al] + chat[j, mm, 1] * dch[j, mm, 1, al] \
+                    + chat[j, mm, 2] * dch[j, mm, 2, al]
+            x0, x1, x2 = _cross(chat[j, mm, 0], chat[j, mm, 1], chat[j, mm, 2], dprev[0], dprev[1], dprev[2])
+            wrap[j] += math.atan2(math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), chat[j, mm] @ dprev)
+            dprev = chat[j, mm].copy()
+            prev = pts[j * n_sec + mm]
+    # elastic springs, smoothed moment law (law.py)
+    grad = np.zeros(nq)
+    m_r = np.zeros(n_el)
+    curv = np.zeros(n_el)
+    f = wrench[:3]
+    tip = pts[3 * n_sec]
+    energy = tensions @ lengths - f @ tip
+    n_last = len(s_tab) - 1
+    for i in range(n_el):
+        e, a, b, c = q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]
+        rr = math.hypot(a, b)
+        beta = n_el * rr
+        kk = min(int(beta / step), n_last)
+        x = beta - kk * step
+        s = s_tab[kk]
+        mh = m_tab[kk] + s * x
+        uh = u_tab[kk] + m_tab[kk] * x + 0.5 * s * x * x
+        m_r[i] = ip_le * (s if beta < 1e-9 else mh / beta) + kcb
+        curv[i] = ip_le * s + kcb
+        energy += 0.5 * ka * e * e + ip_le * uh / n_el**2 + 0.5 * kcb * rr * rr + 0.5 * kt * c * c
+        grad[4 * i] = ka * e
+        grad[4 * i + 1] = m_r[i] * a
+        grad[4 * i + 2] = m_r[i] * b
+        grad[4 * i + 3] = kt * c
+    pose = np.zeros((6, nq))
+    for al in range(nq):
+        t = al % 4
+        for d in range(3):
+            pose[d, al] = jac[3 * n_sec, d, al]
+            if t > 0:
+                pose[3 + d, al] = axes[al // 4, t, d]
+        for d in range(3):
+            grad[al] += tensions[d] * ljac[d, al] - f[d] * pose[d, al] - wrench[3 + d] * pose[3 + d, al]
+    hess = np.zeros((nq, nq))
+    if want_hessian:
+        g = np.zeros((n_pt, 3))
+        for j in range(3):
+            for mm in range(n_sec):
+                g[j * n_sec + mm] = tensions[j] * chat[j, mm]
+                if mm + 1 < n_sec:
+                    g[j * n_sec + mm] -= tensions[j] * chat[j, mm + 1]
+        g[3 * n_sec] = -f
+        for pp in range(n_pt):
+            top = 4 * (last[pp] + 1)
+            for al in range(top):
+                if al % 4 == 0:
+                    continue
+                w = pose[3:, al]
+                y0, y1, y2 = _cross(g[pp, 0], g[pp, 1], g[pp, 2], w[0], w[1], w[2])
+                for be in range(al, top):
+                    hess[al, be] += y0 * jac[pp, 0, be] + y1 * jac[pp, 1, be] + y2 * jac[pp, 2, be]
+        for j in range(3):
+            for mm in range(n_sec):
+                wgt = tensions[j] / clen[j, mm]
+                if wgt == 0.0:
+                    continue
+                u = dch[j, mm]
+                ch = chat[j, mm]
+                proj = ch[0] * u[0] + ch[1] * u[1] + ch[2] * u[2]
+                top = 4 * (last[j * n_sec + mm] + 1)          # ∇c is 0 beyond the hole's joints
+                for al in range(top):
+                    for be in range(al, top):
+                        hess[al, be] += wgt * (u[0, al] * u[0, be] + u[1, al] * u[1, be] + u[2, al] * u[2, be]
+                                               - proj[al] * proj[be])
+        for i in range(n_el):
+            a, b = q[4 * i + 1], q[4 * i + 2]
+            rr = math.hypot(a, b)
+            extra = (curv[i] - m_r[i]) / (rr * rr) if rr > 0 else 0.0
+            hess[4 * i, 4 * i] += ka
+            hess[4 * i + 3, 4 * i + 3] += kt
+            hess[4 * i + 1, 4 * i + 1] += m_r[i] + extra * a * a
+            hess[4 * i + 2, 4 * i + 2] += m_r[i] + extra * b * b
+            hess[4 * i + 1, 4 * i + 2] += extra * a * b
+        for al in range(nq):
+            for be in range(al + 1, nq):
+                hess[be, al] = hess[al, be]
+    return energy, grad, hess, tip.copy(), rot[n_el - 1].copy(), pose, lengths, ljac, wrap
