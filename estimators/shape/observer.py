@@ -84,9 +84,10 @@ class SAFE:
         process_noise: σ_w, N/√s (N·m/√s for moments), random-walk intensity of the wrench.
         initial_std: N, σ of the wrench at the first sample (the filter starts at w = w0).
         position_noise: m, mocap σ per axis.  orientation_noise: rad, mocap σ per body axis.
-        tension_noise: N, gauge σ.  presliding: δ, m, cable travel that takes φ across its
-            range (stick–slip).  model_noise: m, σ of model error added to the position
-            noise (rod vs. robot).
+        tension_noise: N, gauge σ.
+        presliding: δ, m, change of the rod's cable length that takes φ across its range
+            (stick–slip).
+        model_noise: m, σ of model error added to the position noise (rod vs. robot).
         newton_limit: rad; a Newton step bending any joint by more is replaced by a
             converged solve (rod.solve_static) before the update.
         gate: χ² (6 dof) of the innovation above which the update is iterated (IEKF:
@@ -100,7 +101,7 @@ class SAFE:
     def __init__(self, model_or_robot, *, prior: Prior = FORCE_PRIOR, modulus="constant",
                  elements_per_section: int = 3, friction: bool = True, process_noise: float = 0.1,
                  initial_std: float = 0.5, position_noise: float = 0.2e-3, orientation_noise: float = 5e-3,
-                 tension_noise: float = 0.01, presliding: float = 1e-3, model_noise: float = 0.1e-3,
+                 tension_noise: float = 0.01, presliding: float = 0.45e-3, model_noise: float = 0.1e-3,
                  newton_limit: float = 2e-3, gate: float = 30.0, max_iterations: int = 5,
                  tension_tolerance: float = 0.1) -> None:
         if hasattr(model_or_robot, "params") and hasattr(model_or_robot, "modulus"):

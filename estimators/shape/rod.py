@@ -14,8 +14,9 @@ Potential (docs/model.md, "Discrete rod"):
     V(q) = Σ_i [½ ka e_i² + Ub(r_i) + ½ kt c_i²] + Σ_j T_j ℓ_j(q) − f·p_tip(q),
 
 r_i = |(a_i, b_i)|, Ub(r) = (Ip/le) U_h(N r)/N² + ½ (3 Es Is/le) r² (U_h the integral of the
-modulus law's bending moment E(β)β, smoothed, at the equivalent segment angle N r), ℓ_j = Σ_m |h_j,m+1 − h_j,m|. A tip moment M
-enters as the generalized force J_ωᵀM (in the gradient; its load-stiffness is not in H).
+modulus law's bending moment E(β)β, smoothed, at the equivalent segment angle N r),
+ℓ_j = Σ_m |h_j,m+1 − h_j,m|. A tip moment M enters as the generalized force J_ωᵀM (in the
+gradient; its load-stiffness is not in H).
 """
 
 from __future__ import annotations
