@@ -176,6 +176,8 @@ def test_bad_input_raises():
         DiscreteRod(ROBOT, elements_per_section=0)
     with pytest.raises(ValueError, match="nothing to estimate"):
         SAFE(ROBOT, prior=Prior(selection=np.ones(6), target=np.zeros(6)))
+    with pytest.raises(ValueError, match="model_or_robot"):
+        SAFE("paper-7disc")
     with pytest.raises(ValueError, match="process_noise"):
         SAFE(ROBOT, process_noise=-1.0)
     safe = SAFE(ROBOT)

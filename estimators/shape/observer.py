@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import cho_solve
 
+from models import RobotParams
 from models.validation import boolean, integer, number
 
 from .. import kinematics
@@ -107,8 +108,11 @@ class SAFE:
         if hasattr(model_or_robot, "params") and hasattr(model_or_robot, "modulus"):
             robot, modulus = model_or_robot.params, model_or_robot.modulus
             mu = model_or_robot.friction_coefficient
-        else:
+        elif isinstance(model_or_robot, RobotParams):
             robot, mu = model_or_robot, model_or_robot.friction_coefficient
+        else:
+            raise ValueError(f"model_or_robot must be an AnalyticModel or RobotParams, got "
+                             f"{type(model_or_robot).__name__}")
         if not isinstance(prior, Prior):
             raise ValueError(f"prior must be an estimators.Prior, got {type(prior).__name__}")
         self.rod = DiscreteRod(robot, elements_per_section=elements_per_section, modulus=modulus)
