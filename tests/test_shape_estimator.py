@@ -91,26 +91,35 @@ def test_smoothed_law_is_consistent_and_exact_where_linear():
 
 @pytest.mark.slow
 def test_statics_against_the_settled_twin():
+    """Two independent discretisations converge to one continuum answer.
+
+    The twin (ball joints, exact relative-rotation energy, order 2 in N) at k = 2 and 4
+    elements per section is extrapolated to k → ∞ (Richardson, order 2); the rod at k = 6,
+    12, 24 with its observed order. The two limits must agree within the size of the last
+    corrections (what each extrapolation can still be off by), although the raw tips differ
+    by ~0.1 mm at the twin's default k = 2.
+    """
     from twin import Twin
 
     wrench = np.array([0.5, 0.3, -0.2, 0, 0, 0])
-    twin = Twin.from_robot(ROBOT, material="linear", friction=False, hanging_masses=(0.4, 0.1, 0.0), seed=0)
-    twin.set_tip_wrench(wrench)
-    twin.settle(tol=1e-9)
-    truth = twin.truth()
-    k_twin = twin.layout.n_elements // ROBOT.n_sections
-    tips = {}
-    for k in sorted({k_twin, 3, 6}):
-        rod = DiscreteRod(ROBOT, elements_per_section=k)
-        tips[k] = rod.solve_static(truth.tensions, wrench)[1].tip_position
-    # same discretisation: two implementations of the same discrete mechanics
-    assert np.linalg.norm(tips[k_twin] - truth.tip_position) < 1e-6
-    # another one: the midpoint chain's tip error is C/k² (docs/twin.md); C from k = 3, 6
-    c = (tips[3] - tips[6]) / (1 / 9 - 1 / 36)
-    predicted = c * (1 / k_twin**2 - 1 / 9)
-    mismatch = truth.tip_position - tips[3]
-    print(f"tip mismatch k=3 vs twin k={k_twin}: {mismatch * 1e3} mm, predicted {predicted * 1e3} mm")
-    assert np.linalg.norm(mismatch - predicted) <= 0.1 * np.linalg.norm(predicted) + 1e-6
+    twin_tip, tensions = {}, None
+    for k in (2, 4):
+        twin = Twin.from_robot(ROBOT, material="linear", friction=False, hanging_masses=(0.4, 0.1, 0.0),
+                               seed=0, elements_per_section=k)
+        twin.set_tip_wrench(wrench)
+        twin.settle(tol=1e-9)
+        truth = twin.truth()
+        twin_tip[k], tensions = truth.tip_position, truth.tensions
+    rod_tip = {k: DiscreteRod(ROBOT, elements_per_section=k).solve_static(tensions, wrench)[1].tip_position
+               for k in (6, 12, 24)}
+    twin_limit = twin_tip[4] + (twin_tip[4] - twin_tip[2]) / 3
+    order = np.log2(np.linalg.norm(rod_tip[6] - rod_tip[12]) / np.linalg.norm(rod_tip[12] - rod_tip[24]))
+    rod_limit = rod_tip[24] + (rod_tip[24] - rod_tip[12]) / (2**order - 1)
+    tol = np.linalg.norm(rod_tip[24] - rod_tip[12]) + 0.1 * np.linalg.norm(twin_tip[4] - twin_tip[2])
+    print(f"limits differ by {(twin_limit - rod_limit) * 1e6} um (tolerance {tol * 1e6:.1f} um; "
+          f"twin k=2 vs rod k=3: {(twin_tip[2] - DiscreteRod(ROBOT, elements_per_section=3).solve_static(tensions, wrench)[1].tip_position) * 1e3} mm)")
+    assert 1.0 < order < 3.0
+    assert np.linalg.norm(twin_limit - rod_limit) <= tol
 
 
 def _synthetic_log(rod, seed, n=150, rate=120.0, sigma_w=0.1, sigma0=0.3, noise=(0.2e-3, 5e-3, 0.01)):
@@ -133,8 +142,7 @@ def _synthetic_log(rod, seed, n=150, rate=120.0, sigma_w=0.1, sigma0=0.3, noise=
 
 
 def _measurement(t, p, r, tensions):
-    return Measurement(time=t, tip_position=p, tip_rotation=r, tensions=tensions,
-                       q_position=np.array([0.0, 0, 0.37]), q_orientation=np.array([0.0, 0, 0.37]))
+    return Measurement(time=t, tip_position=p, tip_rotation=r, tensions=tensions)
 
 
 @pytest.mark.slow

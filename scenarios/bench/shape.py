@@ -1,8 +1,8 @@
 """Cost per update of SAFE next to EIFS and EFOGM on the same twin log, one process (JSON).
 
-    python -m scenarios.bench_shape [--case x_push] [--repeat 3]
+    python -m scenarios.bench.shape [--case x_push] [--repeat 3]
 
-The log: one case of :mod:`scenarios.shape_eval` (the whole twin run), one noise seed.
+The log: one case of :mod:`scenarios.experiments.shape_eval` (the whole twin run), one noise seed.
 Times are the best of ``repeat`` runs of ``update`` over every sample; SAFE's worst
 single update is reported too.
 """
@@ -15,11 +15,11 @@ import time
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="bench_shape", description=__doc__.splitlines()[0])
-    ap.add_argument("--case", default="x_push", help="a case of scenarios.shape_eval")
+    ap = argparse.ArgumentParser(prog="python -m scenarios.bench.shape", description=__doc__.splitlines()[0])
+    ap.add_argument("--case", default="x_push", help="a case of scenarios.experiments.shape_eval")
     ap.add_argument("--repeat", type=int, default=3, help="runs, best taken (>= 1)")
     args = ap.parse_args(argv)
-    from .shape_eval import CASES
+    from ..experiments.shape_eval import CASES
 
     if args.case not in CASES or args.repeat < 1:
         ap.error(f"case = {args.case!r} must be one of {list(CASES)} and repeat = {args.repeat} >= 1")
@@ -28,7 +28,7 @@ def main(argv=None) -> int:
     from estimators.shape import SAFE
     from models import load_robot
 
-    from .shape_eval import LAW, ROBOT, noisy_log, simulate
+    from ..experiments.shape_eval import LAW, ROBOT, noisy_log, simulate
 
     times, truths = simulate(CASES[args.case])
     log = noisy_log(times, truths, 0)

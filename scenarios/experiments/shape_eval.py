@@ -1,6 +1,6 @@
 """SAFE (shape-aware) vs IFS / EIFS / EFOGM on the twin: x-push and four other load cases.
 
-    python -m scenarios.shape_eval [--cases x_push,push_3d,...] [--seeds 5] [--cache DIR]
+    python -m scenarios.experiments.shape_eval [--cases x_push,push_3d,...] [--seeds 5] [--cache DIR]
 
 Each case runs the twin once (7 discs, eq 46 material, friction on); the lab noise is then
 drawn for every seed from the recorded truth with :class:`twin.sensors.Lab` (the twin's own
@@ -70,11 +70,12 @@ def simulate(case: dict):
 
 def noisy_log(times, truths, seed: int, noise: dict = NOISE):
     """MeasurementLog of the lab's readings of ``truths`` with noise seed ``seed``."""
-    from estimators import MeasurementLog
     from twin.sensors import Lab
 
+    from .lab import to_log
+
     lab, rng = Lab(**noise), np.random.default_rng(seed)
-    return MeasurementLog.from_measurements([lab.measure(rng, t, tr) for t, tr in zip(times, truths)])
+    return to_log([lab.measure(rng, t, tr) for t, tr in zip(times, truths)])
 
 
 def _mae(est: np.ndarray, true: np.ndarray, window: np.ndarray) -> dict:
@@ -159,7 +160,7 @@ def evaluate(name: str, case: dict, seeds: int, cache: str | None) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="shape_eval", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m scenarios.experiments.shape_eval", description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES), help=f"comma-separated, from {', '.join(CASES)}")
     ap.add_argument("--seeds", type=int, default=5, help="noise seeds per case (>= 1)")
     ap.add_argument("--cache", default=None, help="directory for the twin runs (reused when present)")
