@@ -114,8 +114,9 @@ def _fit_gauges(data: HangingWeightData) -> GaugeCalibration:
             cov = s2 * np.linalg.inv(a.T @ a)
             gain[k], off[k] = x
             gain_se[k], off_se[k] = np.sqrt(np.diag(cov))
-        else:   # never loaded: only the offset is seen
+        else:   # never loaded: only the offset is seen, the gain stays 1 (unidentified: σ NaN)
             off[k] = float(np.mean(r))
+            gain_se[k] = math.nan
             off_se[k] = float(np.std(r, ddof=1) / math.sqrt(len(r))) if len(r) > 1 else 0.0
     return GaugeCalibration(off, gain, off_se, gain_se)
 

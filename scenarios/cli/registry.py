@@ -19,6 +19,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                         "paper Fig 2: calibration weights on cable 1, beta twin vs models"),
     "step-response": ("scenarios.experiments.step_response",
                       "paper eq 42-43: identify omega_n, zeta, G(s) from twin and model"),
+    "calibrate": ("scenarios.experiments.calibrate",
+                  "hanging-weight calibration on the twin: gauges, E(beta), mu -> calibration.toml"),
     "sweep": ("scenarios.sweeps.sweep", "grid / random sweep of any scenario, parallel (local or Ray), resumable"),
 }
 

@@ -116,6 +116,8 @@ class ScenarioResult:
         summary: JSON-able headline numbers (written at the top level of summary.json).
         tables: {name: (header list[str], rows list[list])}, printed and written as CSV.
         group_time: {group: (M_g,) s}, optional per-group time bases.
+        attachments: {file name: text}, further files written beside summary.json
+            (e.g. a calibration TOML).
     """
 
     name: str
@@ -126,8 +128,13 @@ class ScenarioResult:
     summary: dict = field(default_factory=dict)
     tables: dict = field(default_factory=dict)
     group_time: dict = field(default_factory=dict)
+    attachments: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        for fname, text in self.attachments.items():
+            if not (isinstance(fname, str) and re.fullmatch(r"[A-Za-z0-9_\-][A-Za-z0-9_.\-]*", fname)
+                    and fname != SUMMARY_FILE and isinstance(text, str)):
+                raise ValueError(f"attachment {fname!r} must be a plain file name with text")
         self.time = _arr("time", self.time, (None,))
         self.group_time = {g: _arr(f"group_time[{g}]", t, (None,)) for g, t in self.group_time.items()}
         for g, t in [("(default)", self.time), *self.group_time.items()]:
@@ -249,6 +256,9 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
                    for n, (h, r) in result.tables.items()},
         "files": files,
     }
+    for fname, text in result.attachments.items():
+        texts[fname] = text
+        files[f"attachment/{fname}"] = fname
     texts[SUMMARY_FILE] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {str(out)!r} is not a directory")

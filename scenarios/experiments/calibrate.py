@@ -1,0 +1,147 @@
+"""calibrate: the lab's hanging-weight calibration, run on the twin, written as a calibration TOML.
+
+Known weights (default 100–1500 g in 100 g steps) are hung on each cable in turn, loading and
+then unloading in reverse, without resetting the robot in between (friction and material memory
+carry over, as on a bench). At every level the twin settles and its lab is averaged over a
+window: the constant-curvature inverse of each mocap pose gives q, the gauges give readings.
+:func:`estimators.calibration.calibrate_hanging_weights` then identifies the gauges' offsets and
+gains, E(β) in the paper's piecewise form and a smooth form, and μ (docs/calibration.md).
+
+Written: ``calibration.toml`` (load it with ``--calibration FILE`` or
+``estimators.calibration.load_calibration``), the per-level data and the identified parameters
+beside the twin's true ones.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from estimators.calibration import Calibration, HangingWeightData, calibrate_hanging_weights
+from estimators.kinematics import q_from_tip_pose
+from scenarios.cli.common import entry_points, script_main
+from scenarios.experiments.push_pipeline import _twin_material
+from scenarios.io.config import config_to_dict
+from scenarios.io.results import ScenarioResult, format_text_table
+from twin import Twin
+
+__all__ = ["COMMAND", "CONFIG", "CalibrateConfig", "DEFAULT_ROBOTS", "collect", "run", "format_table",
+           "add_arguments", "main"]
+
+COMMAND = "calibrate"  # the ctwin sub-command (scenarios.cli.registry)
+DEFAULT_ROBOTS = ("paper-7disc",)
+CALIBRATION_FILE = "calibration.toml"
+
+
+@dataclass(frozen=True)
+class CalibrateConfig:
+    weights_g: tuple[float, ...] = field(default=tuple(float(w) for w in range(100, 1501, 100)),
+                                         metadata={"range": (1.0, 5000.0), "unit": "g",
+                                                   "help": "calibration weights, loading order"})
+    cables: tuple[int, ...] = field(default=(1, 2, 3), metadata={"range": (1, 3), "help": "cables, in turn"})
+    unload: bool = field(default=True, metadata={"help": "take the weights off again (gives mu)"})
+    material: str = field(default="auto", metadata={
+        "choices": ("linear", "eq44", "eq45", "eq46", "auto"), "help": "twin NiTi law (auto: as x-push)"})
+    friction: bool = field(default=True, metadata={"help": "twin cable-disc friction"})
+    routing: str = field(default="arc", metadata={"choices": ("arc", "chord"),
+                                                  "help": "the estimators' cable routing the fit uses"})
+    measure_s: float = field(default=0.5, metadata={"range": (0.01, 60.0), "unit": "s",
+                                                    "help": "averaging window per level"})
+    mocap_rate: float = field(default=120.0, metadata={"range": (1.0, 500.0), "unit": "Hz"})
+    mocap_position_noise: float = field(default=0.2e-3, metadata={"range": (0.0, 0.01), "unit": "m"})
+    mocap_orientation_noise: float = field(default=5e-3, metadata={"range": (0.0, 0.5), "unit": "rad"})
+    tension_noise: float = field(default=0.01, metadata={"range": (0.0, 10.0), "unit": "N"})
+    settle_tol: float = field(default=1e-7, metadata={"range": (1e-12, 1e-2), "unit": "m/s"})
+    settle_max_s: float = field(default=30.0, metadata={"range": (0.1, 1000.0), "unit": "s"})
+
+    def __post_init__(self) -> None:
+        if len(set(self.weights_g)) < 7:
+            raise ValueError(f"config key 'weights_g' needs >= 7 distinct weights, got {list(self.weights_g)}")
+        if not self.cables or len(set(self.cables)) != len(self.cables):
+            raise ValueError(f"config key 'cables' must name distinct cables, got {list(self.cables)}")
+        if self.measure_s * self.mocap_rate < 1:
+            raise ValueError("config keys 'measure_s' and 'mocap_rate' give no sample per level")
+
+
+CONFIG = CalibrateConfig
+
+
+def collect(twin, config: CalibrateConfig, progress=None) -> HangingWeightData:
+    """Run the protocol on ``twin``; one row per (cable, level), window means."""
+    progress = progress or (lambda *_: None)
+    weights = [w / 1000.0 for w in config.weights_g]
+    seq = [(w, True) for w in weights] + ([(w, False) for w in weights[-2::-1]] if config.unload else [])
+    rows, total = [], len(config.cables) * len(seq)
+    for ci, cable in enumerate(config.cables):
+        for k, (w, loading) in enumerate(seq):
+            masses = np.zeros(3)
+            masses[cable - 1] = w
+            twin.set_hanging_masses(masses)
+            twin.settle(tol=config.settle_tol, max_time=config.settle_max_s)
+            samples = twin.run(config.measure_s)
+            q = np.array([q_from_tip_pose(s.tip_position, s.tip_rotation) for s in samples])
+            rows.append((cable, w, loading, q.mean(axis=0), np.mean([s.tensions for s in samples], axis=0)))
+            progress((ci * len(seq) + k + 1) / total, f"cable {cable}: {w * 1e3:g} g")
+        twin.set_hanging_masses(np.zeros(3))
+        twin.settle(tol=config.settle_tol, max_time=config.settle_max_s)
+    c, m, ld, q, r = zip(*rows)
+    return HangingWeightData(np.array(c), np.array(m), np.array(ld), np.array(q), np.array(r),
+                             source=f"twin hanging weights, cables {list(config.cables)}, {len(seq)} levels each")
+
+
+def _parameters(cal: Calibration, robot) -> tuple[list[str], list[list]]:
+    """Identified vs the twin's true values (the twin is built from ``robot``: ideal gauges)."""
+    g, law = cal.gauges, cal.modulus
+    rows = [["E(0) (Pa)", float(law(0.0)), cal.modulus_se[0], robot.backbone_youngs_modulus],
+            ["mu", cal.friction_coefficient, cal.friction_coefficient_se, robot.friction_coefficient]]
+    for k in range(3):
+        rows += [[f"gauge {k + 1} offset (N)", float(g.offset[k]), float(g.offset_se[k]), 0.0],
+                 [f"gauge {k + 1} gain", float(g.gain[k]), float(g.gain_se[k]), 1.0]]
+    rows += [[f"E break {i} (rad)", b, None, None] for i, b in enumerate(law.breaks[1:], 1)]
+    return ["parameter", "calibrated", "std_error", "true"], rows
+
+
+def run(config: CalibrateConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
+    """The calibration experiment on one robot (module doc)."""
+    material = _twin_material(config.material, robot)
+    twin = Twin.from_robot(robot, material=material, friction=config.friction, mocap_rate=config.mocap_rate,
+                           mocap_position_noise=config.mocap_position_noise,
+                           mocap_orientation_noise=config.mocap_orientation_noise,
+                           tension_noise=config.tension_noise, seed=seed)
+    data = collect(twin, config, progress)
+    cal = calibrate_hanging_weights(robot, data, routing=config.routing)
+    level = np.arange(len(data.mass), dtype=float)
+    series = {f"level/{name}": v for name, v in (
+        ("cable", data.cable.astype(float)), ("mass_kg", data.mass), ("beta_rad", data.q[:, 0]),
+        ("gamma_rad", data.q[:, 1]), ("Lc_m", data.q[:, 2]), ("reading1_N", data.readings[:, 0]),
+        ("reading2_N", data.readings[:, 1]), ("reading3_N", data.readings[:, 2]))}
+    header, rows = _parameters(cal, robot)
+    summary = {"robot": robot.name, "twin_material": material, "routing": config.routing,
+               "n_levels": len(data.mass), "beta_range_rad": list(cal.beta_range),
+               "rms_residual_Nm": cal.rms_residual, "friction_coefficient": cal.friction_coefficient,
+               "modulus": {"breaks_rad": list(cal.modulus.breaks), "c0_Pa": list(cal.modulus.c0),
+                           "c1_Pa_per_rad": list(cal.modulus.c1)},
+               "smooth_modulus": list(cal.smooth), "calibration_file": CALIBRATION_FILE}
+    return ScenarioResult(name=COMMAND, config={"scenario": config_to_dict(config), "robot": robot.name,
+                                                "seed": seed},
+                          time=level, series=series, summary=summary, tables={"parameters": (header, rows)},
+                          attachments={CALIBRATION_FILE: cal.to_toml()})
+
+
+def format_table(result: ScenarioResult) -> str:
+    header, rows = result.tables["parameters"]
+    s = result.summary
+    title = (f"calibrate — {s['robot']}, twin {s['twin_material']}, {s['n_levels']} levels, "
+             f"β {s['beta_range_rad'][0]:.3f}–{s['beta_range_rad'][1]:.3f} rad")
+    notes = [f"fit RMS residual {s['rms_residual_Nm']:.3g} N·m (β row); written to {s['calibration_file']} "
+             "with --out", "E(0) is the estimators' model's E at β = 0 (the twin's true value is its preset's)"]
+    return format_text_table(header, rows, title=title, notes=notes, float_format="{:.5g}")
+
+
+add_arguments, main = entry_points(__name__)
+
+
+if __name__ == "__main__":
+    sys.exit(script_main(sys.modules[__name__]))
