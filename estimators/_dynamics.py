@@ -6,6 +6,10 @@ is solved in the scaled form (S M S) z = S rhs, S = diag(1, 1/β, 1), z = (β̈,
 matrix stays well conditioned as β → 0. At β = 0 exactly γ is no coordinate: γ̈ = 0 is
 returned (β̈ and L̈c are exact; motion through the straight pose within a plane is regular,
 with β changing sign).
+
+One compiled kernel (:func:`forward_one`) serves a single state, batches (a compiled loop)
+and both integrators: scipy's ``solve_ivp`` calling it as right-hand side, and a compiled
+fixed-step classical Runge–Kutta (RK4) loop whose cost is set by the step alone.
 """
 
 from __future__ import annotations
@@ -13,161 +17,191 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 
-from . import kinematics as kin
-from ._inertia import assemble
+from ._kernels import L0, MU, NSEC, VS, W1, body, coefficients, drive, jacobian, stiffness
 
-__all__ = ["friction", "friction_scalar", "forward", "forward_scalar", "integrate"]
+__all__ = ["friction", "forward_one", "forward_batch", "integrate", "integrate_rk4"]
 
 _BETA_EFF = 1e-100
+_PH = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)
+_FULL = ((0, 3, 4), (3, 1, 5), (4, 5, 2))  # (bb, gg, LL, bg, bL, gL) → symmetric 3×3
 
 
 def friction(model, q, qd, f_tot, dmat):
-    """Q_f (..., 3) = Σ_j F_tot,j (e^{μη} − 1) tanh(ΔL̇_j / v_s) D_j, η = |β| (1 − 1/(2n))."""
+    """Q_f (..., 3) = Σ_j F_tot,j (e^{μη} − 1) tanh(ΔL̇_j / v_s) D_j, η = |β| (1 − 1/(2n)) (numpy)."""
     eta = np.abs(np.asarray(q)[..., 0]) * (1 - 0.5 / model.params.n_sections)
     f = np.asarray(f_tot) * np.expm1(model.friction_coefficient * eta)[..., None]
     slide = np.einsum("...ij,...i->...j", dmat, qd)  # ΔL̇_j = D_jᵀ q̇
     return np.einsum("...ij,...j->...i", dmat, f * np.tanh(slide / model.friction_velocity))
 
 
-def friction_scalar(model, q, qd, f_tot, d=None) -> list[float]:
-    """:func:`friction` for one pose: q, qd, f_tot (3,) sequences of floats → Q_f, 3 floats.
-    d: D of the pose as :meth:`~estimators._routing.Routing.rows` (computed if None)."""
-    b, g, lc = q
-    bd, gd, ld = qd
-    if d is None:
-        d = model._routing.rows(b, g, lc)
-    scale = math.expm1(model.friction_coefficient * (abs(b) * (1 - 0.5 / model.params.n_sections)))
-    vs = model.friction_velocity
-    w = [f_tot[j] * scale * math.tanh((d[j] * bd + d[3 + j] * gd + d[6 + j] * ld) / vs) for j in range(3)]
-    return [d[3 * i] * w[0] + d[3 * i + 1] * w[1] + d[3 * i + 2] * w[2] for i in range(3)]
-
-
-def _drive_coriolis(w, routing, b, lc, ca, sa, bd, gd, ld):
-    """Σ_j w_j ΔL̈_j,vel D_j, ΔL̈_j,vel = q̇ᵀ (∂D_j/∂q) q̇ (eq 21 term), D_j = (a cα + p, e sα, h).
-
-    d/dt ∂T/∂q̇ − ∂T/∂q of T = ½ Σ w_j ΔL̇_j² is Σ_j w_j ΔL̈_j D_j; written this way its γ-row
-    carries the explicit factor β (e = −dβ or −d·2n sin(β/2n)), so dividing by β is exact.
-    """
-    (a, p, e, h), _ = routing.coefficients(b, lc)
-    wa = np.asarray(w) * routing.velocity_terms(b, lc, ca, sa, bd, gd, ld)
-    return np.stack([a * np.sum(wa * ca, axis=-1) + p * np.sum(wa, axis=-1), e * np.sum(wa * sa, axis=-1),
-                     h * np.sum(wa, axis=-1)], axis=-1)
-
-
-def forward(model, q, qd, f_tot, wrench):
-    """q̈ (..., 3) for batches (numpy)."""
-    q = np.asarray(q, dtype=float)
-    qd = np.asarray(qd, dtype=float)
-    b, g, lc = q[..., 0], q[..., 1], q[..., 2]
-    tiny = np.abs(b) < _BETA_EFF
-    be = np.where(tiny, _BETA_EFF, b)
-    qe = q.copy()
-    qe[..., 0] = be
-    inertia = model._inertia
-    mb, (db, dl) = inertia.body(be, lc, derivatives=True)
-    md, _ = inertia.drive(be, g, lc)
-    shape = be.shape
-    m = assemble([x + y for x, y in zip(mb, md)], shape)
-    dmb, dml = assemble(db, shape), assemble(dl, shape)
-    bd, ld = qd[..., 0], qd[..., 2]
-    mdot = dmb * bd[..., None, None] + dml * ld[..., None, None]
-    ct = np.stack([0.5 * np.einsum("...i,...ij,...j->...", qd, dmb, qd), 0 * bd,
-                   0.5 * np.einsum("...i,...ij,...j->...", qd, dml, qd)], axis=-1)
-    a = kin.cable_angles(g)
-    ca, sa = np.cos(a), np.sin(a)
-    cqd = np.einsum("...ij,...j->...i", mdot, qd) - ct \
-        + _drive_coriolis(inertia.w, model._routing, be, lc, ca, sa, bd, qd[..., 1], ld)
-    dmat = model._routing.matrix(qe)
-    rhs = np.einsum("...ij,...j->...i", dmat, f_tot) - cqd - model._stiffness(qe)
-    if wrench is not None:
-        rhs = rhs + np.einsum("...ki,...k->...i", kin.jacobian(qe), wrench)
-    if model.friction_coefficient:
-        rhs = rhs - friction(model, qe, qd, f_tot, dmat)
-    s = np.ones(q.shape)
-    s[..., 1] = 1.0 / be
-    z = np.linalg.solve(m * s[..., :, None] * s[..., None, :], (rhs * s)[..., None])[..., 0]
-    z[..., 1] = np.where(tiny, 0.0, z[..., 1] * s[..., 1])
-    return z
-
-
-def _full(e):
-    bb, gg, ll, bg, bl, gl = e
-    return ((bb, bg, bl), (bg, gg, gl), (bl, gl, ll))
-
-
-def _solve3(a, r):
-    """Cramer's rule for a 3×3 system (a nested tuples, r list)."""
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+@njit(cache=True)
+def forward_one(par, q, qd, f_tot, wrench, has_wrench, out):
+    """q̈ (3,) into out for one state: q, qd (3,), f_tot (3,) N, wrench (6,) used if has_wrench."""
+    b, g, lc = q[0], q[1], q[2]
+    bd, gd, ld = qd[0], qd[1], qd[2]
+    tiny = abs(b) < _BETA_EFF
+    be = _BETA_EFF if tiny else b
+    eb = np.empty((3, 6))
+    ed = np.empty((4, 6))
+    body(par, be, lc, eb)
+    drive(par, be, g, lc, ed)
+    cqd = np.zeros(3)
+    for i in range(3):  # Ṁ q̇ with Ṁ = ∂βM β̇ + ∂LM L̇c of the body part
+        for j in range(3):
+            cqd[i] += (eb[1, _FULL[i][j]] * bd + eb[2, _FULL[i][j]] * ld) * qd[j]
+    qb = ql = 0.0  # ½ q̇ᵀ ∂M/∂q_k q̇ (Cᵀ q̇) of the body part, k = β, Lc
+    for i in range(3):
+        for j in range(3):
+            qb += qd[i] * eb[1, _FULL[i][j]] * qd[j]
+            ql += qd[i] * eb[2, _FULL[i][j]] * qd[j]
+    cqd[0] -= 0.5 * qb
+    cqd[2] -= 0.5 * ql
+    co = np.empty(9)
+    coefficients(par, be, lc, co)
+    a, p, e, h, ab, pb, pl = co[0], co[1], co[2], co[3], co[4], co[5], co[8]
+    dcol = np.empty((3, 3))  # dcol[j] = D_j = ∂ΔL_j/∂q
+    for j in range(3):
+        ca, sa = math.cos(g - _PH[j]), math.sin(g - _PH[j])
+        dcol[j, 0], dcol[j, 1], dcol[j, 2] = a * ca + p, e * sa, h
+        wj = par[W1 + j]
+        if wj != 0.0:  # w_j q̇ᵀ(∂D_j/∂q)q̇ D_j: the drive's Coriolis term (Routing.velocity_terms)
+            acc = wj * ((ab * ca + pb) * bd * bd - 2 * a * sa * bd * gd + e * ca * gd * gd + 2 * pl * bd * ld)
+            for i in range(3):
+                cqd[i] += acc * dcol[j, i]
+    kq = np.empty(3)
+    stiffness(par, be, g, lc, kq)
+    rhs = np.empty(3)
+    for i in range(3):  # eq 29: D F_tot − C q̇ − K
+        rhs[i] = dcol[0, i] * f_tot[0] + dcol[1, i] * f_tot[1] + dcol[2, i] * f_tot[2] - cqd[i] - kq[i]
+    if has_wrench:  # + J_epᵀ Fe
+        jac = np.empty((6, 3))
+        jacobian(be, g, lc, jac)
+        for i in range(3):
+            acc = 0.0
+            for k in range(6):
+                acc += wrench[k] * jac[k, i]
+            rhs[i] += acc
+    if par[MU] != 0.0:  # − Q_f
+        scale = math.expm1(par[MU] * abs(be) * (1 - 0.5 / par[NSEC]))
+        for j in range(3):
+            slide = dcol[j, 0] * bd + dcol[j, 1] * gd + dcol[j, 2] * ld
+            fj = f_tot[j] * scale * math.tanh(slide / par[VS])
+            for i in range(3):
+                rhs[i] -= fj * dcol[j, i]
+    s = 1.0 / be  # (S M S) z = S rhs, Cramer's rule
+    m = eb[0] + ed[0]
+    a00, a01, a02 = m[0], m[3] * s, m[4]
+    a10, a11, a12 = m[3] * s, m[1] * s * s, m[5] * s
+    a20, a21, a22 = m[4], m[5] * s, m[2]
+    r0, r1, r2 = rhs[0], rhs[1] * s, rhs[2]
     c0 = a11 * a22 - a12 * a21
     c1 = a12 * a20 - a10 * a22
     c2 = a10 * a21 - a11 * a20
     det = a00 * c0 + a01 * c1 + a02 * c2
-    x0 = (r[0] * c0 + a01 * (r[2] * a12 - r[1] * a22) + a02 * (r[1] * a21 - r[2] * a11)) / det
-    x1 = (a00 * (r[1] * a22 - r[2] * a12) + r[0] * c1 + a02 * (r[2] * a10 - r[1] * a20)) / det
-    x2 = (a00 * (r[2] * a11 - r[1] * a21) + a01 * (r[1] * a20 - r[2] * a10) + r[0] * c2) / det
-    return [x0, x1, x2]
+    out[0] = (r0 * c0 + a01 * (r2 * a12 - r1 * a22) + a02 * (r1 * a21 - r2 * a11)) / det
+    z1 = (a00 * (r1 * a22 - r2 * a12) + r0 * c1 + a02 * (r2 * a10 - r1 * a20)) / det
+    out[1] = 0.0 if tiny else z1 * s
+    out[2] = (a00 * (r2 * a11 - r1 * a21) + a01 * (r1 * a20 - r2 * a10) + r0 * c2) / det
 
 
-def forward_scalar(model, q, qd, f_tot, wrench):
-    """q̈ (3,) for one state, in Python floats (same equations as :func:`forward`)."""
-    b, g, lc = (float(v) for v in q)
-    bd, gd, ld = qv = [float(v) for v in qd]
-    f = [float(v) for v in f_tot]
-    tiny = abs(b) < _BETA_EFF
-    be = _BETA_EFF if tiny else b
-    inertia, routing = model._inertia, model._routing
-    mb, (db, dl) = inertia.body(be, lc, derivatives=True)
-    md, _ = inertia.drive(be, g, lc)
-    mm = _full([x + y for x, y in zip(mb, md)])
-    dmb, dml = _full(db), _full(dl)
-    cqd = [sum((dmb[i][j] * bd + dml[i][j] * ld) * qv[j] for j in range(3)) for i in range(3)]
-    cqd[0] -= 0.5 * sum(qv[i] * dmb[i][j] * qv[j] for i in range(3) for j in range(3))
-    cqd[2] -= 0.5 * sum(qv[i] * dml[i][j] * qv[j] for i in range(3) for j in range(3))
-    ca = [math.cos(g - phi) for phi in kin.CABLE_PHASES.tolist()]
-    sa = [math.sin(g - phi) for phi in kin.CABLE_PHASES.tolist()]
-    (a, p, e, h), (ab, pb, _, _, pl) = routing.coefficients(be, lc, derivatives=True)
-    dcol = [(a * ca[j] + p, e * sa[j], h) for j in range(3)]  # D_j = ∂ΔL_j/∂q
-    for j, wj in enumerate(inertia.w):
-        if wj:  # w_j q̇ᵀ(∂D_j/∂q)q̇, see Routing.velocity_terms
-            acc = wj * ((ab * ca[j] + pb) * bd * bd - 2 * a * sa[j] * bd * gd + e * ca[j] * gd * gd
-                        + 2 * pl * bd * ld)
-            cqd = [c + acc * x for c, x in zip(cqd, dcol[j])]
-    kq = model._stiffness(np.array([be, g, lc])).tolist()
-    rhs = [sum(dcol[j][i] * f[j] for j in range(3)) - cqd[i] - kq[i] for i in range(3)]
-    if wrench is not None:
-        jac = kin._jacobian_scalar(be, g, lc)
-        rhs = [r + v for r, v in zip(rhs, (np.asarray(wrench, dtype=float) @ jac).tolist())]
-    mu = model.friction_coefficient
-    if mu:
-        scale = math.expm1(mu * abs(be) * (1 - 0.5 / model.params.n_sections))
-        for j in range(3):
-            slide = sum(dcol[j][i] * qv[i] for i in range(3))
-            fj = f[j] * scale * math.tanh(slide / model.friction_velocity)
-            rhs = [rhs[i] - fj * dcol[j][i] for i in range(3)]
-    s = 1.0 / be
-    ms = ((mm[0][0], mm[0][1] * s, mm[0][2]), (mm[1][0] * s, mm[1][1] * s * s, mm[1][2] * s),
-          (mm[2][0], mm[2][1] * s, mm[2][2]))
-    z = _solve3(ms, [rhs[0], rhs[1] * s, rhs[2]])
-    return np.array([z[0], 0.0 if tiny else z[1] * s, z[2]])
+@njit(cache=True)
+def forward_batch(par, q, qd, f_tot, wrench, has_wrench):
+    """q̈ (N, 3) for N states (rows of q, qd, f_tot (N, 3) and wrench (N, 6))."""
+    out = np.empty(q.shape)
+    for n in range(q.shape[0]):
+        forward_one(par, q[n], qd[n], f_tot[n], wrench[n], has_wrench, out[n])
+    return out
+
+
+@njit(cache=True)
+def _state_rate(par, y, f_tot, wrench, has_wrench, out):
+    """ẏ of y = [β, γ, Lc − L0, β̇, γ̇, L̇c] into out (6,)."""
+    q = np.array([y[0], y[1], y[2] + par[L0]])
+    out[:3] = y[3:]
+    forward_one(par, q, y[3:], f_tot, wrench, has_wrench, out[3:])
+
+
+@njit(cache=True)
+def _rate(par, y, f_tot, wrench, has_wrench):
+    out = np.empty(6)
+    _state_rate(par, y, f_tot, wrench, has_wrench, out)
+    return out
+
+
+@njit(cache=True)
+def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench):
+    """Classical RK4 over each t_eval interval in ``substeps`` equal steps; forcing at the
+    stage times (start, mid) of every step, in order, then t_eval[-1]. → y (N, 6)."""
+    y = y0.copy()
+    out = np.empty((t_eval.size, 6))
+    out[0] = y
+    k1, k2, k3, k4 = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    idx = 0
+    for k in range(t_eval.size - 1):
+        h = (t_eval[k + 1] - t_eval[k]) / substeps[k]
+        for _ in range(substeps[k]):
+            _state_rate(par, y, f_stage[idx], w_stage[idx], has_wrench, k1)
+            _state_rate(par, y + 0.5 * h * k1, f_stage[idx + 1], w_stage[idx + 1], has_wrench, k2)
+            _state_rate(par, y + 0.5 * h * k2, f_stage[idx + 1], w_stage[idx + 1], has_wrench, k3)
+            _state_rate(par, y + h * k3, f_stage[idx + 2], w_stage[idx + 2], has_wrench, k4)
+            y += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            idx += 2
+        out[k + 1] = y
+    return out
+
+
+def _initial_state(q0, qd0, l0):
+    y0 = np.concatenate([q0, qd0]).astype(float)
+    y0[2] -= l0
+    return y0
+
+
+def _split_state(y, l0):
+    y = y.copy()
+    y[:, 2] += l0
+    return y[:, :3], y[:, 3:]
 
 
 def integrate(model, t_eval, q0, qd0, f_of, w_of, *, rtol, atol, method):
-    """solve_ivp on y = [β, γ, Lc − L0, β̇, γ̇, L̇c] (Lc shifted so rtol acts on its variation)."""
-    l0 = model.params.length
+    """solve_ivp on y = [β, γ, Lc − L0, β̇, γ̇, L̇c] (Lc shifted so rtol acts on its variation),
+    the compiled kernel as right-hand side. f_of(t) → (3,) N, w_of None or w_of(t) → (6,)."""
+    par, l0 = model.record.packed, model.params.length
+    no_wrench = np.zeros(6)
 
     def rhs(t, y):
-        q = np.array([y[0], y[1], y[2] + l0])
-        w = None if w_of is None else w_of(t)
-        acc = forward_scalar(model, q, y[3:], model.total_tensions(f_of(t)), w)
-        return np.concatenate([y[3:], acc])
+        w = no_wrench if w_of is None else np.asarray(w_of(t), dtype=float)
+        return _rate(par, y, model.total_tensions(f_of(t)), w, w_of is not None)
 
-    y0 = np.concatenate([q0, qd0])
-    y0[2] -= l0
-    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol)
+    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), _initial_state(q0, qd0, l0), method=method,
+                    t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"simulate: solve_ivp failed: {sol.message}")
-    y = sol.y.T.copy()
-    y[:, 2] += l0
-    return sol.t, y[:, :3], y[:, 3:], int(sol.nfev)
+    q, qd = _split_state(sol.y.T, l0)
+    return sol.t, q, qd, int(sol.nfev)
+
+
+def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step):
+    """Fixed-step RK4: every t_eval interval split into ⌈Δt/step⌉ equal steps.
+
+    f_stage_of(times (S,)) → (S, 3) actuator tensions N and w_stage_of (None or the same
+    → (S, 6)) give the forcing at all stage times at once. Returns (t, q, qd, nfev).
+    """
+    par, l0 = model.record.packed, model.params.length
+    substeps = np.maximum(1, np.ceil(np.diff(t_eval) / step - 1e-9)).astype(np.int64)
+    starts = [t_eval[k] + (np.arange(2 * m) / (2 * m)) * (t_eval[k + 1] - t_eval[k])
+              for k, m in enumerate(substeps)]
+    times = np.concatenate(starts + [t_eval[-1:]])
+    f_stage = np.ascontiguousarray(model.total_tensions(f_stage_of(times)), dtype=float)
+    w_stage = np.zeros((times.size, 6)) if w_stage_of is None else \
+        np.ascontiguousarray(w_stage_of(times), dtype=float)
+    if f_stage.shape != (times.size, 3) or w_stage.shape != (times.size, 6):
+        raise ValueError(f"simulate: forcing at {times.size} stage times must have shapes "
+                         f"({times.size}, 3) and ({times.size}, 6), got {f_stage.shape}, {w_stage.shape}")
+    y = _rk4(par, _initial_state(q0, qd0, l0), t_eval, substeps, f_stage, w_stage, w_stage_of is not None)
+    if not np.all(np.isfinite(y)):
+        raise RuntimeError(f"simulate: RK4 diverged with step {step!r} s (reduce step)")
+    q, qd = _split_state(y, l0)
+    return t_eval.copy(), q, qd, int(4 * substeps.sum())

@@ -13,7 +13,10 @@ gauge on cable j reads ``cable_tension`` = m_j (g − ΔL̈_j) + tensions_j. Gra
 the hanging weights (the paper neglects the robot's own weight, §2.3).
 
 Every hot method takes one q (3,) or a batch (..., 3) and has ``check=False`` to skip input
-validation (the estimators' fast path).
+validation (the estimators' fast path). The vectorised methods are the reference
+implementation; one-pose evaluations, forward dynamics, the simulation and the observers
+run compiled kernels (:mod:`estimators._kernels`) that read the model's constants from
+:attr:`AnalyticModel.record` and are tested against the vectorised methods.
 """
 
 from __future__ import annotations
@@ -23,12 +26,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from . import _dynamics, _scalar
+from . import _dynamics, _kernels
 from . import kinematics as kin
 from ._inertia import InertiaModel
 from ._routing import Routing
 from ._statics import reduced_residual, solve_equilibrium
-from .modulus import modulus_law
+from .modulus import PiecewiseLinearModulus, modulus_law
+from .parameters import ModelRecord
 
 __all__ = ["AnalyticModel", "Trajectory"]
 
@@ -118,6 +122,35 @@ class AnalyticModel:
         self._ip_l0 = p.backbone_second_moment / p.length                      # I_p / L0
         self._esis = p.cable_youngs_modulus * p.cable_second_moment             # Es I_s
         self._ka = p.backbone_youngs_modulus * p.backbone_area / p.length        # E A_p / L0
+        self._record: ModelRecord | None = None
+
+    @property
+    def record(self) -> ModelRecord:
+        """The model's constants as one :class:`~estimators.parameters.ModelRecord` (built on
+        first use); ``record.packed`` is what the compiled kernels read. ValueError if the
+        modulus law is a callable (the kernels need a piecewise-linear law)."""
+        if self._record is None:
+            law, ine = self.modulus, self._inertia
+            if not isinstance(law, PiecewiseLinearModulus):
+                raise ValueError(f"modulus = {getattr(law, 'name', law)!r}: the compiled kernels (one-pose "
+                                 "terms, forward dynamics, observers) need a piecewise-linear law "
+                                 "(constant, eq44, eq45, eq46 or a PiecewiseLinearModulus)")
+            p = self.params
+            self._record = ModelRecord(
+                length=p.length, pitch_radius=p.pitch_radius, n_sections=int(p.n_sections),
+                chord=self.routing == "chord", ip_over_l0=self._ip_l0, esis=self._esis,
+                axial_stiffness=self._ka, modulus_breaks=tuple(map(float, law.breaks)),
+                modulus_c0=tuple(map(float, law.c0)), modulus_c1=tuple(map(float, law.c1)),
+                centre_mass=ine.mc, rotary_inertia=ine.k_rot, offset_inertia=ine.m_offset,
+                drive_masses=tuple(ine.w), drive_sum=ine.w0, drive_z1=(ine.z1.real, ine.z1.imag),
+                drive_z2=(ine.z2.real, ine.z2.imag), disc_mass=ine.md,
+                disc_inertia=(ine.i_perp, ine.i_ax) if ine.md > 0 else (0.0, 0.0),
+                friction_coefficient=float(self.friction_coefficient),
+                friction_velocity=self.friction_velocity, weights=self._weight_list)
+        return self._record
+
+    def _compiled(self) -> bool:
+        return isinstance(self.modulus, PiecewiseLinearModulus)
 
     # ---- kinematics (eq 1–7), delegated --------------------------------------------------
     def tip_position(self, q):
@@ -175,8 +208,12 @@ class AnalyticModel:
 
     def _stiffness(self, q):
         q = np.asarray(q, dtype=float)
+        if q.shape == (3,) and self._compiled():
+            out = np.empty(3)
+            _kernels.stiffness(self.record.packed, q[0], q[1], q[2], out)
+            return out
         if q.shape == (3,):
-            return np.array(_scalar.stiffness(self, *q.tolist()))
+            return self._stiffness(q[None])[0]
         b, lc = q[..., 0], q[..., 2]
         a = kin.cable_angles(q[..., 1])
         ca, sa = np.cos(a), np.sin(a)
@@ -306,9 +343,12 @@ class AnalyticModel:
         if self.friction_coefficient == 0.0:
             return np.zeros(np.shape(q))
         q = np.asarray(q, dtype=float)
-        if q.shape == (3,) and np.shape(qd) == (3,) and np.shape(tensions) == (3,):
-            f_tot = [t + w for t, w in zip(np.asarray(tensions, dtype=float).tolist(), self._weight_list)]
-            return np.array(_dynamics.friction_scalar(self, q.tolist(), np.asarray(qd, dtype=float).tolist(), f_tot))
+        if q.shape == (3,) and np.shape(qd) == (3,) and np.shape(tensions) == (3,) and self._compiled():
+            out, dmat = np.empty(3), np.empty((3, 3))
+            par = self.record.packed
+            _kernels.actuation(par, q[0], q[1], q[2], dmat)
+            _kernels.friction(par, q[0], np.asarray(qd, dtype=float), self.total_tensions(tensions), dmat, out)
+            return out
         return _dynamics.friction(self, q, qd, self.total_tensions(tensions), self._actuation(q))
 
     def forward_dynamics(self, q, qd, tensions, wrench=None, *, check: bool = True):
@@ -322,9 +362,17 @@ class AnalyticModel:
             tensions = _array("tensions", tensions, 3, q, nonneg=True)
             wrench = None if wrench is None else _array("wrench", wrench, 6, q)
         f_tot = self.total_tensions(tensions)
-        if np.shape(q) == (3,) and np.shape(f_tot) == (3,):
-            return _dynamics.forward_scalar(self, q, qd, f_tot, wrench)
-        return _dynamics.forward(self, q, qd, f_tot, wrench)
+        q = np.asarray(q, dtype=float)
+        shape = np.broadcast_shapes(q.shape, np.shape(qd), f_tot.shape,
+                                    q.shape if wrench is None else np.shape(wrench)[:-1] + (3,))
+        w = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
+
+        def rows(x, last):
+            return np.ascontiguousarray(np.broadcast_to(x, shape[:-1] + (last,)).reshape(-1, last))
+
+        qdd = _dynamics.forward_batch(self.record.packed, rows(q, 3), rows(np.asarray(qd, dtype=float), 3),
+                                      rows(f_tot, 3), rows(w, 6), wrench is not None)
+        return qdd.reshape(shape)
 
     def cable_tension(self, q, qd, qdd, tensions):
         """Gauge reading of each cable, (..., 3) N: m_j (g − ΔL̈_j) + tensions_j.
@@ -346,31 +394,59 @@ class AnalyticModel:
         return self.kinetic_energy(q, qd) + self.potential_energy(q) - work
 
     def simulate(self, t_eval, q0, qd0, tensions, wrench=None, *, rtol: float = 1e-8,
-                 atol: float = 1e-11, method: str = "DOP853") -> Trajectory:
-        """Integrate eq 29 with scipy.integrate.solve_ivp from t_eval[0] to t_eval[-1].
+                 atol: float = 1e-11, method: str = "DOP853", step: float | None = None,
+                 vectorized: bool = False) -> Trajectory:
+        """Integrate eq 29 from t_eval[0] to t_eval[-1]; the states at t_eval.
 
         tensions: (3,) N or a callable t → (3,). wrench: None, (6,) or a callable t → (6,).
-        The state integrated is y = [β, γ, Lc − L0, β̇, γ̇, L̇c] (Lc shifted, so rtol acts on
-        the compression, not on L0); ``atol`` is a float or (6,) for those components.
-        Returns the states at t_eval. RuntimeError if the solver fails.
+        vectorized: the callables take times (S,) and return (S, 3) / (S, 6).
+        method: a scipy.integrate.solve_ivp method ("DOP853", "LSODA", ...; adaptive, with
+        rtol and ``atol`` (a float or (6,)) on y = [β, γ, Lc − L0, β̇, γ̇, L̇c], Lc shifted so
+        rtol acts on the compression) or "RK4": classical Runge–Kutta with fixed steps of at
+        most ``step`` s (each t_eval interval split evenly), fully compiled, its cost set by
+        the step count alone. RK4 is stable for step · ω_max < 2.8 (ω_max the fastest mode,
+        rad/s, or friction's rate v ↦ Q_f/M near zero sliding speed); its error is O(step⁴).
+        RuntimeError if the solver fails or RK4 diverges.
         """
         t_eval = np.asarray(t_eval, dtype=float)
         if t_eval.ndim != 1 or len(t_eval) < 2 or np.any(np.diff(t_eval) <= 0):
             raise ValueError("t_eval must be a 1-D increasing array of >= 2 times (s)")
         q0 = kin.as_q(q0, "q0")
         qd0 = _array("qd0", qd0, 3)
-        if callable(tensions):
-            f_of: Callable = tensions
+        if method == "RK4" and not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
+            raise ValueError(f"step = {step!r} is out of range: method 'RK4' needs a finite step > 0 s")
+        f_of, w_of = self._forcing(tensions, 3, "tensions", vectorized), self._forcing(wrench, 6, "wrench", vectorized)
+        f0 = f_of(t_eval[:1])[0] if vectorized else f_of(t_eval[0])
+        _array("tensions(t0)", f0, 3, nonneg=True)
+        if method == "RK4":
+            if not vectorized:  # one Python call per stage time
+                f_of = _stacked(f_of)
+                w_of = None if w_of is None else _stacked(w_of)
+            t, q, qd, nfev = _dynamics.integrate_rk4(self, t_eval, q0, qd0, f_of, w_of, step=float(step))
         else:
-            f_const = _array("tensions", tensions, 3, nonneg=True)
-            f_of = lambda _t: f_const  # noqa: E731
-        if callable(wrench) or wrench is None:
-            w_of = wrench
-        else:
-            w_const = _array("wrench", wrench, 6)
-            w_of = lambda _t: w_const  # noqa: E731
-        _array("tensions(t0)", f_of(t_eval[0]), 3, nonneg=True)
-
-        t, q, qd, nfev = _dynamics.integrate(self, t_eval, q0, qd0, f_of, w_of, rtol=rtol, atol=atol,
-                                             method=method)
+            if vectorized:
+                f_of = _single(f_of)
+                w_of = None if w_of is None else _single(w_of)
+            t, q, qd, nfev = _dynamics.integrate(self, t_eval, q0, qd0, f_of, w_of, rtol=rtol, atol=atol,
+                                                 method=method)
         return Trajectory(t=t, q=q, qd=qd, nfev=nfev)
+
+    @staticmethod
+    def _forcing(value, last, name, vectorized):
+        """A callable of t (or of times (S,) if vectorized) for a constant or callable input."""
+        if value is None or callable(value):
+            return value
+        const = _array(name, value, last, nonneg=name == "tensions")
+        if const.shape != (last,):
+            raise ValueError(f"{name} must have shape ({last},) or be a callable, got {const.shape}")
+        if vectorized:
+            return lambda t: np.broadcast_to(const, (np.size(t), last))
+        return lambda _t: const
+
+
+def _stacked(fn):
+    return lambda times: np.array([np.asarray(fn(t), dtype=float) for t in times])
+
+
+def _single(fn):
+    return lambda t: np.asarray(fn(np.array([t])), dtype=float)[0]

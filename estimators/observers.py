@@ -6,8 +6,10 @@ and maps it to a wrench by eq 31 (:func:`estimators.projection.project_wrench`).
 
 Every observer has ``reset()`` and ``update(measurement) → Estimate``; ``batch(log)``
 (and :func:`estimate_batch`) runs a fresh observer over a whole
-:class:`~estimators.measurement.MeasurementLog` with vectorised model calls and gives
-the same numbers as ``reset()`` followed by ``update`` on every sample.
+:class:`~estimators.measurement.MeasurementLog`. Both run one compiled kernel per sample
+(:func:`estimators._observer_kernels.observer_sample`; the batch is a compiled loop over
+it), so a batch gives exactly the numbers of ``reset()`` followed by ``update`` on every
+sample.
 """
 
 from __future__ import annotations
@@ -17,12 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _dynamics, _scalar
-from ._recurrence import first_order_recurrence
+from . import _observer_kernels as ok
 from .lc_modes import LC_MODES, LcSelector
 from .measurement import Measurement, MeasurementLog
-from .projection import PAPER_PRIOR, Prior, project_wrench
-from .velocity import VelocityFilter, velocity_batch
+from .projection import PAPER_PRIOR, Prior
+from .velocity import VelocityFilter
 
 __all__ = ["Estimate", "EstimateLog", "IFS", "EIFS", "EFOGM", "estimate_batch", "ESTIMATORS"]
 
@@ -62,6 +63,16 @@ def _check_tensions(tensions: np.ndarray, tolerance: float) -> None:
                          f"-{tolerance} N is accepted), got min {tensions.min()!r} N")
 
 
+def _settings(kind: int, prior: Prior, *, gain=0.0, cutoff_hz=0.0, friction=False,
+              delta=1e-12, rho=1e-12) -> np.ndarray:
+    """An observer's packed settings (layout: :mod:`estimators._observer_kernels`)."""
+    cfg = np.zeros(ok.SETTINGS_SIZE)
+    cfg[[ok.KIND, ok.GAIN, ok.CUTOFF, ok.FRICTION, ok.DELTA, ok.RHO]] = kind, gain, cutoff_hz, friction, delta, rho
+    cfg[ok.SE:ok.SE + 36] = prior.selection.ravel()
+    cfg[ok.SW:ok.SW + 6] = prior.selection @ prior.target
+    return cfg
+
+
 class _Observer:
     name = ""
     lc_modes: tuple[str, ...] = LC_MODES
@@ -80,7 +91,13 @@ class _Observer:
         self.prior = prior
         self.tension_tolerance = float(tension_tolerance)
         self.lc = LcSelector(model, lc_mode=lc_mode, q_source=q_source, nominal_lc=nominal_lc)
+        self._par = model.record.packed
+        self._cfg = self._settings()
+        self._state = np.zeros(ok.STATE_SIZE)
         self.reset()
+
+    def _settings(self) -> np.ndarray:
+        return _settings(ok.EIFS, self.prior)
 
     @property
     def lc_mode(self) -> str:
@@ -88,29 +105,36 @@ class _Observer:
 
     def reset(self) -> None:
         self.lc.reset()
+        self._state[:] = 0.0
 
     def update(self, measurement: Measurement) -> Estimate:
         _check_tensions(measurement.tensions, self.tension_tolerance)
         q = self.lc.q(measurement)
-        tau = self._tau(measurement.time, q, measurement.tensions)
-        wrench = self._wrench(q, tau)
+        tau, wrench = np.empty(3), np.empty(6)
+        t_prev = self._state[ok.T_PREV]
+        code = ok.observer_sample(self._par, self._cfg, self._state, measurement.time, q,
+                                  measurement.tensions, tau, wrench)
+        if code != ok.OK:
+            _raise(code, f"got t = {measurement.time!r} after {t_prev!r}")
         return Estimate(time=measurement.time, wrench=wrench, tau=tau, q=q)
 
     def batch(self, log: MeasurementLog) -> EstimateLog:
         _check_tensions(log.tensions, self.tension_tolerance)
         self.reset()
-        q = self.lc.q_batch(log)
-        tau = self._tau_batch(log.time, q, log.tensions)
-        return EstimateLog(time=log.time.copy(), wrench=self._wrench(q, tau), tau=tau, q=q)
+        q = np.ascontiguousarray(self.lc.q_batch(log))
+        n = len(log.time)
+        tau, wrench = np.empty((n, 3)), np.empty((n, 6))
+        code, row = ok.observer_batch(self._par, self._cfg, self._state, np.ascontiguousarray(log.time, dtype=float),
+                                      q, np.ascontiguousarray(log.tensions, dtype=float), tau, wrench)
+        if code != ok.OK:
+            _raise(code, f"sample {row} at t = {log.time[row]!r}")
+        return EstimateLog(time=log.time.copy(), wrench=wrench, tau=tau, q=q)
 
-    def _static_tau(self, q: np.ndarray, tensions: np.ndarray, dmat: np.ndarray | None = None) -> np.ndarray:
-        if dmat is None:
-            dmat = self.model.actuation_matrix(q, check=False)
-        # eq 33 (sign per discrepancy 2): τ̂e = K(q) − D(q) F
-        return self.model.stiffness_force(q, check=False) - np.einsum("...ij,...j->...i", dmat, tensions)
 
-    def _wrench(self, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        return project_wrench(self.model.jacobian(q, check=False), tau, self.prior)  # eq 31
+def _raise(code: int, where: str):
+    if code == ok.TIME_NOT_INCREASING:
+        raise ValueError(f"time must increase: {where}")
+    raise np.linalg.LinAlgError(f"eq 31 KKT system singular ({where})")
 
 
 class EIFS(_Observer):
@@ -128,12 +152,6 @@ class EIFS(_Observer):
 
     name = "EIFS"
 
-    def _tau(self, t: float, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
-        return np.array(_scalar.static_tau(self.model, q.tolist(), tensions.tolist()))
-
-    def _tau_batch(self, time, q, tensions):
-        return self._static_tau(q, tensions)
-
 
 class IFS(EIFS):
     """Baseline intrinsic force sensing (Xu & Simaan): bending equations only.
@@ -144,9 +162,8 @@ class IFS(EIFS):
 
     name = "IFS"
 
-    def _wrench(self, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        jac = self.model.jacobian(q, check=False)[..., :, :2]
-        return project_wrench(jac, tau[..., :2], _IFS_PRIOR)
+    def _settings(self) -> np.ndarray:
+        return _settings(ok.IFS, _IFS_PRIOR)
 
 
 class EFOGM(_Observer):
@@ -175,49 +192,12 @@ class EFOGM(_Observer):
             raise ValueError(f"gain = {gain!r} is out of range: Kp must be finite, > 0")
         self.gain = float(gain)
         self.friction = bool(friction)
-        self._velocity = VelocityFilter(velocity_cutoff_hz)
+        self.velocity_cutoff_hz = VelocityFilter(velocity_cutoff_hz).cutoff_hz  # validated
         super().__init__(model, **kwargs)
 
-    def reset(self) -> None:
-        super().reset()
-        self._velocity.reset()
-        self._prev: tuple[float, list[float], list[float]] | None = None
-        self._r = [0.0, 0.0, 0.0]
-
-    def _drift(self, q, qd, tensions):
-        """p (N, 3) and u (N, 3) = Cᵀq̇ − K − Q_f + D F (batch; one sample: _scalar.drift)."""
-        m = self.model
-        p, rate = m.momentum_terms(q, qd, check=False)  # M q̇ and Cᵀq̇ from one evaluation of M
-        dmat = m.actuation_matrix(q, check=False)  # shared by D F and Q_f
-        u = rate - self._static_tau(q, tensions, dmat)
-        if self.friction and m.friction_coefficient != 0.0:  # = m.friction_force, D reused
-            u = u - _dynamics.friction(m, q, qd, m.total_tensions(tensions), dmat)
-        return p, u
-
-    def _tau(self, t: float, q: np.ndarray, tensions: np.ndarray) -> np.ndarray:
-        qd = self._velocity.step(t, q)
-        p, u = _scalar.drift(self.model, q.tolist(), qd, tensions.tolist(), self.friction)
-        if self._prev is not None:
-            t0, p0, u0 = self._prev
-            dt = t - t0
-            a = math.exp(-self.gain * dt)
-            # r_k = a r_{k−1} + (1 − a) [(p_k − p_{k−1})/Δt − (u_k + u_{k−1})/2]
-            self._r = [a * r + (1 - a) * ((pk - pj) / dt - 0.5 * (uk + uj))
-                       for r, pk, pj, uk, uj in zip(self._r, p, p0, u, u0)]
-        self._prev = (t, p, u)
-        return np.array(self._r)
-
-    def _tau_batch(self, time, q, tensions):
-        qd = velocity_batch(time, q, self._velocity.cutoff_hz)
-        p, u = self._drift(q, qd, tensions)
-        r = np.zeros_like(q)
-        if len(time) < 2:
-            return r
-        dt = np.diff(time)
-        w = (p[1:] - p[:-1]) / dt[:, None] - 0.5 * (u[1:] + u[:-1])
-        a = np.exp(-self.gain * dt)
-        r[1:] = first_order_recurrence(a, (1 - a)[:, None] * w, np.zeros(3))
-        return r
+    def _settings(self) -> np.ndarray:
+        return _settings(ok.EFOGM, self.prior, gain=self.gain, cutoff_hz=self.velocity_cutoff_hz,
+                         friction=self.friction)
 
 
 ESTIMATORS = {"IFS": IFS, "EIFS": EIFS, "EFOGM": EFOGM}
