@@ -14,18 +14,16 @@ fixed-step classical Runge–Kutta (RK4) loop whose cost is set by the step alon
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from ._kernels import L0, MU, NSEC, VS, W1, body, coefficients, drive, jacobian, stiffness
+from ._kernels import (L0, MU, W1, WS_SIZE, actuation, body, cable_trig, coefficients, drive, friction as
+                       friction_one, jacobian, stiffness)
 
 __all__ = ["friction", "forward_one", "forward_batch", "integrate", "integrate_rk4"]
 
 _BETA_EFF = 1e-100
-_PH = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)
 _FULL = ((0, 3, 4), (3, 1, 5), (4, 5, 2))  # (bb, gg, LL, bg, bL, gL) → symmetric 3×3
 
 
@@ -38,61 +36,52 @@ def friction(model, q, qd, f_tot, dmat):
 
 
 @njit(cache=True)
-def forward_one(par, q, qd, f_tot, wrench, has_wrench, out):
-    """q̈ (3,) into out for one state: q, qd (3,), f_tot (3,) N, wrench (6,) used if has_wrench."""
+def forward_one(par, q, qd, f_tot, wrench, has_wrench, ws, out):
+    """q̈ (3,) into out for one state: q, qd (3,), f_tot (3,) N, wrench (6,) used if has_wrench;
+    ws: workspace (:data:`estimators._kernels.WS_SIZE`)."""
     b, g, lc = q[0], q[1], q[2]
     bd, gd, ld = qd[0], qd[1], qd[2]
     tiny = abs(b) < _BETA_EFF
     be = _BETA_EFF if tiny else b
-    eb = np.empty((3, 6))
-    ed = np.empty((4, 6))
-    body(par, be, lc, eb)
-    drive(par, be, g, lc, ed)
+    mb, dmb, dml = body(par, be, lc, ws)
+    trig = cable_trig(g)
+    md = drive(par, be, trig, lc)[0]
     cqd = np.zeros(3)
+    qb = ql = 0.0  # ½ q̇ᵀ ∂M/∂q_k q̇ (Cᵀ q̇) of the body part, k = β, Lc
     for i in range(3):  # Ṁ q̇ with Ṁ = ∂βM β̇ + ∂LM L̇c of the body part
         for j in range(3):
-            cqd[i] += (eb[1, _FULL[i][j]] * bd + eb[2, _FULL[i][j]] * ld) * qd[j]
-    qb = ql = 0.0  # ½ q̇ᵀ ∂M/∂q_k q̇ (Cᵀ q̇) of the body part, k = β, Lc
-    for i in range(3):
-        for j in range(3):
-            qb += qd[i] * eb[1, _FULL[i][j]] * qd[j]
-            ql += qd[i] * eb[2, _FULL[i][j]] * qd[j]
+            e = _FULL[i][j]
+            cqd[i] += (dmb[e] * bd + dml[e] * ld) * qd[j]
+            qb += qd[i] * dmb[e] * qd[j]
+            ql += qd[i] * dml[e] * qd[j]
     cqd[0] -= 0.5 * qb
     cqd[2] -= 0.5 * ql
-    co = np.empty(9)
-    coefficients(par, be, lc, co)
-    a, p, e, h, ab, pb, pl = co[0], co[1], co[2], co[3], co[4], co[5], co[8]
-    dcol = np.empty((3, 3))  # dcol[j] = D_j = ∂ΔL_j/∂q
+    a, p, e, h, ab, pb, _, _, pl = coefficients(par, be, lc)
+    dmat = actuation(par, be, lc, trig)  # D[i, j] = dmat[3 i + j]: column j is D_j = ∂ΔL_j/∂q
     for j in range(3):
-        ca, sa = math.cos(g - _PH[j]), math.sin(g - _PH[j])
-        dcol[j, 0], dcol[j, 1], dcol[j, 2] = a * ca + p, e * sa, h
         wj = par[W1 + j]
         if wj != 0.0:  # w_j q̇ᵀ(∂D_j/∂q)q̇ D_j: the drive's Coriolis term (Routing.velocity_terms)
+            ca, sa = trig[j], trig[3 + j]
             acc = wj * ((ab * ca + pb) * bd * bd - 2 * a * sa * bd * gd + e * ca * gd * gd + 2 * pl * bd * ld)
             for i in range(3):
-                cqd[i] += acc * dcol[j, i]
-    kq = np.empty(3)
-    stiffness(par, be, g, lc, kq)
+                cqd[i] += acc * dmat[3 * i + j]
+    kq = stiffness(par, be, lc, trig)
     rhs = np.empty(3)
     for i in range(3):  # eq 29: D F_tot − C q̇ − K
-        rhs[i] = dcol[0, i] * f_tot[0] + dcol[1, i] * f_tot[1] + dcol[2, i] * f_tot[2] - cqd[i] - kq[i]
+        rhs[i] = dmat[3 * i] * f_tot[0] + dmat[3 * i + 1] * f_tot[1] + dmat[3 * i + 2] * f_tot[2] - cqd[i] - kq[i]
     if has_wrench:  # + J_epᵀ Fe
-        jac = np.empty((6, 3))
-        jacobian(be, g, lc, jac)
+        jac = jacobian(be, trig, lc)
         for i in range(3):
             acc = 0.0
             for k in range(6):
-                acc += wrench[k] * jac[k, i]
+                acc += wrench[k] * jac[3 * k + i]
             rhs[i] += acc
     if par[MU] != 0.0:  # − Q_f
-        scale = math.expm1(par[MU] * abs(be) * (1 - 0.5 / par[NSEC]))
-        for j in range(3):
-            slide = dcol[j, 0] * bd + dcol[j, 1] * gd + dcol[j, 2] * ld
-            fj = f_tot[j] * scale * math.tanh(slide / par[VS])
-            for i in range(3):
-                rhs[i] -= fj * dcol[j, i]
+        qf = friction_one(par, be, qd, f_tot, dmat)
+        for i in range(3):
+            rhs[i] -= qf[i]
     s = 1.0 / be  # (S M S) z = S rhs, Cramer's rule
-    m = eb[0] + ed[0]
+    m = (mb[0] + md[0], mb[1] + md[1], mb[2] + md[2], mb[3] + md[3], mb[4] + md[4], mb[5] + md[5])
     a00, a01, a02 = m[0], m[3] * s, m[4]
     a10, a11, a12 = m[3] * s, m[1] * s * s, m[5] * s
     a20, a21, a22 = m[4], m[5] * s, m[2]
@@ -111,23 +100,24 @@ def forward_one(par, q, qd, f_tot, wrench, has_wrench, out):
 def forward_batch(par, q, qd, f_tot, wrench, has_wrench):
     """q̈ (N, 3) for N states (rows of q, qd, f_tot (N, 3) and wrench (N, 6))."""
     out = np.empty(q.shape)
+    ws = np.empty(WS_SIZE)
     for n in range(q.shape[0]):
-        forward_one(par, q[n], qd[n], f_tot[n], wrench[n], has_wrench, out[n])
+        forward_one(par, q[n], qd[n], f_tot[n], wrench[n], has_wrench, ws, out[n])
     return out
 
 
 @njit(cache=True)
-def _state_rate(par, y, f_tot, wrench, has_wrench, out):
+def _state_rate(par, y, f_tot, wrench, has_wrench, ws, out):
     """ẏ of y = [β, γ, Lc − L0, β̇, γ̇, L̇c] into out (6,)."""
     q = np.array([y[0], y[1], y[2] + par[L0]])
     out[:3] = y[3:]
-    forward_one(par, q, y[3:], f_tot, wrench, has_wrench, out[3:])
+    forward_one(par, q, y[3:], f_tot, wrench, has_wrench, ws, out[3:])
 
 
 @njit(cache=True)
 def _rate(par, y, f_tot, wrench, has_wrench):
     out = np.empty(6)
-    _state_rate(par, y, f_tot, wrench, has_wrench, out)
+    _state_rate(par, y, f_tot, wrench, has_wrench, np.empty(WS_SIZE), out)
     return out
 
 
@@ -138,16 +128,23 @@ def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench):
     y = y0.copy()
     out = np.empty((t_eval.size, 6))
     out[0] = y
-    k1, k2, k3, k4 = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    k1, k2, k3, k4, yt, ws = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(WS_SIZE)
     idx = 0
     for k in range(t_eval.size - 1):
         h = (t_eval[k + 1] - t_eval[k]) / substeps[k]
         for _ in range(substeps[k]):
-            _state_rate(par, y, f_stage[idx], w_stage[idx], has_wrench, k1)
-            _state_rate(par, y + 0.5 * h * k1, f_stage[idx + 1], w_stage[idx + 1], has_wrench, k2)
-            _state_rate(par, y + 0.5 * h * k2, f_stage[idx + 1], w_stage[idx + 1], has_wrench, k3)
-            _state_rate(par, y + h * k3, f_stage[idx + 2], w_stage[idx + 2], has_wrench, k4)
-            y += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            _state_rate(par, y, f_stage[idx], w_stage[idx], has_wrench, ws, k1)
+            for i in range(6):
+                yt[i] = y[i] + 0.5 * h * k1[i]
+            _state_rate(par, yt, f_stage[idx + 1], w_stage[idx + 1], has_wrench, ws, k2)
+            for i in range(6):
+                yt[i] = y[i] + 0.5 * h * k2[i]
+            _state_rate(par, yt, f_stage[idx + 1], w_stage[idx + 1], has_wrench, ws, k3)
+            for i in range(6):
+                yt[i] = y[i] + h * k3[i]
+            _state_rate(par, yt, f_stage[idx + 2], w_stage[idx + 2], has_wrench, ws, k4)
+            for i in range(6):
+                y[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
             idx += 2
         out[k + 1] = y
     return out

@@ -1,11 +1,13 @@
 """Compiled one-pose model terms (numba, cached on disk): K, D, M and ∂M, Q_f, J_ep, q̈.
 
 Every kernel reads the model from one packed float64 vector ``par``
-(:meth:`estimators.parameters.ModelRecord.packed`; slot layout below) and evaluates the
+(:attr:`estimators.parameters.ModelRecord.packed`; slot layout below) and evaluates the
 same sums as the vectorised :class:`~estimators.analytic_model.AnalyticModel` methods,
 which are the reference they are tested against (tests/test_fast_paths.py). The
 closed-form/Taylor evaluation of the σ-integrals (:mod:`estimators._trigforms`) travels in
-``par`` too, so a kernel has no data of its own.
+``par`` too, so a kernel has no data of its own. Small results are returned as tuples
+(no allocation); the form banks and eq 31's KKT system use a caller's workspace ``ws``
+(float64, ≥ WS_SIZE), allocated once per update or per batch.
 
 numba caches compiled code per source file: after editing this module, the callers'
 caches (estimators/__pycache__/*.nbi, *.nbc) are rebuilt only if their own file changed;
@@ -26,45 +28,82 @@ L0, PITCH, IP_L0, ESIS, KA, CHORD, NSEC = 0, 1, 2, 3, 4, 5, 6
 MC, KROT, MOFF, W1, W0, Z1R, Z1I, Z2R, Z2I, MD, IPERP, IAX = 7, 8, 9, 10, 13, 14, 15, 16, 17, 18, 19, 20
 MU, VS, WEIGHT1, NMOD, OFF_MOD, OFF_SEG, OFF_POINT = 21, 22, 23, 26, 27, 28, 29
 HEADER = 30
-#: bank layout at an offset: switch, n_basis, n_forms, order, p_min, m_max, plan_p, plan_t,
-#: closed (n_basis × n_forms), series (order + 1) × n_forms, all row-major
+#: bank layout at an offset: switch, n_basis, n_forms, n_terms, p_min, m_max, plan_p (n_basis),
+#: plan_t (n_basis), closed (n_basis × n_forms), odd (n_forms), series (n_terms × n_forms):
+#: f_j = x^{odd_j} Σ_k series[k, j] x^{2k} below the switch
 BANK_HEADER = 6
+#: workspace: segment forms 0..8, point forms 9..14, KKT matrix 16..96, KKT right-hand side 97..105
+WS_SEG, WS_POINT, WS_KKT, WS_RHS, WS_SIZE = 0, 9, 16, 97, 112
 
 _PH = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)  # φ_j, as kinematics.CABLE_PHASES
-_BETA_EFF = 1e-100
 
 
 @njit(cache=True)
-def bank(par, off, x, out):
-    """Forms f_k(x) of a packed :class:`~estimators._trigforms.FormBank` into out (n_forms,):
-    Σ closed-form basis x^p t(m x) for |x| ≥ switch, else Σ_k t_k x^k."""
-    switch, nb, nf, order = par[off], int(par[off + 1]), int(par[off + 2]), int(par[off + 3])
-    pmin, mmax = int(par[off + 4]), int(par[off + 5])
+def bank_closed(par, off, x, out, at):
+    """Forms f_k(x) of a packed :class:`~estimators._trigforms.FormBank` by their closed
+    forms, Σ basis x^p t(m x) (|x| ≥ switch), into out[at:at + n_forms]."""
+    nb, nf, pmin = int(par[off + 1]), int(par[off + 2]), int(par[off + 4])
     plan = off + BANK_HEADER
     closed = plan + 2 * nb
-    series = closed + nb * nf
     for j in range(nf):
-        out[j] = 0.0
-    if abs(x) >= switch:
-        trig = np.empty(2 * mmax + 1)
-        trig[0] = 1.0
-        for m in range(1, mmax + 1):
-            trig[2 * m - 1], trig[2 * m] = math.cos(m * x), math.sin(m * x)
-        pw = np.empty(1 - pmin)  # x^p for p = pmin..0
-        pw[-pmin] = 1.0
-        ix = 1.0 / x
-        for k in range(-pmin - 1, -1, -1):
-            pw[k] = pw[k + 1] * ix
-        for k in range(nb):
-            v = pw[int(par[plan + k])] * trig[int(par[plan + nb + k])]
-            for j in range(nf):
-                out[j] += v * par[closed + k * nf + j]
-        return
-    xk = 1.0
-    for k in range(order + 1):
+        out[at + j] = 0.0
+    ix = 1.0 / x
+    for k in range(nb):
+        pk, tk = int(par[plan + k]), int(par[plan + nb + k])
+        v = 1.0
+        for _ in range(-pmin - pk):  # x^p, p = pk + pmin ≤ 0
+            v *= ix
+        if tk > 0:
+            m = (tk + 1) // 2
+            v *= math.cos(m * x) if tk % 2 == 1 else math.sin(m * x)
         for j in range(nf):
-            out[j] += par[series + k * nf + j] * xk
-        xk *= x
+            out[at + j] += v * par[closed + k * nf + j]
+
+
+@njit(cache=True)
+def _series_start(par, off):
+    nb, nf = int(par[off + 1]), int(par[off + 2])
+    odd = off + BANK_HEADER + 2 * nb + nb * nf
+    return odd, odd + nf, int(par[off + 3])
+
+
+@njit(cache=True)
+def segment_forms(par, x, ws):
+    """(A, dA, C0, dC0, ddC0, G, dG, H, dH)(x) of estimators._inertia: the Taylor series below
+    the switch (Horner in x², nine chains side by side), the closed forms above it."""
+    off = int(par[OFF_SEG])
+    if abs(x) >= par[off]:
+        bank_closed(par, off, x, ws, WS_SEG)
+        return ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8]
+    odd, ser, nt = _series_start(par, off)
+    x2 = x * x
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
+    for k in range(nt - 1, -1, -1):
+        c = ser + 9 * k
+        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + 1], a2 * x2 + par[c + 2]
+        a3, a4, a5 = a3 * x2 + par[c + 3], a4 * x2 + par[c + 4], a5 * x2 + par[c + 5]
+        a6, a7, a8 = a6 * x2 + par[c + 6], a7 * x2 + par[c + 7], a8 * x2 + par[c + 8]
+    return (a0 * x if par[odd] else a0, a1 * x if par[odd + 1] else a1, a2 * x if par[odd + 2] else a2,
+            a3 * x if par[odd + 3] else a3, a4 * x if par[odd + 4] else a4, a5 * x if par[odd + 5] else a5,
+            a6 * x if par[odd + 6] else a6, a7 * x if par[odd + 7] else a7, a8 * x if par[odd + 8] else a8)
+
+
+@njit(cache=True)
+def point_forms(par, x, ws):
+    """(F1, F2, dF1, dF2, ddF1, ddF2)(x) of estimators._inertia (as :func:`segment_forms`)."""
+    off = int(par[OFF_POINT])
+    if abs(x) >= par[off]:
+        bank_closed(par, off, x, ws, WS_POINT)
+        return ws[9], ws[10], ws[11], ws[12], ws[13], ws[14]
+    odd, ser, nt = _series_start(par, off)
+    x2 = x * x
+    a0 = a1 = a2 = a3 = a4 = a5 = 0.0
+    for k in range(nt - 1, -1, -1):
+        c = ser + 6 * k
+        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + 1], a2 * x2 + par[c + 2]
+        a3, a4, a5 = a3 * x2 + par[c + 3], a4 * x2 + par[c + 4], a5 * x2 + par[c + 5]
+    return (a0 * x if par[odd] else a0, a1 * x if par[odd + 1] else a1, a2 * x if par[odd + 2] else a2,
+            a3 * x if par[odd + 3] else a3, a4 * x if par[odd + 4] else a4, a5 * x if par[odd + 5] else a5)
 
 
 @njit(cache=True)
@@ -84,8 +123,16 @@ def _s1(x):
 
 
 @njit(cache=True)
-def coefficients(par, b, lc, out):
-    """out (9,) = (a, p, e, h) of D_j = (a cα_j + p, e sα_j, h) and (a_β, p_β, e_β, h_β, p_L)
+def cable_trig(g):
+    """(cos α_1..3, sin α_1..3, cos γ, sin γ), α_j = γ − φ_j (eq 7; α_1 = γ)."""
+    cg, sg = math.cos(g), math.sin(g)
+    a2, a3 = g - _PH[1], g - _PH[2]
+    return cg, math.cos(a2), math.cos(a3), sg, math.sin(a2), math.sin(a3), cg, sg
+
+
+@njit(cache=True)
+def coefficients(par, b, lc):
+    """(a, p, e, h) of D_j = (a cα_j + p, e sα_j, h) and (a_β, p_β, e_β, h_β, p_L)
     (:mod:`estimators._routing`; chord: eq 5 factors of x = β/(2n), arc: a = d, e = −dβ, h = −1)."""
     d = par[PITCH]
     if par[CHORD] == 0.0:
@@ -99,19 +146,14 @@ def coefficients(par, b, lc, out):
         s1x = _s1(x)
         ds, dds = x * s1x - 0.5 * x * sh * sh, -s - 2 * s1x + sh * sh
         s1, s2, c, c1, sn = ds * hh, dds * hh * hh, ch, -sx * hh, sx / hh
-    out[0], out[1], out[2], out[3] = d * c, -s1 * lc, -d * sn, -s
-    out[4], out[5], out[6], out[7], out[8] = d * c1, -s2 * lc, -d * c, -s1, -s1
+    return d * c, -s1 * lc, -d * sn, -s, d * c1, -s2 * lc, -d * c, -s1, -s1
 
 
 @njit(cache=True)
-def actuation(par, b, g, lc, dmat):
-    """D (3, 3) into dmat, D[i, j] = ∂ΔL_j/∂q_i (eq 13 with discrepancy 3, or eq 5)."""
-    co = np.empty(9)
-    coefficients(par, b, lc, co)
-    for j in range(3):
-        dmat[0, j] = co[0] * math.cos(g - _PH[j]) + co[1]
-        dmat[1, j] = co[2] * math.sin(g - _PH[j])
-        dmat[2, j] = co[3]
+def actuation(par, b, lc, trig):
+    """D row-major (9-tuple), D[i, j] = ∂ΔL_j/∂q_i (eq 13 with discrepancy 3, or eq 5)."""
+    a, p, e, h = coefficients(par, b, lc)[:4]
+    return (a * trig[0] + p, a * trig[1] + p, a * trig[2] + p, e * trig[3], e * trig[4], e * trig[5], h, h, h)
 
 
 @njit(cache=True)
@@ -125,52 +167,53 @@ def modulus(par, a):
 
 
 @njit(cache=True)
-def stiffness(par, b, g, lc, out):
+def stiffness(par, b, lc, trig):
     """K = ∇V (eq 15 corrected): K_β = I_p E(β) β/L0 + Σ Es I_s [β/L_j + d β² cos α_j/(2L_j²)],
     K_γ = −Σ Es I_s d β³ sin α_j/(2L_j²), K_L = −Σ Es I_s β²/(2L_j²) + E A_p (Lc − L0)/L0,
     L_j = Lc − d β cos α_j (eq 4)."""
     d, esis = par[PITCH], par[ESIS]
     kb, kg, kl = par[IP_L0] * modulus(par, abs(b)) * b, 0.0, 0.0
     for j in range(3):
-        ca, sa = math.cos(g - _PH[j]), math.sin(g - _PH[j])
+        ca, sa = trig[j], trig[3 + j]
         lj = lc - d * b * ca
         t = esis * b * b / (2 * lj * lj)
         kb += esis * b / lj + t * d * ca
         kg -= t * d * b * sa
         kl -= t
-    out[0], out[1], out[2] = kb, kg, kl + par[KA] * (lc - par[L0])
+    return kb, kg, kl + par[KA] * (lc - par[L0])
 
 
 @njit(cache=True)
-def body(par, b, lc, e):
-    """γ-independent entries (bb, gg, LL, bg, bL, gL) of M into e[0], their ∂β into e[1] and
-    ∂Lc into e[2] (:class:`~estimators._inertia.InertiaModel.body`: eq 16, 20, discs)."""
-    v = np.empty(9)  # A, dA, C0, dC0, ddC0, G, dG, H, dH
-    bank(par, int(par[OFF_SEG]), b, v)
+def _add(x, y):
+    return (x[0] + y[0], x[1] + y[1], x[2] + y[2], x[3] + y[3], x[4] + y[4], x[5] + y[5])
+
+
+@njit(cache=True)
+def body(par, b, lc, ws):
+    """γ-independent entries (bb, gg, LL, bg, bL, gL) of M, their ∂β and ∂Lc (three 6-tuples;
+    :meth:`~estimators._inertia.InertiaModel.body`: eq 16, 20 and the discs)."""
+    v = segment_forms(par, b, ws)  # A, dA, C0, dC0, ddC0, G, dG, H, dH
     mc, k, mo = par[MC], par[KROT], par[MOFF]
     lc2, kh = lc * lc, 1.5 * mo + k
-    e[:3] = 0.0
-    e[0, 0], e[0, 1], e[0, 2], e[0, 4] = mc * lc2 * v[0] + k / 3 + mo / 2, mc * lc2 * v[5] + kh * v[7], \
-        mc * v[2], 0.5 * mc * lc * v[3]
-    e[1, 0], e[1, 1], e[1, 2], e[1, 4] = mc * lc2 * v[1], mc * lc2 * v[6] + kh * v[8], mc * v[3], \
-        0.5 * mc * lc * v[4]
-    e[2, 0], e[2, 1], e[2, 4] = 2 * mc * lc * v[0], 2 * mc * lc * v[5], 0.5 * mc * v[3]
-    md = par[MD]
-    if md > 0:
-        _discs(par, b, lc, e)
+    m = (mc * lc2 * v[0] + k / 3 + mo / 2, mc * lc2 * v[5] + kh * v[7], mc * v[2], 0.0, 0.5 * mc * lc * v[3], 0.0)
+    db = (mc * lc2 * v[1], mc * lc2 * v[6] + kh * v[8], mc * v[3], 0.0, 0.5 * mc * lc * v[4], 0.0)
+    dl = (2 * mc * lc * v[0], 2 * mc * lc * v[5], 0.0, 0.0, 0.5 * mc * v[3], 0.0)
+    if par[MD] > 0:
+        vm, vb, vl = _discs(par, b, lc, ws)
+        m, db, dl = _add(m, vm), _add(db, vb), _add(dl, vl)
+    return m, db, dl
 
 
 @njit(cache=True)
-def _discs(par, b, lc, e):
-    """Thin discs at σ_i = i/n: ½ m_d |ṙ(σ_i)|² + ½ ωᵀ I_d ω, added to e (as body)."""
+def _discs(par, b, lc, ws):
+    """Thin discs at σ_i = i/n: ½ m_d |ṙ(σ_i)|² + ½ ωᵀ I_d ω; entries as :func:`body`."""
     n, md, ip = int(par[NSEC]), par[MD], par[IPERP]
     dia = par[IAX] - ip
-    f = np.empty(6)  # F1, F2, dF1, dF2, ddF1, ddF2
     jj = jg = gg1 = q1 = rot = s2 = d_jj = d_jg = d_q1 = d_rot = 0.0
     for i in range(1, n + 1):
         s = i / n
         x = b * s
-        bank(par, int(par[OFF_POINT]), x, f)
+        f = point_forms(par, x, ws)  # F1, F2, dF1, dF2, ddF1, ddF2
         g1, g2, g1b, g2b = s * f[0], s * f[1], s * s * f[2], s * s * f[3]
         g1bb, g2bb = s ** 3 * f[4], s ** 3 * f[5]
         v, dv = x * f[0], s * x * f[1]  # v = 1 − cos σβ, ∂v/∂β = σ sin σβ
@@ -185,41 +228,31 @@ def _discs(par, b, lc, e):
         d_q1 += 2 * g1 * g1b
         d_rot += 2 * ip * dv + 2 * dia * v * dv
     lc2 = lc * lc
-    e[0, 0] += md * lc2 * jj + ip * s2
-    e[0, 1] += md * lc2 * q1 + rot
-    e[0, 2] += md * gg1
-    e[0, 4] += md * lc * jg
-    e[1, 0] += md * lc2 * d_jj
-    e[1, 1] += md * lc2 * d_q1 + d_rot
-    e[1, 2] += 2 * md * jg
-    e[1, 4] += md * lc * d_jg
-    e[2, 0] += 2 * md * lc * jj
-    e[2, 1] += 2 * md * lc * q1
-    e[2, 4] += md * jg
+    return ((md * lc2 * jj + ip * s2, md * lc2 * q1 + rot, md * gg1, 0.0, md * lc * jg, 0.0),
+            (md * lc2 * d_jj, md * lc2 * d_q1 + d_rot, 2 * md * jg, 0.0, md * lc * d_jg, 0.0),
+            (2 * md * lc * jj, 2 * md * lc * q1, 0.0, 0.0, md * jg, 0.0))
 
 
 @njit(cache=True)
-def drive(par, b, g, lc, e):
-    """Σ_j w_j D_j D_jᵀ (eq 21 + hanging weights) entries into e[0], ∂β e[1], ∂γ e[2], ∂Lc e[3]."""
-    c1, s1 = math.cos(g), math.sin(g)
+def drive(par, b, trig, lc):
+    """Σ_j w_j D_j D_jᵀ (eq 21 + hanging weights) entries and their ∂β, ∂γ, ∂Lc (four 6-tuples);
+    trig: :func:`cable_trig` of γ."""
+    c1, s1 = trig[6], trig[7]
     c2, s2 = (c1 - s1) * (c1 + s1), 2 * s1 * c1
     w0 = par[W0]
     wc, ws = c1 * par[Z1R] - s1 * par[Z1I], s1 * par[Z1R] + c1 * par[Z1I]
     w2c, w2s = c2 * par[Z2R] - s2 * par[Z2I], s2 * par[Z2R] + c2 * par[Z2I]
     wcc, wss, wcs = 0.5 * (w0 + w2c), 0.5 * (w0 - w2c), 0.5 * w2s
-    co = np.empty(9)
-    coefficients(par, b, lc, co)
-    a, p, ee, h, ab, pb, eb, hb, pl = co[0], co[1], co[2], co[3], co[4], co[5], co[6], co[7], co[8]
-    e[0, 0], e[0, 1], e[0, 2] = a * a * wcc + 2 * a * p * wc + p * p * w0, ee * ee * wss, h * h * w0
-    e[0, 3], e[0, 4], e[0, 5] = a * ee * wcs + p * ee * ws, a * h * wc + p * h * w0, ee * h * ws
-    e[1, 0] = 2 * a * ab * wcc + 2 * (ab * p + a * pb) * wc + 2 * p * pb * w0
-    e[1, 1], e[1, 2] = 2 * ee * eb * wss, 2 * h * hb * w0
-    e[1, 3] = (ab * ee + a * eb) * wcs + (pb * ee + p * eb) * ws
-    e[1, 4], e[1, 5] = (ab * h + a * hb) * wc + (pb * h + p * hb) * w0, (eb * h + ee * hb) * ws
-    e[2, 0], e[2, 1], e[2, 2] = -2 * a * a * wcs - 2 * a * p * ws, 2 * ee * ee * wcs, 0.0
-    e[2, 3], e[2, 4], e[2, 5] = a * ee * (wcc - wss) + p * ee * wc, -a * h * ws, ee * h * wc
-    e[3, 0], e[3, 1], e[3, 2] = 2 * a * pl * wc + 2 * p * pl * w0, 0.0, 0.0
-    e[3, 3], e[3, 4], e[3, 5] = pl * ee * ws, pl * h * w0, 0.0
+    a, p, e, h, ab, pb, eb, hb, pl = coefficients(par, b, lc)
+    m = (a * a * wcc + 2 * a * p * wc + p * p * w0, e * e * wss, h * h * w0,
+         a * e * wcs + p * e * ws, a * h * wc + p * h * w0, e * h * ws)
+    db = (2 * a * ab * wcc + 2 * (ab * p + a * pb) * wc + 2 * p * pb * w0, 2 * e * eb * wss, 2 * h * hb * w0,
+          (ab * e + a * eb) * wcs + (pb * e + p * eb) * ws, (ab * h + a * hb) * wc + (pb * h + p * hb) * w0,
+          (eb * h + e * hb) * ws)
+    dg = (-2 * a * a * wcs - 2 * a * p * ws, 2 * e * e * wcs, 0.0, a * e * (wcc - wss) + p * e * wc,
+          -a * h * ws, e * h * wc)
+    dl = (2 * a * pl * wc + 2 * p * pl * w0, 0.0, 0.0, pl * e * ws, pl * h * w0, 0.0)
+    return m, db, dg, dl
 
 
 @njit(cache=True)
@@ -230,45 +263,41 @@ def _quadratic(e, v):
 
 
 @njit(cache=True)
-def momentum_and_rate(par, q, qd, p, rate):
-    """p = M q̇ (eq 34) and Cᵀq̇ = ½ q̇ᵀ (∂M/∂q_k) q̇ (discrepancy 5), 3 entries each."""
-    eb = np.empty((3, 6))
-    ed = np.empty((4, 6))
-    body(par, q[0], q[2], eb)
-    drive(par, q[0], q[1], q[2], ed)
-    m = eb[0] + ed[0]
-    p[0] = m[0] * qd[0] + m[3] * qd[1] + m[4] * qd[2]
-    p[1] = m[3] * qd[0] + m[1] * qd[1] + m[5] * qd[2]
-    p[2] = m[4] * qd[0] + m[5] * qd[1] + m[2] * qd[2]
-    rate[0] = _quadratic(eb[1] + ed[1], qd)
-    rate[1] = _quadratic(ed[2], qd)
-    rate[2] = _quadratic(eb[2] + ed[3], qd)
+def momentum_and_rate(par, q, qd, trig, ws):
+    """p = M q̇ (eq 34) and Cᵀq̇ = ½ q̇ᵀ (∂M/∂q_k) q̇ (discrepancy 5): two 3-tuples;
+    trig: :func:`cable_trig` of γ."""
+    mb, bb, bl = body(par, q[0], q[2], ws)
+    md, db, dg, dl = drive(par, q[0], trig, q[2])
+    m = _add(mb, md)
+    p = (m[0] * qd[0] + m[3] * qd[1] + m[4] * qd[2], m[3] * qd[0] + m[1] * qd[1] + m[5] * qd[2],
+         m[4] * qd[0] + m[5] * qd[1] + m[2] * qd[2])
+    return p, (_quadratic(_add(bb, db), qd), _quadratic(dg, qd), _quadratic(_add(bl, dl), qd))
 
 
 @njit(cache=True)
-def friction(par, b, qd, f_tot, dmat, out):
-    """Q_f = Σ_j F_tot,j (e^{μη} − 1) tanh(ΔL̇_j / v_s) D_j, η = |β| (1 − 1/(2n)), ΔL̇_j = D_jᵀ q̇."""
+def friction(par, b, qd, f_tot, dmat):
+    """Q_f = Σ_j F_tot,j (e^{μη} − 1) tanh(ΔL̇_j / v_s) D_j, η = |β| (1 − 1/(2n)), ΔL̇_j = D_jᵀ q̇;
+    dmat: D row-major (9). → 3-tuple."""
     scale = math.expm1(par[MU] * (abs(b) * (1 - 0.5 / par[NSEC])))
-    out[:] = 0.0
-    for j in range(3):
-        w = f_tot[j] * scale * math.tanh((dmat[0, j] * qd[0] + dmat[1, j] * qd[1] + dmat[2, j] * qd[2])
-                                         / par[VS])
-        for i in range(3):
-            out[i] += dmat[i, j] * w
+    vs = par[VS]
+    w0 = f_tot[0] * scale * math.tanh((dmat[0] * qd[0] + dmat[3] * qd[1] + dmat[6] * qd[2]) / vs)
+    w1 = f_tot[1] * scale * math.tanh((dmat[1] * qd[0] + dmat[4] * qd[1] + dmat[7] * qd[2]) / vs)
+    w2 = f_tot[2] * scale * math.tanh((dmat[2] * qd[0] + dmat[5] * qd[1] + dmat[8] * qd[2]) / vs)
+    return (dmat[0] * w0 + dmat[1] * w1 + dmat[2] * w2, dmat[3] * w0 + dmat[4] * w1 + dmat[5] * w2,
+            dmat[6] * w0 + dmat[7] * w1 + dmat[8] * w2)
 
 
 @njit(cache=True)
-def jacobian(b, g, lc, jac):
-    """J_ep (6, 3) of eq 2–3 into jac (as kinematics._jacobian_scalar)."""
-    cg, sg = math.cos(g), math.sin(g)
-    sh = _sinc(0.5 * b)
+def jacobian(b, trig, lc):
+    """J_ep (6, 3) of eq 2–3 as an 18-tuple, row-major (as kinematics._jacobian_scalar);
+    trig: :func:`cable_trig` of γ."""
+    cg, sg = trig[6], trig[7]
+    sb, shb = math.sin(b), math.sin(0.5 * b)
+    sinc_b = sb / b if b != 0.0 else 1.0
+    sh = shb / (0.5 * b) if b != 0.0 else 1.0
     f1 = 0.5 * b * sh * sh
-    df1 = _sinc(b) - 0.5 * sh * sh
+    df1 = sinc_b - 0.5 * sh * sh
     df2 = b * _s1(b) - f1
-    sb, vb = math.sin(b), 2 * math.sin(0.5 * b) ** 2
-    jac[0, 0], jac[0, 1], jac[0, 2] = lc * df1 * cg, -lc * f1 * sg, f1 * cg
-    jac[1, 0], jac[1, 1], jac[1, 2] = lc * df1 * sg, lc * f1 * cg, f1 * sg
-    jac[2, 0], jac[2, 1], jac[2, 2] = lc * df2, 0.0, _sinc(b)
-    jac[3, 0], jac[3, 1], jac[3, 2] = -sg, -sb * cg, 0.0
-    jac[4, 0], jac[4, 1], jac[4, 2] = cg, -sb * sg, 0.0
-    jac[5, 0], jac[5, 1], jac[5, 2] = 0.0, vb, 0.0
+    vb = 2 * shb ** 2
+    return (lc * df1 * cg, -lc * f1 * sg, f1 * cg, lc * df1 * sg, lc * f1 * cg, f1 * sg,
+            lc * df2, 0.0, sinc_b, -sg, -sb * cg, 0.0, cg, -sb * sg, 0.0, 0.0, vb, 0.0)

@@ -209,9 +209,7 @@ class AnalyticModel:
     def _stiffness(self, q):
         q = np.asarray(q, dtype=float)
         if q.shape == (3,) and self._compiled():
-            out = np.empty(3)
-            _kernels.stiffness(self.record.packed, q[0], q[1], q[2], out)
-            return out
+            return np.array(_kernels.stiffness(self.record.packed, q[0], q[2], _kernels.cable_trig(q[1])))
         if q.shape == (3,):
             return self._stiffness(q[None])[0]
         b, lc = q[..., 0], q[..., 2]
@@ -344,11 +342,10 @@ class AnalyticModel:
             return np.zeros(np.shape(q))
         q = np.asarray(q, dtype=float)
         if q.shape == (3,) and np.shape(qd) == (3,) and np.shape(tensions) == (3,) and self._compiled():
-            out, dmat = np.empty(3), np.empty((3, 3))
             par = self.record.packed
-            _kernels.actuation(par, q[0], q[1], q[2], dmat)
-            _kernels.friction(par, q[0], np.asarray(qd, dtype=float), self.total_tensions(tensions), dmat, out)
-            return out
+            dmat = _kernels.actuation(par, q[0], q[2], _kernels.cable_trig(q[1]))
+            return np.array(_kernels.friction(par, q[0], np.asarray(qd, dtype=float), self.total_tensions(tensions),
+                                              dmat))
         return _dynamics.friction(self, q, qd, self.total_tensions(tensions), self._actuation(q))
 
     def forward_dynamics(self, q, qd, tensions, wrench=None, *, check: bool = True):

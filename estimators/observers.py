@@ -68,8 +68,10 @@ def _settings(kind: int, prior: Prior, *, gain=0.0, cutoff_hz=0.0, friction=Fals
     """An observer's packed settings (layout: :mod:`estimators._observer_kernels`)."""
     cfg = np.zeros(ok.SETTINGS_SIZE)
     cfg[[ok.KIND, ok.GAIN, ok.CUTOFF, ok.FRICTION, ok.DELTA, ok.RHO]] = kind, gain, cutoff_hz, friction, delta, rho
+    cfg[ok.CLOSED] = prior.closed_form(2 if kind == ok.IFS else 3)
     cfg[ok.SE:ok.SE + 36] = prior.selection.ravel()
     cfg[ok.SW:ok.SW + 6] = prior.selection @ prior.target
+    cfg[ok.WSE:ok.WSE + 6] = prior.target
     return cfg
 
 
@@ -94,6 +96,7 @@ class _Observer:
         self._par = model.record.packed
         self._cfg = self._settings()
         self._state = np.zeros(ok.STATE_SIZE)
+        self._ws = np.empty(ok.WS_SIZE)
         self.reset()
 
     def _settings(self) -> np.ndarray:
@@ -113,7 +116,7 @@ class _Observer:
         tau, wrench = np.empty(3), np.empty(6)
         t_prev = self._state[ok.T_PREV]
         code = ok.observer_sample(self._par, self._cfg, self._state, measurement.time, q,
-                                  measurement.tensions, tau, wrench)
+                                  measurement.tensions, self._ws, tau, wrench)
         if code != ok.OK:
             _raise(code, f"got t = {measurement.time!r} after {t_prev!r}")
         return Estimate(time=measurement.time, wrench=wrench, tau=tau, q=q)

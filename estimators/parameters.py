@@ -85,7 +85,9 @@ class ModelRecord:
 
 def _bank_vector(bank) -> np.ndarray:
     """A FormBank packed as the kernels read it (:data:`estimators._kernels.BANK_HEADER`)."""
-    order = bank._full.shape[0] - 1
     assert bank._pmax == 0, "the kernels evaluate forms with non-positive powers only"
-    head = [bank.switch, len(bank._basis), len(bank.names), order, bank._pmin, bank._mmax]
-    return np.concatenate([head, bank._plan_p, bank._plan_t, bank._closed.ravel(), bank._full.ravel()]).astype(float)
+    odd = np.zeros(len(bank.names))
+    odd[bank._odd_rows] = 1.0
+    series = bank._parity  # (n_terms, n_forms): coefficients of x^{2k} (even forms) or x^{2k+1} (odd)
+    head = [bank.switch, len(bank._basis), len(bank.names), series.shape[0], bank._pmin, bank._mmax]
+    return np.concatenate([head, bank._plan_p, bank._plan_t, bank._closed.ravel(), odd, series.ravel()]).astype(float)
