@@ -19,11 +19,12 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from ._kernels import (L0, MU, W1, WS_SIZE, actuation, body, cable_trig, coefficients, drive, friction as
-                       friction_one, jacobian, stiffness)
+                       friction_one, jacobian, modulus_piece, stiffness)
 
 __all__ = ["friction", "forward_one", "forward_batch", "integrate", "integrate_rk4"]
 
 _BETA_EFF = 1e-100
+REFINE = 256  # substeps of an RK4 step that crosses a break of the modulus law
 _FULL = ((0, 3, 4), (3, 1, 5), (4, 5, 2))  # (bb, gg, LL, bg, bL, gL) → symmetric 3×3
 
 
@@ -122,32 +123,65 @@ def _rate(par, y, f_tot, wrench, has_wrench):
 
 
 @njit(cache=True)
-def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench):
+def _rk4_step(par, y, h, f0, fm, f1, w0, wm, w1, has_wrench, ws, k, yt):
+    """One classical RK4 step of y (6,) in place; forcing at start, midpoint, end."""
+    _state_rate(par, y, f0, w0, has_wrench, ws, k[0])
+    for i in range(6):
+        yt[i] = y[i] + 0.5 * h * k[0, i]
+    _state_rate(par, yt, fm, wm, has_wrench, ws, k[1])
+    for i in range(6):
+        yt[i] = y[i] + 0.5 * h * k[1, i]
+    _state_rate(par, yt, fm, wm, has_wrench, ws, k[2])
+    for i in range(6):
+        yt[i] = y[i] + h * k[2, i]
+    _state_rate(par, yt, f1, w1, has_wrench, ws, k[3])
+    for i in range(6):
+        y[i] += (h / 6.0) * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+
+
+@njit(cache=True)
+def _quadratic_forcing(x0, xm, x1, tau, out):
+    """The quadratic through x0 (τ = 0), xm (τ = ½), x1 (τ = 1) at τ."""
+    for i in range(x0.size):
+        out[i] = x0[i] + tau * (-3 * x0[i] + 4 * xm[i] - x1[i]) + tau * tau * (2 * x0[i] - 4 * xm[i] + 2 * x1[i])
+
+
+@njit(cache=True)
+def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine):
     """Classical RK4 over each t_eval interval in ``substeps`` equal steps; forcing at the
-    stage times (start, mid) of every step, in order, then t_eval[-1]. → y (N, 6)."""
+    stage times (start, mid) of every step, in order, then t_eval[-1]. A step whose |β|
+    ends in another piece of the modulus law (E(β) jumps there) is redone in ``refine``
+    substeps, the forcing interpolated quadratically within it. → (y (N, 6), nfev)."""
     y = y0.copy()
     out = np.empty((t_eval.size, 6))
     out[0] = y
-    k1, k2, k3, k4, yt, ws = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(WS_SIZE)
-    idx = 0
-    for k in range(t_eval.size - 1):
-        h = (t_eval[k + 1] - t_eval[k]) / substeps[k]
-        for _ in range(substeps[k]):
-            _state_rate(par, y, f_stage[idx], w_stage[idx], has_wrench, ws, k1)
-            for i in range(6):
-                yt[i] = y[i] + 0.5 * h * k1[i]
-            _state_rate(par, yt, f_stage[idx + 1], w_stage[idx + 1], has_wrench, ws, k2)
-            for i in range(6):
-                yt[i] = y[i] + 0.5 * h * k2[i]
-            _state_rate(par, yt, f_stage[idx + 1], w_stage[idx + 1], has_wrench, ws, k3)
-            for i in range(6):
-                yt[i] = y[i] + h * k3[i]
-            _state_rate(par, yt, f_stage[idx + 2], w_stage[idx + 2], has_wrench, ws, k4)
-            for i in range(6):
-                y[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    k, yt, ys, ws = np.empty((4, 6)), np.empty(6), np.empty(6), np.empty(WS_SIZE)
+    fa, fb, fc, wa, wb, wc = np.empty(3), np.empty(3), np.empty(3), np.empty(6), np.empty(6), np.empty(6)
+    idx, nfev = 0, 0
+    for n in range(t_eval.size - 1):
+        h = (t_eval[n + 1] - t_eval[n]) / substeps[n]
+        for _ in range(substeps[n]):
+            ys[:] = y
+            piece = modulus_piece(par, abs(y[0]))
+            _rk4_step(par, y, h, f_stage[idx], f_stage[idx + 1], f_stage[idx + 2], w_stage[idx],
+                      w_stage[idx + 1], w_stage[idx + 2], has_wrench, ws, k, yt)
+            nfev += 4
+            if modulus_piece(par, abs(y[0])) != piece:
+                y[:] = ys
+                hf = h / refine
+                for r in range(refine):
+                    tau0, taum, tau1 = r / refine, (r + 0.5) / refine, (r + 1.0) / refine
+                    _quadratic_forcing(f_stage[idx], f_stage[idx + 1], f_stage[idx + 2], tau0, fa)
+                    _quadratic_forcing(f_stage[idx], f_stage[idx + 1], f_stage[idx + 2], taum, fb)
+                    _quadratic_forcing(f_stage[idx], f_stage[idx + 1], f_stage[idx + 2], tau1, fc)
+                    _quadratic_forcing(w_stage[idx], w_stage[idx + 1], w_stage[idx + 2], tau0, wa)
+                    _quadratic_forcing(w_stage[idx], w_stage[idx + 1], w_stage[idx + 2], taum, wb)
+                    _quadratic_forcing(w_stage[idx], w_stage[idx + 1], w_stage[idx + 2], tau1, wc)
+                    _rk4_step(par, y, hf, fa, fb, fc, wa, wb, wc, has_wrench, ws, k, yt)
+                nfev += 4 * refine
             idx += 2
-        out[k + 1] = y
-    return out
+        out[n + 1] = y
+    return out, nfev
 
 
 def _initial_state(q0, qd0, l0):
@@ -181,7 +215,8 @@ def integrate(model, t_eval, q0, qd0, f_of, w_of, *, rtol, atol, method):
 
 
 def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step):
-    """Fixed-step RK4: every t_eval interval split into ⌈Δt/step⌉ equal steps.
+    """Fixed-step RK4: every t_eval interval split into ⌈Δt/step⌉ equal steps (a step across
+    a jump of E(β) redone in REFINE substeps).
 
     f_stage_of(times (S,)) → (S, 3) actuator tensions N and w_stage_of (None or the same
     → (S, 6)) give the forcing at all stage times at once. Returns (t, q, qd, nfev).
@@ -197,8 +232,9 @@ def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step):
     if f_stage.shape != (times.size, 3) or w_stage.shape != (times.size, 6):
         raise ValueError(f"simulate: forcing at {times.size} stage times must have shapes "
                          f"({times.size}, 3) and ({times.size}, 6), got {f_stage.shape}, {w_stage.shape}")
-    y = _rk4(par, _initial_state(q0, qd0, l0), t_eval, substeps, f_stage, w_stage, w_stage_of is not None)
+    y, nfev = _rk4(par, _initial_state(q0, qd0, l0), t_eval, substeps, f_stage, w_stage, w_stage_of is not None,
+                   REFINE)
     if not np.all(np.isfinite(y)):
         raise RuntimeError(f"simulate: RK4 diverged with step {step!r} s (reduce step)")
     q, qd = _split_state(y, l0)
-    return t_eval.copy(), q, qd, int(4 * substeps.sum())
+    return t_eval.copy(), q, qd, int(nfev)

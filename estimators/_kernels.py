@@ -157,12 +157,19 @@ def actuation(par, b, lc, trig):
 
 
 @njit(cache=True)
+def modulus_piece(par, a):
+    """k with breaks[k] ≤ |β| = a < breaks[k+1] of the piecewise-linear law."""
+    k = int(par[NMOD]) - 1
+    while par[int(par[OFF_MOD]) + k] > a:
+        k -= 1
+    return k
+
+
+@njit(cache=True)
 def modulus(par, a):
     """E(|β|) of the piecewise-linear law: c0_k + c1_k |β| on breaks[k] ≤ |β| < breaks[k+1]."""
     n, off = int(par[NMOD]), int(par[OFF_MOD])
-    k = n - 1
-    while par[off + k] > a:
-        k -= 1
+    k = modulus_piece(par, a)
     return par[off + n + k] + par[off + 2 * n + k] * a
 
 

@@ -163,11 +163,10 @@ def _simulate(config, robot, law, direction, t_rel):
                           friction=config.friction, routing=config.routing)
     q0 = model.solve_static(np.zeros(3))
 
-    def wrench(t):
-        f = push_profile(config, np.array([t]))[0]
-        return np.concatenate([f * direction, np.zeros(3)])
+    def wrench(t):  # times (S,) → (S, 6)
+        return np.concatenate([push_profile(config, t)[:, None] * direction, np.zeros((len(t), 3))], axis=1)
 
-    traj = model.simulate(t_rel, q0, np.zeros(3), np.zeros(3), wrench, rtol=1e-6, atol=1e-9, method="LSODA")
+    traj = model.simulate(t_rel, q0, np.zeros(3), np.zeros(3), wrench, method="RK4", step=1e-4, vectorized=True)
     return traj.q
 
 

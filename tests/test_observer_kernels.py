@@ -1,0 +1,115 @@
+"""The compiled observer kernels against a numpy reference written from the equations.
+
+The reference evaluates each observer over a whole log with the vectorised AnalyticModel
+methods (K, D, M q̇, Cᵀq̇, Q_f), plain-loop recurrences for the q̇ filter and the EFOGM
+residual, and eq 31 by :func:`estimators.projection.project_reference` (pinv, written
+literally). The kernels must agree to 1e-9 relative (of each series' largest entry, with a
+floor for the terms that cancel), on both routings, with discs, weights and priors that take
+the closed form and the KKT route; the batch must equal the update loop exactly.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from estimators import AnalyticModel, MeasurementLog
+from estimators.observers import EFOGM, EIFS, IFS
+from estimators.projection import PAPER_PRIOR, Prior, project_reference
+from models import load_robot
+from scenarios.bench_estimators import synthetic_log
+
+RTOL = 1e-9
+FORCE_PRIOR = Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))
+COUPLED_PRIOR = Prior(selection=np.array([[2.0, 0.5, 0, 0, 0, 0], [0.5, 1, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0],
+                                          [0, 0, 0, 1, 0, 0], [0, 0, 0, 0, 1, 0], [0, 0, 0, 0, 0, 1]]),
+                      target=np.array([0.5, 0.0, 1.0, 0, 0, 0]))
+MODELS = {"arc": dict(), "chord-discs": dict(routing="chord", include_disc_mass=True),
+          "weights": dict(hanging_masses=(0.5, 0.0, 0.2), modulus="eq45")}
+
+
+def _velocity(t, q, fc):
+    qd, out = np.zeros(3), np.zeros_like(q)
+    for k in range(1, len(t)):
+        dt = t[k] - t[k - 1]
+        dq = q[k] - q[k - 1]
+        dq[1] = (dq[1] + math.pi) % (2 * math.pi) - math.pi
+        a = math.exp(-2 * math.pi * fc * dt)
+        qd = a * qd + (1 - a) * dq / dt
+        out[k] = qd
+    return out
+
+
+def _reference(model, name, t, q, f, prior, gain=12.0, fc=10.0, friction=True):
+    """τ̂e (N, 3) and F̂e (N, 6) of the observer ``name`` from the equations."""
+    dmat = model.actuation_matrix(q)
+    static = model.stiffness_force(q) - np.einsum("nij,nj->ni", dmat, f)  # eq 33
+    if name == "EFOGM":
+        qd = _velocity(t, q, fc)
+        p = model.generalized_momentum(q, qd)
+        u = model.momentum_rate_terms(q, qd) - static  # u = Cᵀq̇ − K − Q_f + D F
+        if friction:
+            u = u - model.friction_force(q, qd, f)
+        tau, r = np.zeros_like(q), np.zeros(3)
+        for k in range(1, len(t)):
+            dt = t[k] - t[k - 1]
+            a = math.exp(-gain * dt)
+            r = a * r + (1 - a) * ((p[k] - p[k - 1]) / dt - 0.5 * (u[k] + u[k - 1]))
+            tau[k] = r
+    else:
+        tau = static
+    jac = model.jacobian(q)
+    if name == "IFS":  # Fx, Fy from the two bending rows
+        ifs = Prior(selection=np.diag([0.0, 0, 1, 1, 1, 1]), target=np.zeros(6))
+        wrench = np.array([project_reference(j[:, :2], x[:2], ifs) for j, x in zip(jac, tau)])
+    else:
+        wrench = np.array([project_reference(j, x, prior) for j, x in zip(jac, tau)])
+    return tau, wrench
+
+
+def _close(new, ref):
+    scale = max(np.abs(ref).max(), 1e-12)
+    assert np.abs(new - ref).max() <= RTOL * scale, np.abs(new - ref).max() / scale
+
+
+@pytest.mark.parametrize("config", sorted(MODELS))
+@pytest.mark.parametrize("name", ["IFS", "EIFS", "EFOGM"])
+@pytest.mark.parametrize("prior_name", ["paper", "force", "coupled"])
+def test_kernels_equal_the_numpy_reference(config, name, prior_name):
+    model = AnalyticModel(load_robot("paper-7disc"), **MODELS[config])
+    log = synthetic_log(model, 240, seed=7)
+    prior = {"paper": PAPER_PRIOR, "force": FORCE_PRIOR, "coupled": COUPLED_PRIOR}[prior_name]
+    est = {"IFS": IFS, "EIFS": EIFS, "EFOGM": EFOGM}[name](model, lc_mode="measured", prior=prior)
+    out = est.batch(log)
+    tau, wrench = _reference(model, name, log.time, out.q, log.tensions, prior)
+    _close(out.tau, tau)
+    _close(out.wrench, wrench)
+    est.reset()
+    loop = [est.update(log[i]) for i in range(len(log.time))]
+    np.testing.assert_array_equal(np.array([e.tau for e in loop]), out.tau)
+    np.testing.assert_array_equal(np.array([e.wrench for e in loop]), out.wrench)
+
+
+def test_efogm_without_friction_and_irregular_sampling():
+    model = AnalyticModel(load_robot("paper-3disc"), hanging_masses=(0.2, 0.1, 0.0))
+    log = synthetic_log(model, 200, seed=2)
+    rng = np.random.default_rng(5)
+    t = np.cumsum(rng.uniform(0.002, 0.02, len(log.time)))
+    log = MeasurementLog(time=t, tip_position=log.tip_position, tip_rotation=log.tip_rotation,
+                         tensions=log.tensions, q_position=log.q_position, q_orientation=log.q_orientation)
+    est = EFOGM(model, lc_mode="measured", friction=False, gain=30.0, velocity_cutoff_hz=4.0)
+    out = est.batch(log)
+    tau, wrench = _reference(model, "EFOGM", t, out.q, log.tensions, PAPER_PRIOR, gain=30.0, fc=4.0, friction=False)
+    _close(out.tau, tau)
+    _close(out.wrench, wrench)
+
+
+def test_time_must_increase_and_callable_modulus_is_refused():
+    model = AnalyticModel(load_robot("paper-7disc"))
+    log = synthetic_log(model, 3)
+    est = EFOGM(model)
+    est.update(log[1])
+    with pytest.raises(ValueError, match="time must increase"):
+        est.update(log[0])
+    with pytest.raises(ValueError, match="piecewise-linear"):
+        EIFS(AnalyticModel(load_robot("paper-7disc"), modulus=lambda b: 6e10 + 0 * b))
