@@ -21,7 +21,7 @@ from scipy.integrate import solve_ivp
 from ._kernels import (L0, MU, W1, WS_SIZE, actuation, body, cable_trig, coefficients, drive, friction as
                        friction_one, jacobian, modulus_piece, stiffness)
 
-__all__ = ["friction", "forward_one", "forward_batch", "integrate", "integrate_rk4"]
+__all__ = ["friction", "forward_one", "forward_batch", "forward", "forcing", "stacked", "single", "integrate", "integrate_rk4"]
 
 _BETA_EFF = 1e-100
 REFINE = 256  # substeps of an RK4 step that crosses a break of the modulus law
@@ -182,6 +182,53 @@ def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine):
             idx += 2
         out[n + 1] = y
     return out, nfev
+
+
+def forward(par, q, qd, f_tot, wrench):
+    """q̈ (..., 3) for states q, qd (..., 3), f_tot (..., 3) N, wrench None or (..., 6) (broadcast)."""
+    q = np.asarray(q, dtype=float)
+    shape = np.broadcast_shapes(q.shape, np.shape(qd), np.shape(f_tot),
+                                q.shape if wrench is None else np.shape(wrench)[:-1] + (3,))
+    w = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
+
+    def rows(x, last):
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), shape[:-1] + (last,)).reshape(-1, last))
+
+    qdd = forward_batch(par, rows(q, 3), rows(qd, 3), rows(f_tot, 3), rows(w, 6), wrench is not None)
+    return qdd.reshape(shape)
+
+
+def forcing(value, last, name, vectorized, check):
+    """A callable of t (of times (S,) if vectorized) for a constant (validated by check,
+    shape (last,)) or callable input (returned as it is); None stays None."""
+    if value is None or callable(value):
+        return value
+    const = check(value)
+    if const.shape != (last,):
+        raise ValueError(f"{name} must have shape ({last},) or be a callable, got {const.shape}")
+    if vectorized:
+        return lambda t: np.broadcast_to(const, (np.size(t), last))
+    return lambda _t: const
+
+
+def stacked(f_of, w_of, vectorized):
+    """Forcing callables of times (S,) for RK4: per-time callables are called per time."""
+    if vectorized:
+        return f_of, w_of
+
+    def stack(fn):
+        return None if fn is None else (lambda times: np.array([np.asarray(fn(t), dtype=float) for t in times]))
+    return stack(f_of), stack(w_of)
+
+
+def single(f_of, w_of, vectorized):
+    """Forcing callables of one t for solve_ivp."""
+    if not vectorized:
+        return f_of, w_of
+
+    def one(fn):
+        return None if fn is None else (lambda t: np.asarray(fn(np.array([t])), dtype=float)[0])
+    return one(f_of), one(w_of)
 
 
 def _initial_state(q0, qd0, l0):

@@ -126,31 +126,13 @@ class AnalyticModel:
 
     @property
     def record(self) -> ModelRecord:
-        """The model's constants as one :class:`~estimators.parameters.ModelRecord` (built on
-        first use); ``record.packed`` is what the compiled kernels read. ValueError if the
-        modulus law is a callable (the kernels need a piecewise-linear law)."""
+        """The constants as one :class:`~estimators.parameters.ModelRecord` (``record.packed`` is
+        what the compiled kernels read); ValueError for a callable modulus law."""
         if self._record is None:
-            law, ine = self.modulus, self._inertia
-            if not isinstance(law, PiecewiseLinearModulus):
-                raise ValueError(f"modulus = {getattr(law, 'name', law)!r}: the compiled kernels (one-pose "
-                                 "terms, forward dynamics, observers) need a piecewise-linear law "
-                                 "(constant, eq44, eq45, eq46 or a PiecewiseLinearModulus)")
-            p = self.params
-            self._record = ModelRecord(
-                length=p.length, pitch_radius=p.pitch_radius, n_sections=int(p.n_sections),
-                chord=self.routing == "chord", ip_over_l0=self._ip_l0, esis=self._esis,
-                axial_stiffness=self._ka, modulus_breaks=tuple(map(float, law.breaks)),
-                modulus_c0=tuple(map(float, law.c0)), modulus_c1=tuple(map(float, law.c1)),
-                centre_mass=ine.mc, rotary_inertia=ine.k_rot, offset_inertia=ine.m_offset,
-                drive_masses=tuple(ine.w), drive_sum=ine.w0, drive_z1=(ine.z1.real, ine.z1.imag),
-                drive_z2=(ine.z2.real, ine.z2.imag), disc_mass=ine.md,
-                disc_inertia=(ine.i_perp, ine.i_ax) if ine.md > 0 else (0.0, 0.0),
-                friction_coefficient=float(self.friction_coefficient),
-                friction_velocity=self.friction_velocity, weights=self._weight_list)
+            self._record = ModelRecord.build(self.params, self.modulus, self._inertia, chord=self.routing == "chord",
+                                             friction_coefficient=self.friction_coefficient,
+                                             friction_velocity=self.friction_velocity, weights=self._weight_list)
         return self._record
-
-    def _compiled(self) -> bool:
-        return isinstance(self.modulus, PiecewiseLinearModulus)
 
     # ---- kinematics (eq 1–7), delegated --------------------------------------------------
     def tip_position(self, q):
@@ -208,7 +190,7 @@ class AnalyticModel:
 
     def _stiffness(self, q):
         q = np.asarray(q, dtype=float)
-        if q.shape == (3,) and self._compiled():
+        if q.shape == (3,) and isinstance(self.modulus, PiecewiseLinearModulus):
             return np.array(_kernels.stiffness(self.record.packed, q[0], q[2], _kernels.cable_trig(q[1])))
         if q.shape == (3,):
             return self._stiffness(q[None])[0]
@@ -341,7 +323,8 @@ class AnalyticModel:
         if self.friction_coefficient == 0.0:
             return np.zeros(np.shape(q))
         q = np.asarray(q, dtype=float)
-        if q.shape == (3,) and np.shape(qd) == (3,) and np.shape(tensions) == (3,) and self._compiled():
+        one = q.shape == (3,) and np.shape(qd) == (3,) and np.shape(tensions) == (3,)
+        if one and isinstance(self.modulus, PiecewiseLinearModulus):
             par = self.record.packed
             dmat = _kernels.actuation(par, q[0], q[2], _kernels.cable_trig(q[1]))
             return np.array(_kernels.friction(par, q[0], np.asarray(qd, dtype=float), self.total_tensions(tensions),
@@ -358,18 +341,7 @@ class AnalyticModel:
             q, qd = self._q_qd(q, qd, True)
             tensions = _array("tensions", tensions, 3, q, nonneg=True)
             wrench = None if wrench is None else _array("wrench", wrench, 6, q)
-        f_tot = self.total_tensions(tensions)
-        q = np.asarray(q, dtype=float)
-        shape = np.broadcast_shapes(q.shape, np.shape(qd), f_tot.shape,
-                                    q.shape if wrench is None else np.shape(wrench)[:-1] + (3,))
-        w = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
-
-        def rows(x, last):
-            return np.ascontiguousarray(np.broadcast_to(x, shape[:-1] + (last,)).reshape(-1, last))
-
-        qdd = _dynamics.forward_batch(self.record.packed, rows(q, 3), rows(np.asarray(qd, dtype=float), 3),
-                                      rows(f_tot, 3), rows(w, 6), wrench is not None)
-        return qdd.reshape(shape)
+        return _dynamics.forward(self.record.packed, q, qd, self.total_tensions(tensions), wrench)
 
     def cable_tension(self, q, qd, qdd, tensions):
         """Gauge reading of each cable, (..., 3) N: m_j (g − ΔL̈_j) + tensions_j.
@@ -412,38 +384,15 @@ class AnalyticModel:
         qd0 = _array("qd0", qd0, 3)
         if method == "RK4" and not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
             raise ValueError(f"step = {step!r} is out of range: method 'RK4' needs a finite step > 0 s")
-        f_of, w_of = self._forcing(tensions, 3, "tensions", vectorized), self._forcing(wrench, 6, "wrench", vectorized)
+        f_of = _dynamics.forcing(tensions, 3, "tensions", vectorized, lambda v: _array("tensions", v, 3, nonneg=True))
+        w_of = _dynamics.forcing(wrench, 6, "wrench", vectorized, lambda v: _array("wrench", v, 6))
         f0 = f_of(t_eval[:1])[0] if vectorized else f_of(t_eval[0])
         _array("tensions(t0)", f0, 3, nonneg=True)
         if method == "RK4":
-            if not vectorized:  # one Python call per stage time
-                f_of = _stacked(f_of)
-                w_of = None if w_of is None else _stacked(w_of)
-            t, q, qd, nfev = _dynamics.integrate_rk4(self, t_eval, q0, qd0, f_of, w_of, step=float(step))
+            t, q, qd, nfev = _dynamics.integrate_rk4(self, t_eval, q0, qd0, *_dynamics.stacked(f_of, w_of, vectorized),
+                                                     step=float(step))
         else:
-            if vectorized:
-                f_of = _single(f_of)
-                w_of = None if w_of is None else _single(w_of)
-            t, q, qd, nfev = _dynamics.integrate(self, t_eval, q0, qd0, f_of, w_of, rtol=rtol, atol=atol,
-                                                 method=method)
+            t, q, qd, nfev = _dynamics.integrate(self, t_eval, q0, qd0, *_dynamics.single(f_of, w_of, vectorized),
+                                                 rtol=rtol, atol=atol, method=method)
         return Trajectory(t=t, q=q, qd=qd, nfev=nfev)
 
-    @staticmethod
-    def _forcing(value, last, name, vectorized):
-        """A callable of t (or of times (S,) if vectorized) for a constant or callable input."""
-        if value is None or callable(value):
-            return value
-        const = _array(name, value, last, nonneg=name == "tensions")
-        if const.shape != (last,):
-            raise ValueError(f"{name} must have shape ({last},) or be a callable, got {const.shape}")
-        if vectorized:
-            return lambda t: np.broadcast_to(const, (np.size(t), last))
-        return lambda _t: const
-
-
-def _stacked(fn):
-    return lambda times: np.array([np.asarray(fn(t), dtype=float) for t in times])
-
-
-def _single(fn):
-    return lambda t: np.asarray(fn(np.array([t])), dtype=float)[0]

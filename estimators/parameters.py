@@ -16,6 +16,7 @@ import numpy as np
 
 from . import _kernels as k
 from ._inertia import _POINT, _SEGMENT
+from .modulus import PiecewiseLinearModulus
 
 __all__ = ["ModelRecord"]
 
@@ -63,6 +64,29 @@ class ModelRecord:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "packed", self._pack())
+
+    @classmethod
+    def build(cls, params, law, inertia, *, chord: bool, friction_coefficient: float,
+              friction_velocity: float, weights) -> "ModelRecord":
+        """The record from :class:`models.RobotParams`, a modulus law, an
+        :class:`~estimators._inertia.InertiaModel` and the model's options (weights: m_j g, N).
+        ValueError if the law is not piecewise linear (a callable E(β) has no compiled form)."""
+        if not isinstance(law, PiecewiseLinearModulus):
+            raise ValueError(f"modulus = {getattr(law, 'name', law)!r}: the compiled kernels (one-pose terms, "
+                             "forward dynamics, observers) need a piecewise-linear law "
+                             "(constant, eq44, eq45, eq46 or a PiecewiseLinearModulus)")
+        p, ine = params, inertia
+        return cls(
+            length=p.length, pitch_radius=p.pitch_radius, n_sections=int(p.n_sections), chord=bool(chord),
+            ip_over_l0=p.backbone_second_moment / p.length, esis=p.cable_youngs_modulus * p.cable_second_moment,
+            axial_stiffness=p.backbone_youngs_modulus * p.backbone_area / p.length,
+            modulus_breaks=tuple(map(float, law.breaks)), modulus_c0=tuple(map(float, law.c0)),
+            modulus_c1=tuple(map(float, law.c1)), centre_mass=ine.mc, rotary_inertia=ine.k_rot,
+            offset_inertia=ine.m_offset, drive_masses=tuple(ine.w), drive_sum=ine.w0,
+            drive_z1=(ine.z1.real, ine.z1.imag), drive_z2=(ine.z2.real, ine.z2.imag), disc_mass=ine.md,
+            disc_inertia=(ine.i_perp, ine.i_ax) if ine.md > 0 else (0.0, 0.0),
+            friction_coefficient=float(friction_coefficient), friction_velocity=float(friction_velocity),
+            weights=tuple(float(w) for w in weights))
 
     def _pack(self) -> np.ndarray:
         head = np.zeros(k.HEADER)
