@@ -1,13 +1,23 @@
-"""Estimator benchmark: µs per ``update`` (steady state) and batch samples per second.
+"""Estimator benchmark: µs per ``update`` (steady state), batch samples per second, import
+time, compiled-kernel start-up, and the analytic simulation of the x-push profile.
 
 Input: a synthetic 7-disc log from the analytic model (static poses under a slow push,
-mocap-like noise), so no MuJoCo is involved. Prints JSON.
+mocap-like noise), so no MuJoCo is involved. Start-up is measured in fresh interpreters:
+``import estimators.observers``, and the first calls (every observer's update and batch,
+one RK4 simulation) with an empty numba cache (cold: compiles) and with the cache that run
+left (warm: loads). The x-push profile (paper-7disc, eq46, 500 g on cable 1, 0 → 1.5 N
+along +X over 20 s) is simulated with the compiled RK4 the scenario uses and with
+solve_ivp LSODA on the compiled right-hand side. Prints JSON (medians over repeats).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -17,7 +27,29 @@ from estimators.kinematics import q_from_tip_pose, q_from_tip_position, tip_posi
 from estimators.observers import ESTIMATORS
 from models import load_robot
 
-__all__ = ["synthetic_log", "main"]
+from .push_run import push_profile
+from .x_push import XPushConfig
+
+__all__ = ["synthetic_log", "xpush_simulation", "main"]
+
+_IMPORT = "import time; t = time.perf_counter(); import estimators.observers; print(time.perf_counter() - t)"
+_FIRST_CALLS = """import time
+import numpy as np
+from estimators import AnalyticModel
+from estimators.observers import ESTIMATORS
+from models import load_robot
+from scenarios.bench_estimators import synthetic_log
+model = AnalyticModel(load_robot("paper-7disc"), modulus="eq46", hanging_masses=(0.5, 0, 0))
+log = synthetic_log(model, 20)
+t = time.perf_counter()
+for cls in ESTIMATORS.values():
+    est = cls(model)
+    est.update(log[0])
+    est.batch(log)
+model.simulate([0.0, 0.01], model.solve_static(np.zeros(3)), np.zeros(3), np.zeros(3),
+               lambda s: np.zeros((np.size(s), 6)), method="RK4", step=1e-3, vectorized=True)
+print(time.perf_counter() - t)
+"""
 
 
 def synthetic_log(model, n: int, *, rate: float = 120.0, seed: int = 0) -> MeasurementLog:
@@ -42,6 +74,59 @@ def _median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
+def _fresh(code: str, env: dict) -> float:
+    """Seconds printed by ``code`` run in a fresh interpreter."""
+    out = subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def startup(repeats: int) -> dict:
+    """Median import time and first-call time with a cold and a warm numba cache, s."""
+    imports, cold, warm = [], [], []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            imports.append(_fresh(_IMPORT, env))
+            cold.append(_fresh(_FIRST_CALLS, env))
+            warm.append(_fresh(_FIRST_CALLS, env))
+    return {"import_estimators_s_median": statistics.median(imports),
+            "first_calls_cold_cache_s_median": statistics.median(cold),
+            "first_calls_warm_cache_s_median": statistics.median(warm), "startup_repeats": repeats}
+
+
+def xpush_simulation(method: str, **kwargs):
+    """The analytic simulation of the x-push profile (as scenarios.push_run): Trajectory."""
+    config = XPushConfig()
+    model = AnalyticModel(load_robot("paper-7disc"), modulus="eq46", hanging_masses=(config.hanging_mass_kg, 0, 0),
+                          friction=config.friction, routing=config.routing)
+    n = int(round((config.ramp_s + config.hold_s) * config.mocap_rate))
+    t = np.arange(n + 1) / config.mocap_rate
+
+    def wrench(s):  # times (S,) → (S, 6) along +X
+        w = np.zeros((np.size(s), 6))
+        w[:, 0] = push_profile(config, np.atleast_1d(s))
+        return w
+
+    one = (lambda s: wrench(s)[0]) if method != "RK4" else wrench
+    return model.simulate(t, model.solve_static(np.zeros(3)), np.zeros(3), np.zeros(3), one, method=method,
+                          vectorized=method == "RK4", **kwargs)
+
+
+def simulation(repeats: int) -> dict:
+    out = {}
+    for label, method, kw in (("rk4_step_1e-4", "RK4", {"step": 1e-4}),
+                              ("lsoda_compiled_rhs", "LSODA", {"rtol": 1e-6, "atol": 1e-9})):
+        xpush_simulation(method, **kw)  # compile / load first
+        times, nfev = [], []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            nfev.append(xpush_simulation(method, **kw).nfev)
+            times.append(time.perf_counter() - t0)
+        out[label] = {"s_median": statistics.median(times), "s_min": min(times), "s_max": max(times),
+                      "nfev": sorted(set(nfev))}
+    return out
+
+
 def main(args) -> int:
     model = AnalyticModel(load_robot("paper-7disc"), modulus="eq46")
     n_update = 200 if args.quick else 2000
@@ -64,7 +149,9 @@ def main(args) -> int:
         out["estimators"][name] = {
             "update_us_median": 1e6 * t_loop / n_update,
             "batch_samples_per_s_median": n_batch / t_batch,
-            "target_update_us": 10.0, "target_batch_samples_per_s": 1e6,
+            "target_update_us": 10.0, "target_batch_samples_per_s": 2e6,
         }
+    out["startup"] = startup(1 if args.quick else min(args.repeats, 3))
+    out["xpush_analytic_simulation"] = simulation(1 if args.quick else min(args.repeats, 3))
     print(json.dumps(out, indent=2))
     return 0
