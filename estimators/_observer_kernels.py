@@ -30,13 +30,13 @@ _EPS = 1e-10  # as estimators._projection_closed._EPS
 STARTED, T_PREV, Q_PREV, QD, P_PREV, U_PREV, R = 0, 1, 2, 5, 8, 11, 14
 VELOCITY_STATE_SIZE, STATE_SIZE = 8, 17
 ROW_FLOOR = 1e-13  # as estimators.projection.ROW_FLOOR
-WS_QD, WS_SIZE = 106, 112  # q̇ after the model's workspace (estimators._kernels.WS_SIZE = 112)
+WS_SIZE = 112  # as estimators._kernels.WS_SIZE
 
 
 @njit(cache=True)
-def velocity_step(state, t, q, cutoff_hz, qd_out):
-    """Causal q̇ (estimators.velocity): v = Δq/Δt (γ wrapped to (−π, π]),
-    q̇_k = a q̇_{k−1} + (1 − a) v, a = e^{−2π f_c Δt}; q̇_0 = 0. State unchanged on error."""
+def velocity_step(state, t, q, cutoff_hz):
+    """Causal q̇ (estimators.velocity) into state[QD:QD + 3]: v = Δq/Δt (γ wrapped to
+    (−π, π]), q̇_k = a q̇_{k−1} + (1 − a) v, a = e^{−2π f_c Δt}; q̇_0 = 0. State unchanged on error."""
     if state[STARTED] != 0.0:
         dt = t - state[T_PREV]
         if not dt > 0:
@@ -50,7 +50,6 @@ def velocity_step(state, t, q, cutoff_hz, qd_out):
     state[STARTED], state[T_PREV] = 1.0, t
     for i in range(3):
         state[Q_PREV + i] = q[i]
-        qd_out[i] = state[QD + i]
     return OK
 
 
@@ -58,9 +57,11 @@ def velocity_step(state, t, q, cutoff_hz, qd_out):
 def velocity_series(time, q, cutoff_hz, state, out):
     """velocity_step over rows; → (code, index of the failing row or −1)."""
     for n in range(time.size):
-        code = velocity_step(state, time[n], q[n], cutoff_hz, out[n])
+        code = velocity_step(state, time[n], q[n], cutoff_hz)
         if code != OK:
             return code, n
+        for i in range(3):
+            out[n, i] = state[QD + i]
     return OK, -1
 
 
@@ -79,10 +80,10 @@ def efogm_step(par, cfg, state, t, q, f, trig, ws, out):
     p = M q̇ (eq 34), u = Cᵀq̇ − K − Q_f + D F (discrepancy 5); r_0 = 0. out (3,) = r."""
     started = state[STARTED] != 0.0
     t_prev = state[T_PREV]
-    qd = ws[WS_QD:WS_QD + 3]
-    code = velocity_step(state, t, q, cfg[CUTOFF], qd)
+    code = velocity_step(state, t, q, cfg[CUTOFF])
     if code != OK:
         return code
+    qd = (state[QD], state[QD + 1], state[QD + 2])
     p, rate = momentum_and_rate(par, q, qd, trig, ws)
     tau_s, dmat = static_tau(par, q, f, trig)
     u0, u1, u2 = rate[0] - tau_s[0], rate[1] - tau_s[1], rate[2] - tau_s[2]

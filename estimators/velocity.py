@@ -43,10 +43,10 @@ class VelocityFilter:
         qa = np.asarray(q, dtype=float)
         if qa.shape != (3,):
             raise ValueError(f"q must have shape (3,) = [beta, gamma, Lc], got {qa.shape}")
-        out, t_prev = np.empty(3), self._state[ok.T_PREV]
-        if ok.velocity_step(self._state, float(t), qa, self.cutoff_hz, out) != ok.OK:
+        t_prev = self._state[ok.T_PREV]
+        if ok.velocity_step(self._state, float(t), qa, self.cutoff_hz) != ok.OK:
             raise ValueError(f"time must increase: got t = {t!r} after {t_prev!r}")
-        return out
+        return self._state[ok.QD:ok.QD + 3].copy()
 
 
 def velocity_batch(time: np.ndarray, q: np.ndarray, cutoff_hz: float = 10.0) -> np.ndarray:
