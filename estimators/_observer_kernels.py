@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._kernels import (MU, WEIGHT1, WS_KKT, WS_RHS, actuation, cable_trig, friction, jacobian,
+from ._kernels import (L0, MU, WEIGHT1, WS_KKT, WS_RHS, actuation, cable_trig, friction, jacobian,
                        momentum_and_rate, stiffness)
 
 IFS, EIFS, EFOGM = 0, 1, 2
@@ -308,3 +308,19 @@ def observer_batch(par, cfg, state, time, q, f, tau_out, wrench_out):
         if code != OK:
             return code, n
     return OK, -1
+
+
+@njit(cache=True)
+def axial_equilibrium(par, bg, f, iterations, out):
+    """Lc (N,) with K_L(β, γ, Lc) = (D(q) F)_L for rows of bg (N, 2), f (N, 3): Newton's method
+    from L0 with the slope from a step h = 1e-9 L0 (estimators.lc_modes.axial_equilibrium_lc)."""
+    h = 1e-9 * par[L0]
+    for n in range(bg.shape[0]):
+        b, trig, lc = bg[n, 0], cable_trig(bg[n, 1]), par[L0]
+        for _ in range(iterations):
+            d0, d1 = actuation(par, b, lc, trig), actuation(par, b, lc + h, trig)
+            r0 = stiffness(par, b, lc, trig)[2] - (d0[6] * f[n, 0] + d0[7] * f[n, 1] + d0[8] * f[n, 2])
+            r1 = stiffness(par, b, lc + h, trig)[2] - (d1[6] * f[n, 0] + d1[7] * f[n, 1] + d1[8] * f[n, 2])
+            lc = lc - r0 * h / (r1 - r0)  # Newton step, slope ≈ E·A/L0
+        out[n] = lc
+

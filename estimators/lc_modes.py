@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _observer_kernels as _ok
 from .measurement import Measurement, MeasurementLog
+from .modulus import PiecewiseLinearModulus
 
 __all__ = ["LC_MODES", "Q_SOURCES", "LcSelector", "axial_equilibrium_lc"]
 
@@ -34,6 +36,13 @@ def axial_equilibrium_lc(model, beta_gamma: np.ndarray, tensions: np.ndarray, *,
     """
     bg = np.asarray(beta_gamma, dtype=float)
     f = np.asarray(tensions, dtype=float)
+    if isinstance(model.modulus, PiecewiseLinearModulus):  # compiled, the same iteration
+        shape = np.broadcast_shapes(bg.shape[:-1], f.shape[:-1])
+        rows = np.ascontiguousarray(np.broadcast_to(bg, shape + (2,)).reshape(-1, 2))
+        out = np.empty(rows.shape[0])
+        _ok.axial_equilibrium(model.record.packed, rows,
+                              np.ascontiguousarray(np.broadcast_to(f, shape + (3,)).reshape(-1, 3)), iterations, out)
+        return out.reshape(shape)
     lc = np.full(bg.shape[:-1], model.params.length)
     h = 1e-9 * model.params.length
     for _ in range(iterations):

@@ -113,3 +113,22 @@ def test_time_must_increase_and_callable_modulus_is_refused():
         est.update(log[0])
     with pytest.raises(ValueError, match="piecewise-linear"):
         EIFS(AnalyticModel(load_robot("paper-7disc"), modulus=lambda b: 6e10 + 0 * b))
+
+
+@pytest.mark.parametrize("routing", ["arc", "chord"])
+def test_compiled_axial_equilibrium_equals_the_numpy_iteration(routing):
+    """`model` Lc mode: the compiled Newton iteration against the numpy one (taken for a
+    callable law, here the constant E written as a callable)."""
+    from estimators.lc_modes import axial_equilibrium_lc
+
+    p = load_robot("paper-7disc")
+    fast = AnalyticModel(p, routing=routing)
+    slow = AnalyticModel(p, routing=routing, modulus=lambda b: p.backbone_youngs_modulus + 0.0 * b)
+    rng = np.random.default_rng(3)
+    bg = np.stack([rng.uniform(-1.5, 1.5, 50), rng.uniform(-math.pi, math.pi, 50)], axis=1)
+    bg[0] = 0.0
+    f = rng.uniform(0.0, 8.0, (50, 3))
+    lc_fast, lc_slow = axial_equilibrium_lc(fast, bg, f), axial_equilibrium_lc(slow, bg, f)
+    assert lc_fast.shape == (50,)
+    np.testing.assert_allclose(lc_fast, lc_slow, rtol=1e-13, atol=0)
+    assert axial_equilibrium_lc(fast, bg[3], f[3]) == pytest.approx(lc_fast[3], rel=1e-15)
