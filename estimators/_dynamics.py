@@ -36,7 +36,7 @@ def friction(model, q, qd, f_tot, dmat):
     return np.einsum("...ij,...j->...i", dmat, f * np.tanh(slide / model.friction_velocity))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def forward_one(par, q, qd, f_tot, wrench, has_wrench, ws, out):
     """q̈ (3,) into out for one state: q, qd (3,), f_tot (3,) N, wrench (6,) used if has_wrench;
     ws: workspace (:data:`estimators._kernels.WS_SIZE`)."""
@@ -97,7 +97,7 @@ def forward_one(par, q, qd, f_tot, wrench, has_wrench, ws, out):
     out[2] = (a00 * (r2 * a11 - r1 * a21) + a01 * (r1 * a20 - r2 * a10) + r0 * c2) / det
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def forward_batch(par, q, qd, f_tot, wrench, has_wrench):
     """q̈ (N, 3) for N states (rows of q, qd, f_tot (N, 3) and wrench (N, 6))."""
     out = np.empty(q.shape)
@@ -107,7 +107,7 @@ def forward_batch(par, q, qd, f_tot, wrench, has_wrench):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _state_rate(par, y, f_tot, wrench, has_wrench, ws, out):
     """ẏ of y = [β, γ, Lc − L0, β̇, γ̇, L̇c] into out (6,)."""
     q = np.array([y[0], y[1], y[2] + par[L0]])
@@ -115,14 +115,14 @@ def _state_rate(par, y, f_tot, wrench, has_wrench, ws, out):
     forward_one(par, q, y[3:], f_tot, wrench, has_wrench, ws, out[3:])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rate(par, y, f_tot, wrench, has_wrench):
     out = np.empty(6)
     _state_rate(par, y, f_tot, wrench, has_wrench, np.empty(WS_SIZE), out)
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rk4_step(par, y, h, f0, fm, f1, w0, wm, w1, has_wrench, ws, k, yt):
     """One classical RK4 step of y (6,) in place; forcing at start, midpoint, end."""
     _state_rate(par, y, f0, w0, has_wrench, ws, k[0])
@@ -139,14 +139,14 @@ def _rk4_step(par, y, h, f0, fm, f1, w0, wm, w1, has_wrench, ws, k, yt):
         y[i] += (h / 6.0) * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _quadratic_forcing(x0, xm, x1, tau, out):
     """The quadratic through x0 (τ = 0), xm (τ = ½), x1 (τ = 1) at τ."""
     for i in range(x0.size):
         out[i] = x0[i] + tau * (-3 * x0[i] + 4 * xm[i] - x1[i]) + tau * tau * (2 * x0[i] - 4 * xm[i] + 2 * x1[i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine):
     """Classical RK4 over each t_eval interval in ``substeps`` equal steps; forcing at the
     stage times (start, mid) of every step, in order, then t_eval[-1]. A step whose |β|

@@ -38,7 +38,7 @@ WS_SEG, WS_POINT, WS_KKT, WS_RHS, WS_SIZE = 0, 9, 16, 97, 112
 _PH = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)  # φ_j, as kinematics.CABLE_PHASES
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bank_closed(par, off, x, out, at):
     """Forms f_k(x) of a packed :class:`~estimators._trigforms.FormBank` by their closed
     forms, Σ basis x^p t(m x) (|x| ≥ switch), into out[at:at + n_forms]."""
@@ -60,14 +60,14 @@ def bank_closed(par, off, x, out, at):
             out[at + j] += v * par[closed + k * nf + j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _series_start(par, off):
     nb, nf = int(par[off + 1]), int(par[off + 2])
     odd = off + BANK_HEADER + 2 * nb + nb * nf
     return odd, odd + nf, int(par[off + 3])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def segment_forms(par, x, ws):
     """(A, dA, C0, dC0, ddC0, G, dG, H, dH)(x) of estimators._inertia: the Taylor series below
     the switch (Horner in x², nine chains side by side), the closed forms above it."""
@@ -88,7 +88,7 @@ def segment_forms(par, x, ws):
             a6 * x if par[odd + 6] else a6, a7 * x if par[odd + 7] else a7, a8 * x if par[odd + 8] else a8)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def point_forms(par, x, ws):
     """(F1, F2, dF1, dF2, ddF1, ddF2)(x) of estimators._inertia (as :func:`segment_forms`)."""
     off = int(par[OFF_POINT])
@@ -106,12 +106,12 @@ def point_forms(par, x, ws):
             a3 * x if par[odd + 3] else a3, a4 * x if par[odd + 4] else a4, a5 * x if par[odd + 5] else a5)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sinc(x):
     return math.sin(x) / x if x != 0.0 else 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _s1(x):
     """(x − sin x)/x³; Σ_k (−1)^k x^{2k}/(2k+3)! (k ≤ 9) for |x| < 1, as kinematics._s1_s."""
     if abs(x) >= 1.0:
@@ -122,7 +122,7 @@ def _s1(x):
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cable_trig(g):
     """(cos α_1..3, sin α_1..3, cos γ, sin γ), α_j = γ − φ_j (eq 7; α_1 = γ)."""
     cg, sg = math.cos(g), math.sin(g)
@@ -130,7 +130,7 @@ def cable_trig(g):
     return cg, math.cos(a2), math.cos(a3), sg, math.sin(a2), math.sin(a3), cg, sg
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def coefficients(par, b, lc):
     """(a, p, e, h) of D_j = (a cα_j + p, e sα_j, h) and (a_β, p_β, e_β, h_β, p_L)
     (:mod:`estimators._routing`; chord: eq 5 factors of x = β/(2n), arc: a = d, e = −dβ, h = −1)."""
@@ -149,14 +149,14 @@ def coefficients(par, b, lc):
     return d * c, -s1 * lc, -d * sn, -s, d * c1, -s2 * lc, -d * c, -s1, -s1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def actuation(par, b, lc, trig):
     """D row-major (9-tuple), D[i, j] = ∂ΔL_j/∂q_i (eq 13 with discrepancy 3, or eq 5)."""
     a, p, e, h = coefficients(par, b, lc)[:4]
     return (a * trig[0] + p, a * trig[1] + p, a * trig[2] + p, e * trig[3], e * trig[4], e * trig[5], h, h, h)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def modulus_piece(par, a):
     """k with breaks[k] ≤ |β| = a < breaks[k+1] of the piecewise-linear law."""
     k = int(par[NMOD]) - 1
@@ -165,7 +165,7 @@ def modulus_piece(par, a):
     return k
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def modulus(par, a):
     """E(|β|) of the piecewise-linear law: c0_k + c1_k |β| on breaks[k] ≤ |β| < breaks[k+1]."""
     n, off = int(par[NMOD]), int(par[OFF_MOD])
@@ -173,7 +173,7 @@ def modulus(par, a):
     return par[off + n + k] + par[off + 2 * n + k] * a
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def stiffness(par, b, lc, trig):
     """K = ∇V (eq 15 corrected): K_β = I_p E(β) β/L0 + Σ Es I_s [β/L_j + d β² cos α_j/(2L_j²)],
     K_γ = −Σ Es I_s d β³ sin α_j/(2L_j²), K_L = −Σ Es I_s β²/(2L_j²) + E A_p (Lc − L0)/L0,
@@ -190,12 +190,12 @@ def stiffness(par, b, lc, trig):
     return kb, kg, kl + par[KA] * (lc - par[L0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _add(x, y):
     return (x[0] + y[0], x[1] + y[1], x[2] + y[2], x[3] + y[3], x[4] + y[4], x[5] + y[5])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def body(par, b, lc, ws):
     """γ-independent entries (bb, gg, LL, bg, bL, gL) of M, their ∂β and ∂Lc (three 6-tuples;
     :meth:`~estimators._inertia.InertiaModel.body`: eq 16, 20 and the discs)."""
@@ -211,7 +211,7 @@ def body(par, b, lc, ws):
     return m, db, dl
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _discs(par, b, lc, ws):
     """Thin discs at σ_i = i/n: ½ m_d |ṙ(σ_i)|² + ½ ωᵀ I_d ω; entries as :func:`body`."""
     n, md, ip = int(par[NSEC]), par[MD], par[IPERP]
@@ -240,7 +240,7 @@ def _discs(par, b, lc, ws):
             (2 * md * lc * jj, 2 * md * lc * q1, 0.0, 0.0, md * jg, 0.0))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def drive(par, b, trig, lc):
     """Σ_j w_j D_j D_jᵀ (eq 21 + hanging weights) entries and their ∂β, ∂γ, ∂Lc (four 6-tuples);
     trig: :func:`cable_trig` of γ."""
@@ -262,14 +262,14 @@ def drive(par, b, trig, lc):
     return m, db, dg, dl
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _quadratic(e, v):
     """½ vᵀ E v for symmetric entries e = (bb, gg, LL, bg, bL, gL)."""
     return 0.5 * (e[0] * v[0] * v[0] + e[1] * v[1] * v[1] + e[2] * v[2] * v[2]) + e[3] * v[0] * v[1] \
         + e[4] * v[0] * v[2] + e[5] * v[1] * v[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def momentum_and_rate(par, q, qd, trig, ws):
     """p = M q̇ (eq 34) and Cᵀq̇ = ½ q̇ᵀ (∂M/∂q_k) q̇ (discrepancy 5): two 3-tuples;
     trig: :func:`cable_trig` of γ."""
@@ -281,7 +281,7 @@ def momentum_and_rate(par, q, qd, trig, ws):
     return p, (_quadratic(_add(bb, db), qd), _quadratic(dg, qd), _quadratic(_add(bl, dl), qd))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def friction(par, b, qd, f_tot, dmat):
     """Q_f = Σ_j F_tot,j (e^{μη} − 1) tanh(ΔL̇_j / v_s) D_j, η = |β| (1 − 1/(2n)), ΔL̇_j = D_jᵀ q̇;
     dmat: D row-major (9). → 3-tuple."""
@@ -294,7 +294,7 @@ def friction(par, b, qd, f_tot, dmat):
             dmat[6] * w0 + dmat[7] * w1 + dmat[8] * w2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def jacobian(b, trig, lc):
     """J_ep (6, 3) of eq 2–3 as an 18-tuple, row-major (as kinematics._jacobian_scalar);
     trig: :func:`cable_trig` of γ."""

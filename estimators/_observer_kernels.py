@@ -33,7 +33,7 @@ ROW_FLOOR = 1e-13  # as estimators.projection.ROW_FLOOR
 WS_SIZE = 112  # as estimators._kernels.WS_SIZE
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def velocity_step(state, t, q, cutoff_hz):
     """Causal q̇ (estimators.velocity) into state[QD:QD + 3]: v = Δq/Δt (γ wrapped to
     (−π, π]), q̇_k = a q̇_{k−1} + (1 − a) v, a = e^{−2π f_c Δt}; q̇_0 = 0. State unchanged on error."""
@@ -53,7 +53,7 @@ def velocity_step(state, t, q, cutoff_hz):
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def velocity_series(time, q, cutoff_hz, state, out):
     """velocity_step over rows; → (code, index of the failing row or −1)."""
     for n in range(time.size):
@@ -65,7 +65,7 @@ def velocity_series(time, q, cutoff_hz, state, out):
     return OK, -1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def static_tau(par, q, f, trig):
     """Eq 33 (sign per discrepancy 2): τ̂e = K(q) − D(q) F; → (τ̂e, D row-major)."""
     k = stiffness(par, q[0], q[2], trig)
@@ -74,7 +74,7 @@ def static_tau(par, q, f, trig):
             k[2] - (d[6] * f[0] + d[7] * f[1] + d[8] * f[2])), d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def efogm_step(par, cfg, state, t, q, f, trig, ws, out):
     """r_k = a r_{k−1} + (1 − a)[(p_k − p_{k−1})/Δt − (u_k + u_{k−1})/2], a = e^{−Kp Δt},
     p = M q̇ (eq 34), u = Cᵀq̇ − K − Q_f + D F (discrepancy 5); r_0 = 0. out (3,) = r."""
@@ -104,7 +104,7 @@ def efogm_step(par, cfg, state, t, q, f, trig, ws, out):
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve(a, b, n):
     """a x = b (a: n × n row-major in a flat array, b: n) by Gaussian elimination with
     partial pivoting, in place (x in b); False if a pivot is exactly 0."""
@@ -134,7 +134,7 @@ def _solve(a, b, n):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def project(cfg, jac, m, tau, ws, out):
     """Eq 31 by its KKT system (estimators.projection): min ½(F − Wse)ᵀSe(F − Wse) s.t.
     J F = τ̂e, J = first m columns of J_ep (18-tuple, row-major) transposed, rows scaled by
@@ -179,12 +179,12 @@ def project(cfg, jac, m, tau, ws, out):
     return SINGULAR
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _dot3(w, i, j):
     return w[i] * w[j] + w[i + 1] * w[j + 1] + w[i + 2] * w[j + 2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cross3(w, i, j, out):
     w[out] = w[i + 1] * w[j + 2] - w[i + 2] * w[j + 1]
     w[out + 1] = w[i + 2] * w[j] - w[i] * w[j + 2]
@@ -197,7 +197,7 @@ _JS, _R, _C, _U, _T, _FREE, _WEIGHTED = WS_KKT, WS_KKT + 18, WS_KKT + 21, WS_KKT
     WS_KKT + 36, WS_KKT + 42
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def project_closed(cfg, jac, m, tau, ws, out):
     """Eq 31 in closed form for a diagonal Se (:mod:`estimators._projection_closed`, one sample):
     |free| = m: J_U x_U = r by Cramer's rule; |free| = 2, m = 3: x_P = S_P⁻¹ a (uᵀr)/(aᵀS_P⁻¹a),
@@ -279,7 +279,7 @@ def project_closed(cfg, jac, m, tau, ws, out):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def observer_sample(par, cfg, state, t, q, f, ws, tau_out, wrench_out):
     """One update: τ̂e into tau_out (3,), F̂e into wrench_out (6,); ws: workspace
     (:data:`WS_SIZE`); → status code."""
@@ -299,7 +299,7 @@ def observer_sample(par, cfg, state, t, q, f, ws, tau_out, wrench_out):
     return project(cfg, jac, m, tau_out, ws, wrench_out)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def observer_batch(par, cfg, state, time, q, f, tau_out, wrench_out):
     """observer_sample over the rows of time (N,), q (N, 3), f (N, 3); → (code, failing row or −1)."""
     ws = np.empty(WS_SIZE)
@@ -310,7 +310,7 @@ def observer_batch(par, cfg, state, time, q, f, tau_out, wrench_out):
     return OK, -1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def axial_equilibrium(par, bg, f, iterations, out):
     """Lc (N,) with K_L(β, γ, Lc) = (D(q) F)_L for rows of bg (N, 2), f (N, 3): Newton's method
     from L0 with the slope from a step h = 1e-9 L0 (estimators.lc_modes.axial_equilibrium_lc)."""
