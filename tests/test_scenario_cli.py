@@ -239,6 +239,7 @@ def test_every_experiment_declares_its_registered_command():
         if hasattr(module, "COMMAND"):
             declared[module.COMMAND] = module.__name__
             assert command_name(module) == module.COMMAND
-    assert set(declared) == {"x-push", "push", "error-budget", "hanging-weights", "step-response", "model"}
+    assert set(declared) == {"x-push", "push", "error-budget", "hanging-weights", "step-response", "model",
+                             "estimate"}
     for command, module in declared.items():
         assert COMMANDS[command][0] == module

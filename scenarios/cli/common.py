@@ -63,9 +63,10 @@ class Progress:
 
 
 def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
-                         default_robots: tuple[str, ...] = ("paper-7disc",)) -> None:
-    """--robot, --config, --set, --out, --rrd, --spawn, --connect, --seed, --quiet; the
-    config keys (with defaults, units and ranges) are listed in the epilog."""
+                         default_robots: tuple[str, ...] = ("paper-7disc",), lab_log: bool = False) -> None:
+    """--robot, --config, --set, --out, --rrd, --spawn, --connect, --seed, --quiet (and
+    --save-log if the scenario has a lab log); the config keys (with defaults, units and
+    ranges) are listed in the epilog."""
     parser.add_argument("--robot", nargs="+", default=list(default_robots), metavar="R",
                         help="robot preset name(s) or .toml path(s); each is run in turn "
                              f"(default: {' '.join(default_robots)})")
@@ -83,6 +84,10 @@ def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
     parser.add_argument("--seed", type=int, default=0, metavar="N",
                         help="seed of every random generator (sensor noise ...); default 0")
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    if lab_log:
+        parser.add_argument("--save-log", metavar="FILE",
+                            help="write the lab log (.csv or .parquet, the `ctwin estimate` schema; "
+                                 "FILE-<robot>.csv when several robots)")
     if config_cls is not None:
         parser.formatter_class = argparse.RawDescriptionHelpFormatter
         parser.epilog = "config keys (TOML file or --set KEY=VALUE):\n" + "\n".join(
@@ -107,6 +112,11 @@ def execute(module, args) -> list[ScenarioResult]:
         rrd = Path(args.rrd)
         if not rrd.parent.is_dir():
             raise ValueError(f"--rrd {args.rrd!r}: directory {str(rrd.parent)!r} does not exist")
+    save_log = getattr(args, "save_log", None)
+    if save_log is not None:
+        log_path = Path(save_log)
+        if log_path.suffix.lower() not in (".csv", ".parquet") or not log_path.parent.is_dir():
+            raise ValueError(f"--save-log {save_log!r}: must end in .csv or .parquet, in an existing directory")
     if args.out is not None:  # fail before a long run, not after it
         out_root = Path(args.out)
         try:
@@ -126,6 +136,8 @@ def execute(module, args) -> list[ScenarioResult]:
             out = Path(args.out) / robot.name if multi else Path(args.out)
             write_outputs(result, out)
             progress.write(f"wrote {out}")
+        if save_log is not None:
+            module.save_lab_log(result, _per_robot_path(log_path, robot.name, multi))
         t_log = 0.0
         if args.rrd is not None or args.spawn or args.connect:
             t1 = time.perf_counter()
@@ -185,7 +197,8 @@ def entry_points(module_name: str):
     DEFAULT_ROBOTS are looked up when called, so define them anywhere in the module)."""
     def add_arguments(parser: argparse.ArgumentParser) -> None:
         mod = sys.modules[module_name]
-        add_common_arguments(parser, config_cls=mod.CONFIG, default_robots=mod.DEFAULT_ROBOTS)
+        add_common_arguments(parser, config_cls=mod.CONFIG, default_robots=mod.DEFAULT_ROBOTS,
+                             lab_log=hasattr(mod, "save_lab_log"))
 
     def main(args) -> int:
         return run_scenario(sys.modules[module_name], args)

@@ -11,6 +11,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "x-push": ("scenarios.experiments.x_push",
                "paper Fig 4-6: 500 g on cable 1, push along +X, estimators' MAE (main job)"),
     "push": ("scenarios.experiments.push", "tip push in any direction (3D), all estimators"),
+    "estimate": ("scenarios.experiments.estimate_log",
+                 "every estimator on a recorded lab log (CSV / Parquet), MAE against its reference wrench"),
     "error-budget": ("scenarios.experiments.error_budget",
                      "x-push error sources switched on one at a time, over seeds"),
     "bench": ("scenarios.bench.command", "benchmarks (JSON): twin, estimators, sweep, recording"),

@@ -15,12 +15,25 @@ import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
 from estimators.observers import ESTIMATORS, EstimateLog
-from estimators.projection import Prior
+from estimators.projection import PAPER_PRIOR, Prior
 from scenarios.io import names
 
-__all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "AXES"]
+__all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "AXES", "PRIORS",
+           "PRIOR_NAMES", "paper_law"]
 
 AXES = ("x", "y", "z")
+
+# eq 31 priors: "paper" = Se diag(0,1,0,1,1,1), Wse [1,0,1,0,0,0] (Fy = 0, no moments);
+# "force" = no moments only (a pure tip force of any direction)
+PRIORS = {"paper": PAPER_PRIOR, "force": Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))}
+PRIOR_NAMES = tuple(PRIORS)
+
+_PAPER_LAW = {3: "eq45", 7: "eq46"}  # the paper's with-external-force corrections
+
+
+def paper_law(robot) -> str:
+    """The paper's NiTi modulus law for ``robot`` (eq45 for 3 discs, eq46 otherwise)."""
+    return _PAPER_LAW.get(robot.n_discs, "eq46")
 
 
 @dataclass(frozen=True, order=True)

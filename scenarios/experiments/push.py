@@ -10,12 +10,12 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, field
 
-from scenarios.experiments.push_pipeline import PRIOR_NAMES, PushConfig, run_push
+from scenarios.experiments.push_pipeline import PRIOR_NAMES, PushConfig, run_push, save_lab_log
 from scenarios.cli.common import entry_points, script_main
 from scenarios.io.results import ScenarioResult
 from scenarios.experiments.x_push import format_table
 
-__all__ = ["COMMAND", "CONFIG", "PushAnyConfig", "DEFAULT_ROBOTS", "run", "format_table",
+__all__ = ["COMMAND", "CONFIG", "PushAnyConfig", "DEFAULT_ROBOTS", "run", "save_lab_log", "format_table",
            "add_arguments", "main"]
 
 COMMAND = "push"  # the ctwin sub-command (scenarios.cli.registry)

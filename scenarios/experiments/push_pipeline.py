@@ -14,24 +14,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
-from estimators.projection import PAPER_PRIOR, Prior
+from estimators.log_file import save_log
 from scenarios.experiments.lab import to_log
-from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces
+from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
+                                            estimate, paper_law, score_forces)
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult
 from twin import Twin
 
 __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers",
-           "estimate", "score", "simulate_model", "to_result", "run_push", "PRIOR_NAMES", "PRIORS",
+           "estimate", "score", "simulate_model", "to_result", "run_push", "save_lab_log", "PRIOR_NAMES", "PRIORS",
            "AXES"]
 
-# eq 31 priors: "paper" = Se diag(0,1,0,1,1,1), Wse [1,0,1,0,0,0] (Fy = 0, no moments);
-# "force" = no moments only (a pure tip force of any direction)
-PRIORS = {"paper": PAPER_PRIOR, "force": Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))}
-PRIOR_NAMES = tuple(PRIORS)
 
-_AUTO_LAW = {3: "eq45", 7: "eq46"}  # the paper's with-external-force corrections
 
 
 def _m(default, help_text, *, unit=None, range_=None, choices=None):
@@ -128,7 +124,7 @@ def _weights(config: PushConfig) -> np.ndarray:
 
 
 def _twin_material(value: str, robot) -> str:
-    return _AUTO_LAW.get(robot.n_discs, "eq46") if value == "auto" else value
+    return paper_law(robot) if value == "auto" else value
 
 
 @dataclass
@@ -260,7 +256,14 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
-                          time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)})
+                          time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)},
+                          lab_log=log)
+
+
+def save_lab_log(result: ScenarioResult, path) -> None:
+    """Write the run's lab log (raw sensors, reference = true wrench, true q) in the
+    ``estimators.log_file`` schema; ``ctwin estimate`` reads it back."""
+    save_log(result.lab_log, path)
 
 
 def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) -> ScenarioResult:

@@ -13,11 +13,11 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass
 
-from scenarios.experiments.push_pipeline import PushConfig, run_push
+from scenarios.experiments.push_pipeline import PushConfig, run_push, save_lab_log
 from scenarios.cli.common import entry_points, script_main
 from scenarios.io.results import ScenarioResult, format_text_table
 
-__all__ = ["COMMAND", "CONFIG", "XPushConfig", "DEFAULT_ROBOTS", "PAPER_MAE_N", "run",
+__all__ = ["COMMAND", "CONFIG", "XPushConfig", "DEFAULT_ROBOTS", "PAPER_MAE_N", "run", "save_lab_log",
            "format_table", "add_arguments", "main"]
 
 COMMAND = "x-push"  # the ctwin sub-command (scenarios.cli.registry)

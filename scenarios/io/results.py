@@ -116,6 +116,8 @@ class ScenarioResult:
         summary: JSON-able headline numbers (written at the top level of summary.json).
         tables: {name: (header list[str], rows list[list])}, printed and written as CSV.
         group_time: {group: (M_g,) s}, optional per-group time bases.
+        lab_log: the lab's ``estimators.MeasurementLog`` the estimators ran on, if the scenario
+            has one (``--save-log``); not written by :func:`write_outputs`.
     """
 
     name: str
@@ -126,6 +128,7 @@ class ScenarioResult:
     summary: dict = field(default_factory=dict)
     tables: dict = field(default_factory=dict)
     group_time: dict = field(default_factory=dict)
+    lab_log: object = None
 
     def __post_init__(self) -> None:
         self.time = _arr("time", self.time, (None,))
