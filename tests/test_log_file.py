@@ -12,6 +12,7 @@ from estimators.log_file import load_log, log_columns, quaternion_to_matrix, sav
 from estimators.modulus import PiecewiseLinearModulus
 from scenarios.cli.main import main as ctwin
 from scenarios.experiments import estimate_log
+from scenarios.io import names
 
 
 def _read_csv(path):
@@ -120,8 +121,8 @@ def test_twin_log_file_replays_the_in_process_estimates_bit_for_bit(tmp_path, sh
     assert len(estimates) == 12
     for key, est in estimates.items():
         for a, ax in enumerate("xyz"):
-            assert np.array_equal(force[f"force/{ax}/{key.label}"], est.wrench[:, a]), (key, ax)
-    assert np.array_equal(force["force/x/true"], run.log.true_wrench[:, 0])
+            assert np.array_equal(force[names.column(names.force(ax, key.label))], est.wrench[:, a]), (key, ax)
+    assert np.array_equal(force[names.column(names.force("x", "true"))], run.log.true_wrench[:, 0])
 
 
 def test_calibration_corrects_the_gauges_and_sets_the_model(tmp_path, robot7, short_push):
@@ -138,14 +139,14 @@ def test_calibration_corrects_the_gauges_and_sets_the_model(tmp_path, robot7, sh
                   "--set", 'estimators=["EIFS"]', "--out", str(tmp_path / "out"), "--quiet"]) == 0
     force = _read_csv(tmp_path / "out" / "force.csv")
     tension = _read_csv(tmp_path / "out" / "tension.csv")
-    assert np.array_equal(tension["tension/1/measured"], (log.tensions[:, 0] - 0.1) / 1.02)
+    assert np.array_equal(tension[names.column(names.tension(1, "measured"))], (log.tensions[:, 0] - 0.1) / 1.02)
     corrected = MeasurementLog(time=log.time, tip_position=log.tip_position, tip_rotation=log.tip_rotation,
                                tensions=gauges.correct(log.tensions), true_wrench=log.true_wrench)
     config = estimate_log.EstimateConfig(estimators=("EIFS",))
     _, model = estimate_log.estimator_model(config, robot7, cal)
     assert model.params.friction_coefficient == 0.2
     mine = estimate_log.run_log(config, robot=robot7, log=corrected, calibration=cal)
-    assert np.array_equal(force["force/x/EIFS/model"], mine.series["force/x/EIFS/model"])
+    assert np.array_equal(force[names.column(names.force("x", "EIFS/model"))], mine.series["force/x/EIFS/model"])
     assert "oracle" not in mine.summary["lc_modes"]   # the log without true q
 
 

@@ -46,13 +46,13 @@ def test_write_outputs_round_trip(tmp_path):
     assert doc["files"] == {"series/q": "q.csv", "series/force": "force.csv",
                             "series/static": "static.csv", "table/t": "table_t.csv"}
     header, data = _read_csv(out / "q.csv")
-    assert header == ["time_s", "q/beta/true", "q/beta/measured"]
+    assert header == ["time_s", "beta_rad.true", "beta_rad.measured"]  # units in the names
     # full precision: bit-exact round trip
     assert np.array_equal(data[:, 0], res.time)
     assert np.array_equal(data[:, 1], res.series["q/beta/true"])
     assert np.array_equal(data[:, 2], res.series["q/beta/measured"])
     header, data = _read_csv(out / "static.csv")
-    assert header == ["time_s", "static/beta"] and np.array_equal(data[:, 0], [0.0, 1.0, 2.0])
+    assert header == ["time_s", "static.beta"] and np.array_equal(data[:, 0], [0.0, 1.0, 2.0])
     header, data = _read_csv(out / "table_t.csv")
     assert data[0, 1] == 0.1 / 3
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp files left

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from models.validation import number
+from scenarios.io import names
 
 __all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "atomic_write", "to_jsonable",
            "format_text_table",
@@ -220,7 +221,8 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
     """Write ``summary.json``, ``<group>.csv`` per series group and ``table_<name>.csv``.
 
     summary.json = {"scenario", "config", **result.summary, "tables", "files"}.
-    CSV: first column ``time_s``, one column per series key (full precision).
+    CSV: first column ``time_s``, one column per series key, named with its unit by
+    ``scenarios.io.names.column`` (full precision).
     Everything is serialised before anything is written; every file is replaced atomically.
 
     Returns:
@@ -238,7 +240,10 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
         cols = [result.series[k] for k in keys]
         rows = ([_fmt(t[i])] + [_fmt(c[i]) for c in cols] for i in range(t.size))
         fname = f"{_safe_name(group)}.csv"
-        texts[fname] = _csv_text(["time_s", *keys], rows)
+        header = [names.column(k) for k in keys]
+        if len(set(header)) != len(header):
+            raise ValueError(f"series group {group!r}: keys {keys} give clashing CSV columns {header}")
+        texts[fname] = _csv_text([names.TIME_COLUMN, *header], rows)
         files[f"series/{group}"] = fname
     for name, (header, rows) in result.tables.items():
         fname = f"table_{_safe_name(name)}.csv"
