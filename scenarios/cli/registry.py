@@ -21,6 +21,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
                         "paper Fig 2: calibration weights on cable 1, beta twin vs models"),
     "step-response": ("scenarios.experiments.step_response",
                       "paper eq 42-43: identify omega_n, zeta, G(s) from twin and model"),
+    "plot": ("scenarios.cli.plot", "PNG / SVG figures of a run directory (paper Fig 2, Fig 4-6, step, budget)"),
     "sweep": ("scenarios.sweeps.sweep", "grid / random sweep of any scenario, parallel (local or Ray), resumable"),
 }
 
