@@ -27,7 +27,7 @@ from pathlib import Path
 
 from models import load_robot
 from scenarios.cli.registry import command_of_module
-from scenarios.io.config import describe_config, load_config, parse_override
+from scenarios.io.config import config_to_toml, describe_config, load_run_config, parse_override
 from scenarios.io.recording import (DEFAULT_CONNECT_URL, close_recording, default_blueprint, log_result,
                                     open_recording)
 from scenarios.io.results import ScenarioResult, write_outputs
@@ -67,10 +67,14 @@ def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
     """--robot, --config, --set, --out, --rrd, --spawn, --connect, --seed, --quiet (and
     --save-log if the scenario has a lab log); the config keys (with defaults, units and
     ranges) are listed in the epilog."""
-    parser.add_argument("--robot", nargs="+", default=list(default_robots), metavar="R",
+    parser.add_argument("--robot", nargs="+", default=None, metavar="R",
                         help="robot preset name(s) or .toml path(s); each is run in turn "
-                             f"(default: {' '.join(default_robots)})")
-    parser.add_argument("--config", metavar="FILE", help="scenario config TOML (keys below)")
+                             f"(default: the config file's `robot`, else {' '.join(default_robots)})")
+    parser.add_argument("--config", metavar="FILE",
+                        help="config TOML (keys below, plus `robot` and `seed`), or a run's summary.json to "
+                             "replay it")
+    parser.add_argument("--show-config", action="store_true",
+                        help="print the resolved config (with robot and seed) as TOML and exit")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override one config key (TOML value), after --config; repeatable")
     parser.add_argument("--out", metavar="DIR",
@@ -81,8 +85,9 @@ def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
     parser.add_argument("--spawn", action="store_true", help="spawn a rerun viewer and stream to it")
     parser.add_argument("--connect", nargs="?", const=DEFAULT_CONNECT_URL, metavar="URL",
                         help=f"stream to a running rerun viewer (default URL {DEFAULT_CONNECT_URL})")
-    parser.add_argument("--seed", type=int, default=0, metavar="N",
-                        help="seed of every random generator (sensor noise ...); default 0")
+    parser.add_argument("--seed", type=int, default=None, metavar="N",
+                        help="seed of every random generator (sensor noise ...); default: the config "
+                             "file's `seed`, else 0")
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     if lab_log:
         parser.add_argument("--save-log", metavar="FILE",
@@ -102,11 +107,17 @@ def execute(module, args) -> list[ScenarioResult]:
     """Load config and robots, run the scenario per robot, write outputs, log to rerun,
     print tables. Returns the results (one per robot)."""
     overrides = dict(parse_override(s) for s in args.set)
-    config = load_config(module.CONFIG, args.config, overrides)
-    robots = [load_robot(r) for r in args.robot]
+    config, run_keys = load_run_config(module.CONFIG, args.config, overrides)
+    robot_specs = args.robot or run_keys.get("robot") or list(getattr(module, "DEFAULT_ROBOTS", ("paper-7disc",)))
+    seed = args.seed if args.seed is not None else run_keys.get("seed", 0)
+    if getattr(args, "show_config", False):
+        print(config_to_toml(config, robot=robot_specs, seed=seed, header=f"ctwin {command_name(module)}: resolved config (robot, seed and scenario keys); replay with --config FILE"),
+              end="", flush=True)
+        return []
+    robots = [load_robot(r) for r in robot_specs]
     names = [r.name for r in robots]
     if len(set(names)) != len(names):
-        raise ValueError(f"--robot {args.robot}: each robot may be given once (names {names})")
+        raise ValueError(f"--robot {robot_specs}: each robot may be given once (names {names})")
     multi = len(robots) > 1
     if args.rrd is not None:
         rrd = Path(args.rrd)
@@ -130,7 +141,7 @@ def execute(module, args) -> list[ScenarioResult]:
     for robot in robots:
         progress = Progress(f"{label} {robot.name}", quiet=args.quiet)
         t0 = time.perf_counter()
-        result = module.run(config, robot=robot, seed=args.seed, progress=progress)
+        result = module.run(config, robot=robot, seed=seed, progress=progress)
         t_run = time.perf_counter() - t0
         if args.out is not None:
             out = Path(args.out) / robot.name if multi else Path(args.out)

@@ -125,8 +125,7 @@ def run_log(config: EstimateConfig, *, robot, log: MeasurementLog, source: str =
         header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
         tables["mae"] = (header, [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, ms in mae.items()
                                   for m, v in ms.items()])
-    config_doc = {"scenario": config_to_dict(config), "robot": robot.name, "seed": seed, "log": source,
-                  "calibration": calibration.source if calibration else None}
+    config_doc = {"scenario": config_to_dict(config), "robot": robot.name, "seed": seed}
     return ScenarioResult(name=COMMAND, config=config_doc, time=t, series=series, summary=summary, tables=tables)
 
 
@@ -157,7 +156,8 @@ def main(args) -> int:
         return run_log(config, robot=robot, log=log, source=source, calibration=calibration, seed=seed,
                        progress=progress)
 
-    execute(SimpleNamespace(COMMAND=COMMAND, CONFIG=CONFIG, run=run, format_table=format_table), args)
+    execute(SimpleNamespace(COMMAND=COMMAND, CONFIG=CONFIG, DEFAULT_ROBOTS=DEFAULT_ROBOTS, run=run,
+                            format_table=format_table), args)
     return 0
 
 

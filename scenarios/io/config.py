@@ -11,11 +11,18 @@ defaults, and, in ``field(metadata=...)``:
 
 Supported field types: ``bool``, ``int``, ``float`` (ints accepted), ``str``,
 ``tuple[T, ...]`` (a TOML array) and nested config dataclasses (a TOML table).
+
+A run's config file (``--config``, :func:`load_run_config`) may also name the ``robot``
+(a preset name or TOML path, or a list of them) and the ``seed``; it is either flat (the
+keys at the top level, as :func:`config_to_toml` writes) or a ``summary.json``'s
+``config`` — ``{"scenario": {...}, "robot": ..., "seed": ...}`` — so a finished run
+replays from its ``summary.json`` (JSON) or from that structure in TOML.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import tomllib
 import typing
@@ -23,7 +30,9 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["load_config", "config_from_dict", "config_to_dict", "check_config",
-           "parse_override", "describe_config"]
+           "parse_override", "describe_config", "load_run_config", "config_to_toml", "RUN_KEYS"]
+
+RUN_KEYS = ("robot", "seed")  # a run's keys beside the scenario config
 
 _SCALARS = (bool, int, float, str)
 
@@ -160,6 +169,90 @@ def _expand_dotted(overrides: dict) -> dict:
                 raise ValueError(f"config override {key!r} conflicts with a non-table value")
         node[parts[-1]] = _expand_dotted(value) if isinstance(value, dict) else value
     return out
+
+
+def _read_file(path: str | Path) -> dict:
+    """A TOML config, or (``.json``) a summary.json whose ``config`` it returns."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+        if p.suffix.lower() == ".json":
+            doc = json.loads(text)
+            if not (isinstance(doc, dict) and isinstance(doc.get("config"), dict)):
+                raise ValueError("a JSON config must be a summary.json with a 'config' object")
+            return doc["config"]
+        return tomllib.loads(text)
+    except FileNotFoundError:
+        raise ValueError(f"config file {str(p)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, json.JSONDecodeError, ValueError) as err:
+        raise ValueError(f"config file {str(p)!r} cannot be read: {err}") from None
+
+
+def _split_run_keys(data: dict, where: str) -> tuple[dict, dict]:
+    """(scenario keys, {robot, seed} given) of a flat or ``{"scenario": {...}, ...}`` dict."""
+    data = dict(data)
+    run = {k: data.pop(k) for k in RUN_KEYS if k in data}
+    if isinstance(data.get("scenario"), dict):
+        scenario = data.pop("scenario")
+        if data:
+            raise ValueError(f"{where}: key(s) {sorted(data)} beside the [scenario] table; allowed there: "
+                             f"{list(RUN_KEYS)}")
+        data = scenario
+    if "robot" in run:
+        r = run["robot"]
+        if isinstance(r, str):
+            run["robot"] = [r]
+        elif not (isinstance(r, list) and r and all(isinstance(x, str) for x in r)):
+            raise ValueError(f"{where}: 'robot' = {r!r} must be a preset name or TOML path, or a list of them")
+    if "seed" in run and (isinstance(run["seed"], bool) or not isinstance(run["seed"], int)):
+        raise ValueError(f"{where}: 'seed' = {run['seed']!r} must be an integer")
+    return data, run
+
+
+def load_run_config(cls, path: str | Path | None = None, overrides: dict | None = None):
+    """(config of type ``cls``, {"robot": [names], "seed": int} as far as given) from
+    defaults, then the file ``path`` (TOML, or a summary.json to replay), then ``overrides``
+    (``robot`` and ``seed`` may be among them)."""
+    data, run = ({}, {}) if path is None else _split_run_keys(_read_file(path), f"config file {str(path)!r}")
+    top, top_run = _split_run_keys(_expand_dotted(overrides or {}), "--set")
+    return config_from_dict(cls, _deep_merge(data, top)), {**run, **top_run}
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise ValueError(f"{v!r} ({type(v).__name__}) has no TOML form here")
+
+
+def _toml_lines(config, prefix: str = "") -> list[str]:
+    lines, tables = [], []
+    for f in dataclasses.fields(config):
+        v = getattr(config, f.name)
+        if dataclasses.is_dataclass(v):
+            tables.append((f.name, v))
+            continue
+        note = ", ".join(x for x in (f.metadata.get("unit"), f.metadata.get("help")) if x)
+        lines.append(f"{f.name} = {_toml_value(v)}" + (f"  # {note}" if note else ""))
+    for name, v in tables:
+        lines += ["", f"[{prefix}{name}]", *_toml_lines(v, f"{prefix}{name}.")]
+    return lines
+
+
+def config_to_toml(config, *, robot=None, seed: int | None = None, header: str = "") -> str:
+    """The config (and the run's ``robot`` list and ``seed``) as TOML that
+    :func:`load_run_config` reads back to the same values (floats as ``repr``: exact)."""
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    if robot is not None:
+        lines.append(f"robot = {_toml_value(list(robot))}")
+    if seed is not None:
+        lines.append(f"seed = {_toml_value(int(seed))}")
+    return "\n".join(lines + _toml_lines(config)) + "\n"
 
 
 def load_config(cls, path: str | Path | None = None, overrides: dict | None = None):
