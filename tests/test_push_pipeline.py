@@ -62,7 +62,11 @@ def test_to_result_names_series_at_the_output_boundary(short_push, robot7):
                                      estimates=estimates, scores=scores, q_model=None)
     key = ObserverKey("EFOGM", "constant")
     assert np.array_equal(result.series[names.force("x", key.label)], estimates[key].wrench[:, 0])
-    assert np.array_equal(result.series[names.error("z", key.label)], scores[key].error[:, 2])
+    # the error is not kept as a series: it is force − truth, exactly the score's
+    assert not [k for k in result.series if k.startswith("error/")]
+    assert np.array_equal(result.series[names.force("z", key.label)] - result.series[names.force("z", "true")],
+                          scores[key].error[:, 2])
+    assert np.array_equal(result.time, np.rint(result.time / 0.002) / 500)  # exact step times n / (1/h)
     assert result.summary["mae_N"]["EFOGM"]["constant"] == scores[key].as_dict()
     assert names.q("beta", "analytic") not in result.series
 

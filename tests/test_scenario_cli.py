@@ -44,7 +44,8 @@ def test_write_outputs_round_trip(tmp_path):
     assert doc["mae_N"]["EIFS"]["constant"]["x"] == 0.19 and doc["n"] == 3
     assert doc["tables"]["t"]["header"] == ["w_g", "beta_rad"]
     assert doc["files"] == {"series/q": "q.csv", "series/force": "force.csv",
-                            "series/static": "static.csv", "table/t": "table_t.csv"}
+                            "series/static": "static.csv", "series/long": "series.parquet",
+                            "table/t": "table_t.csv"}
     header, data = _read_csv(out / "q.csv")
     assert header == ["time_s", "beta_rad.true", "beta_rad.measured"]  # units in the names
     # full precision: bit-exact round trip
@@ -76,7 +77,7 @@ def test_write_outputs_is_atomic(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert (tmp_path / "summary.json").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
-        ["summary.json", "q.csv", "force.csv", "static.csv", "table_t.csv"])
+        ["summary.json", "q.csv", "force.csv", "static.csv", "series.parquet", "table_t.csv"])
 
 
 def test_write_outputs_bad_dir_and_reserved_keys(tmp_path):

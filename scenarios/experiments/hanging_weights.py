@@ -19,7 +19,7 @@ import numpy as np
 from estimators import MeasurementLog
 from estimators.analytic_model import AnalyticModel
 from scenarios.cli.common import entry_points, script_main
-from scenarios.experiments.lab import to_log
+from scenarios.experiments.lab import step_times, to_log
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, ScenarioResult, format_text_table
@@ -91,6 +91,7 @@ class WeightStep:
     Attributes:
         weight_g: g.  phase: "loading" or "unloading".  force_N: N, the weight's pull m·g.
         log: the lab's samples over ``measure_s`` at rest.  frame: 3D snapshot at the end.
+        timestep: s, the twin's step (the written times lie on its grid).
     """
 
     weight_g: float
@@ -98,6 +99,7 @@ class WeightStep:
     force_N: float
     log: MeasurementLog
     frame: Frame
+    timestep: float
 
 
 def load_sequence(config: HangingWeightsConfig) -> list[tuple[float, str]]:
@@ -127,7 +129,7 @@ def simulate(config: HangingWeightsConfig, *, robot, seed: int, material: str,
         twin.settle(tol=config.settle_tol, max_time=config.settle_max_s)
         log = to_log(twin.run(config.measure_s))
         steps.append(WeightStep(weight_g=w_g, phase=phase, force_N=masses[j] * g, log=log,
-                                frame=Frame.from_twin(twin)))
+                                frame=Frame.from_twin(twin), timestep=float(twin.model.opt.timestep)))
         progress((k + 1) / len(sequence),
                  f"{w_g:g} g ({phase}): beta true {float(np.mean(log.true_q[:, 0])):.4f} rad")
     return steps, g
@@ -218,7 +220,7 @@ def to_result(config: HangingWeightsConfig, *, robot, seed: int, material: str, 
     return ScenarioResult(
         name="hanging-weights",
         config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
-        time=np.concatenate([step.log.time for step in steps]),
+        time=np.concatenate([step_times(step.log.time, step.timestep) for step in steps]),
         series={k: np.concatenate(v) for k, v in cols.items()}, frames=[step.frame for step in steps],
         summary=summary, tables={"beta_vs_weight": (header, rows)})
 

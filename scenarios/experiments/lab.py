@@ -8,10 +8,12 @@ types meet.
 
 from __future__ import annotations
 
+import numpy as np
+
 from estimators.measurement import Measurement, MeasurementLog, Truth
 from twin.sensors import LabSample, TwinTruth
 
-__all__ = ["to_truth", "to_measurement", "to_log"]
+__all__ = ["to_truth", "to_measurement", "to_log", "step_times"]
 
 
 def to_truth(truth: TwinTruth) -> Truth:
@@ -29,3 +31,17 @@ def to_measurement(sample: LabSample) -> Measurement:
 def to_log(samples) -> MeasurementLog:
     """A sequence of :class:`LabSample` as a :class:`MeasurementLog` with full truth."""
     return MeasurementLog.from_measurements(to_measurement(s) for s in samples)
+
+
+def step_times(time, timestep: float, origin: float = 0.0) -> np.ndarray:
+    """(N,) s: the twin's sample times ``time`` (N,) s on its step grid, n·h − origin exactly.
+
+    The twin samples at the first step at or after k / mocap_rate; its clock sums h, so
+    ``time`` drifts off the grid (0.0020000000000000018 for n = 1, h = 2 ms). n = round(t / h)
+    recovers the step; its time is n / (1/h) when 1/h is a whole number of steps per second
+    (the correctly rounded decimal: 0.036, not 18·0.002 = 0.036000000000000004), else n·h.
+    Used for the written time bases; the estimators run on the lab's own clock.
+    """
+    n = np.rint(np.asarray(time, dtype=float) / timestep) - round(origin / timestep)
+    per_s = round(1.0 / timestep)
+    return n / per_s if abs(per_s * timestep - 1.0) < 1e-12 else n * timestep

@@ -15,7 +15,7 @@ import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
 from estimators.log_file import save_log
-from scenarios.experiments.lab import to_log
+from scenarios.experiments.lab import step_times, to_log
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
                                             estimate, paper_law, score_forces)
 from scenarios.io import names
@@ -134,7 +134,7 @@ class PushRun:
     Attributes:
         log: the lab's measurements (raw sensors + truth), time in twin time.
         frames: 3D snapshots, time relative to the push start ``t0``.
-        t: (N,) s, sample times relative to ``t0`` (the settled twin).
+        t: (N,) s, sample times relative to ``t0`` (the settled twin), exact on the twin's step grid.
         t0: s, twin time when the pre-roll starts.
         material: the twin's NiTi law actually used ("auto" resolved).
         direction: (3,) unit push direction, base frame.
@@ -174,9 +174,10 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
         tw.set_tip_wrench(np.concatenate([f * direction, np.zeros(3)]))
 
     log = to_log(twin.run(total, callback=on_sample))
+    h = float(twin.model.opt.timestep)
     for fr in frames:
-        fr.time -= t0
-    t = log.time - t0
+        fr.time = float(step_times(fr.time, h, t0))
+    t = step_times(log.time, h, t0)
     return PushRun(log=log, frames=frames, t=t, t0=t0, material=material, direction=direction,
                    window=t >= config.preroll_s - 1e-9)
 
@@ -234,8 +235,7 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
     for key, out in estimates.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = scores[key].as_dict()
         for a, ax in enumerate(AXES):
-            series[names.force(ax, key.label)] = out.wrench[:, a]
-            series[names.error(ax, key.label)] = scores[key].error[:, a]
+            series[names.force(ax, key.label)] = out.wrench[:, a]  # error = this − force/<ax>/true
         if key.estimator == "EIFS" or (key.estimator == "EFOGM" and "EIFS" not in config.estimators):
             series[names.q("Lc", key.lc_mode)] = out.q[:, 2]
     for fr in run.frames:

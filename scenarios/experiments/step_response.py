@@ -24,7 +24,7 @@ from estimators.analytic_model import AnalyticModel
 from scenarios.cli.common import entry_points, script_main
 from scenarios.experiments.identification import (SecondOrderFit, identify_second_order, linearised_omega_n,
                                                   planar_beta)
-from scenarios.experiments.lab import to_log
+from scenarios.experiments.lab import step_times, to_log
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult, format_text_table
@@ -102,7 +102,7 @@ class StepRun:
         log: lab samples from the step (or release) on.  frames: 3D snapshots.
         t_step: s, twin time of the step.  beta0: {"measured", "true"} planar β before it, rad.
         delta_f: N, the step in cable tension.  masses: (3,) kg hanging.  extra: (3,) N step tensions.
-        g: m/s².
+        g: m/s².  timestep: s, the twin's step (the written times lie on its grid).
     """
 
     log: MeasurementLog
@@ -113,6 +113,7 @@ class StepRun:
     masses: np.ndarray
     extra: np.ndarray
     g: float
+    timestep: float
 
 
 def simulate(config: StepResponseConfig, *, robot, seed: int, progress=None) -> StepRun:
@@ -146,7 +147,7 @@ def simulate(config: StepResponseConfig, *, robot, seed: int, progress=None) -> 
 
     log = to_log(twin.run(config.duration_s, callback=on_sample))
     return StepRun(log=log, frames=frames, t_step=t_step, beta0=beta0, delta_f=delta_f, masses=masses,
-                   extra=extra, g=g)
+                   extra=extra, g=g, timestep=float(twin.model.opt.timestep))
 
 
 def identify_twin(config: StepResponseConfig, run: StepRun) -> dict[str, tuple[SecondOrderFit, dict]]:
@@ -195,7 +196,7 @@ def to_result(config: StepResponseConfig, *, robot, seed: int, run: StepRun, twi
               t_model: np.ndarray | None, model_runs: dict) -> ScenarioResult:
     """Series (named by ``scenarios.io.names``), the identification table and summary."""
     j, log = config.cable - 1, run.log
-    t, meas, true = log.time, log.q_position, log.true_q
+    t, meas, true = step_times(log.time, run.timestep), log.q_position, log.true_q
     series = {names.q("beta", "measured"): meas[:, 0], names.q("beta", "true"): true[:, 0],
               names.q("Lc", "measured"): meas[:, 2], names.q("Lc", "true"): true[:, 2],
               names.tension(config.cable, "measured"): log.tensions[:, j],

@@ -20,15 +20,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from models.validation import number
 from scenarios.io import names
 
 __all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "atomic_write", "to_jsonable",
-           "format_text_table",
-           "SUMMARY_FILE"]
+           "format_text_table", "tidy_table",
+           "SUMMARY_FILE", "TIDY_FILE"]
 
 SUMMARY_FILE = "summary.json"
+TIDY_FILE = "series.parquet"  # every series in long form
 _RESERVED = ("scenario", "config", "tables", "files")
 
 
@@ -191,11 +194,12 @@ def _safe_name(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.\-]+", "_", name)
 
 
-def atomic_write(path: Path, text: str) -> None:
+def atomic_write(path: Path, text: str | bytes) -> None:
     """Write via a temp file in the same directory + rename: readers never see half a file."""
     tmp = path.parent / f".{path.name}.{uuid.uuid4().hex}.tmp"  # O_EXCL, umask permissions
+    binary = isinstance(text, bytes)
     try:
-        with open(tmp, "x", encoding="utf-8", newline="") as fh:
+        with (open(tmp, "xb") if binary else open(tmp, "x", encoding="utf-8", newline="")) as fh:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
@@ -217,8 +221,33 @@ def _fmt(v) -> str | object:
     return repr(float(v)) if isinstance(v, (float, np.floating)) else v
 
 
+def tidy_table(result: ScenarioResult) -> pa.Table:
+    """Every series in long (tidy) form, one row per sample: ``group``, ``quantity``, ``unit``,
+    ``source`` (strings, as ``scenarios.io.names.describe`` splits the key), ``time_s`` and
+    ``value`` (float64, SI)."""
+    cols: dict[str, list] = {k: [] for k in ("group", "quantity", "unit", "source", "time_s", "value")}
+    for key, value in result.series.items():
+        quantity, unit, source = names.describe(key)
+        n = value.size
+        for col, v in (("group", result.group_of(key)), ("quantity", quantity), ("unit", unit), ("source", source)):
+            cols[col].append(np.full(n, v, dtype=object))
+        cols["time_s"].append(result.time_of(key))
+        cols["value"].append(value)
+    empty = {"time_s": np.zeros(0), "value": np.zeros(0)}
+    arrays = {k: np.concatenate(v) if v else empty.get(k, np.zeros(0, dtype=object)) for k, v in cols.items()}
+    return pa.table({k: (pa.array(v, type=pa.string()).dictionary_encode() if v.dtype == object
+                         else pa.array(v, type=pa.float64())) for k, v in arrays.items()})
+
+
+def _parquet_bytes(table: pa.Table) -> bytes:
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, compression="zstd")
+    return sink.getvalue().to_pybytes()
+
+
 def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path]:
-    """Write ``summary.json``, ``<group>.csv`` per series group and ``table_<name>.csv``.
+    """Write ``summary.json``, ``<group>.csv`` per series group (wide), ``series.parquet``
+    (every series in long form, :func:`tidy_table`) and ``table_<name>.csv``.
 
     summary.json = {"scenario", "config", **result.summary, "tables", "files"}.
     CSV: first column ``time_s``, one column per series key, named with its unit by
@@ -234,7 +263,7 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
     if clash:
         raise ValueError(f"summary key(s) {clash} are reserved in {SUMMARY_FILE}")
     files: dict[str, str] = {}
-    texts: dict[str, str] = {}
+    texts: dict[str, str | bytes] = {}
     for group, keys in result.groups().items():
         t = result.time_of(keys[0])
         cols = [result.series[k] for k in keys]
@@ -245,6 +274,9 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
             raise ValueError(f"series group {group!r}: keys {keys} give clashing CSV columns {header}")
         texts[fname] = _csv_text([names.TIME_COLUMN, *header], rows)
         files[f"series/{group}"] = fname
+    if result.series:
+        texts[TIDY_FILE] = _parquet_bytes(tidy_table(result))
+        files["series/long"] = TIDY_FILE
     for name, (header, rows) in result.tables.items():
         fname = f"table_{_safe_name(name)}.csv"
         texts[fname] = _csv_text(list(header), ([_fmt(v) for v in r] for r in rows))
