@@ -161,3 +161,18 @@ def test_shipped_example_log_loads():
     path = Path(__file__).parents[1] / "examples" / "x-push-log.csv"
     log = load_log(path)
     assert 200 <= len(log) <= 1000 and log.true_wrench is not None and path.stat().st_size < 400_000
+
+
+def test_x_push_save_log_then_estimate(tmp_path):
+    """``ctwin x-push --save-log`` writes the schema; ``ctwin estimate`` on it gives the run's forces."""
+    log_path = tmp_path / "lab.csv"
+    assert ctwin(["x-push", "--set", "preroll_s=0.1", "--set", "ramp_s=0.3", "--set", "hold_s=0.0",
+                  "--set", "simulate_model=false", "--set", 'lc_modes=["constant", "model"]',
+                  "--save-log", str(log_path), "--out", str(tmp_path / "run"), "--quiet"]) == 0
+    assert ctwin(["estimate", str(log_path), "--set", 'lc_modes=["constant", "model"]',
+                  "--out", str(tmp_path / "est"), "--quiet"]) == 0
+    run, est = _read_csv(tmp_path / "run" / "force.csv"), _read_csv(tmp_path / "est" / "force.csv")
+    forces = [c for c in run if c != names.TIME_COLUMN]
+    assert len(forces) == 3 * 7 and all(np.array_equal(run[c], est[c]) for c in forces)
+    with pytest.raises(SystemExit):   # only scenarios with a lab log take --save-log
+        ctwin(["hanging-weights", "--save-log", str(tmp_path / "x.csv")])
