@@ -50,6 +50,7 @@ TRUE_Q = ("true_beta_rad", "true_gamma_rad", "true_Lc_m")
 
 _MAX_TIP_DISTANCE_M = 2.0   # a continuum robot's end disc beyond 2 m of its base: not metres
 _MAX_TENSION_N = 1e4
+_MAX_SAMPLE_INTERVAL_S = 1.0  # mocap runs at tens to hundreds of Hz: 1 s steps are milliseconds
 _ORTHO_TOL = 1e-3           # |RᵀR − I|, | |q| − 1 |
 
 
@@ -141,6 +142,9 @@ def _columns_to_log(cols: dict, where: str) -> MeasurementLog:
         i = int(np.argmax(steps <= 0))
         raise ValueError(f"{where}: column {TIME!r} must be strictly increasing; row {i + 2} "
                          f"({float(time[i + 1])!r} s) follows {float(time[i])!r} s")
+    if steps.size and float(np.median(steps)) > _MAX_SAMPLE_INTERVAL_S:
+        raise ValueError(f"{where}: median sample interval {float(np.median(steps)):g} of {TIME!r}; the schema "
+                         f"wants seconds (milliseconds? divide by 1000)")
     position = _block(cols, POSITION, where, required=True)
     far = float(np.max(np.linalg.norm(position, axis=1)))
     if far > _MAX_TIP_DISTANCE_M:

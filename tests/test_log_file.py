@@ -81,6 +81,7 @@ def _broken(tmp_path, edit):
     (lambda c: c.update({k: [repr(1000 * float(x)) for x in c[k]] for k in ("tip_x_m", "tip_y_m", "tip_z_m")}),
      "millimetres"),
     (lambda c: c["R11"].__setitem__(0, "2.0"), "not a rotation matrix"),
+    (lambda c: c.update(time_s=[repr(1000 * float(x)) for x in c["time_s"]]), "milliseconds"),
     (lambda c: c["tension_1_N"].__setitem__(0, "abc"), "'tension_1_N' holds 'abc'"),
     (lambda c: [c.pop(k) for k in ("ref_Fx_N", "ref_Fy_N", "ref_Fz_N")], "moments without reference forces"),
 ])
