@@ -44,15 +44,16 @@ def test_write_outputs_round_trip(tmp_path):
     assert doc["mae_N"]["EIFS"]["constant"]["x"] == 0.19 and doc["n"] == 3
     assert doc["tables"]["t"]["header"] == ["w_g", "beta_rad"]
     assert doc["files"] == {"series/q": "q.csv", "series/force": "force.csv",
-                            "series/static": "static.csv", "table/t": "table_t.csv"}
+                            "series/static": "static.csv", "series/long": "series.parquet",
+                            "table/t": "table_t.csv"}
     header, data = _read_csv(out / "q.csv")
-    assert header == ["time_s", "q/beta/true", "q/beta/measured"]
+    assert header == ["time_s", "beta_rad.true", "beta_rad.measured"]  # units in the names
     # full precision: bit-exact round trip
     assert np.array_equal(data[:, 0], res.time)
     assert np.array_equal(data[:, 1], res.series["q/beta/true"])
     assert np.array_equal(data[:, 2], res.series["q/beta/measured"])
     header, data = _read_csv(out / "static.csv")
-    assert header == ["time_s", "static/beta"] and np.array_equal(data[:, 0], [0.0, 1.0, 2.0])
+    assert header == ["time_s", "static.beta"] and np.array_equal(data[:, 0], [0.0, 1.0, 2.0])
     header, data = _read_csv(out / "table_t.csv")
     assert data[0, 1] == 0.1 / 3
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
@@ -76,7 +77,7 @@ def test_write_outputs_is_atomic(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert (tmp_path / "summary.json").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
-        ["summary.json", "q.csv", "force.csv", "static.csv", "table_t.csv"])
+        ["summary.json", "q.csv", "force.csv", "static.csv", "series.parquet", "table_t.csv"])
 
 
 def test_write_outputs_bad_dir_and_reserved_keys(tmp_path):
@@ -240,6 +241,6 @@ def test_every_experiment_declares_its_registered_command():
             declared[module.COMMAND] = module.__name__
             assert command_name(module) == module.COMMAND
     assert set(declared) == {"x-push", "push", "error-budget", "hanging-weights", "step-response", "model",
-                             "calibrate"}
+                             "calibrate", "estimate"}
     for command, module in declared.items():
         assert COMMANDS[command][0] == module

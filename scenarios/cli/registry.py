@@ -11,6 +11,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "x-push": ("scenarios.experiments.x_push",
                "paper Fig 4-6: 500 g on cable 1, push along +X, estimators' MAE (main job)"),
     "push": ("scenarios.experiments.push", "tip push in any direction (3D), all estimators"),
+    "estimate": ("scenarios.experiments.estimate_log",
+                 "every estimator on a recorded lab log (CSV / Parquet), MAE against its reference wrench"),
     "error-budget": ("scenarios.experiments.error_budget",
                      "x-push error sources switched on one at a time, over seeds"),
     "bench": ("scenarios.bench.command", "benchmarks (JSON): twin, estimators, sweep, recording"),
@@ -21,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
                       "paper eq 42-43: identify omega_n, zeta, G(s) from twin and model"),
     "calibrate": ("scenarios.experiments.calibrate",
                   "hanging-weight calibration on the twin: gauges, E(beta), mu -> calibration.toml"),
+    "plot": ("scenarios.cli.plot", "PNG / SVG figures of a run directory (paper Fig 2, Fig 4-6, step, budget)"),
     "sweep": ("scenarios.sweeps.sweep", "grid / random sweep of any scenario, parallel (local or Ray), resumable"),
 }
 

@@ -100,6 +100,8 @@ def _parameters(cal: Calibration, robot) -> tuple[list[str], list[list]]:
         rows += [[f"gauge {k + 1} offset (N)", float(g.offset[k]), float(g.offset_se[k]), 0.0],
                  [f"gauge {k + 1} gain", float(g.gain[k]), float(g.gain_se[k]), 1.0]]
     rows += [[f"E break {i} (rad)", b, None, None] for i, b in enumerate(law.breaks[1:], 1)]
+    # an unidentified value has a NaN standard error: "n/a" in the table, null in JSON
+    rows = [[v if not isinstance(v, float) or np.isfinite(v) else None for v in r] for r in rows]
     return ["parameter", "calibrated", "std_error", "true"], rows
 
 
