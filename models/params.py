@@ -41,6 +41,12 @@ class RobotParams:
         disc_radius: outer radius of a disc, m (> pitch_radius).
         disc_thickness: m.
         friction_coefficient: mu of the cable-hole contact (capstan law), >= 0.
+        niti_loading_start_stress, niti_loading_finish_stress: austenite → martensite
+            plateau of the backbone's superelastic law, start and end, Pa (twin only).
+        niti_unloading_start_stress, niti_unloading_finish_stress: martensite → austenite
+            plateau on unloading, start (higher) and end (lower, >= 0), Pa (twin only).
+        niti_transformation_strain: recoverable strain of full transformation, 1.
+        niti_residual_strain: permanent strain left by a full transformation, 1.
     """
 
     name: str
@@ -59,6 +65,12 @@ class RobotParams:
     disc_radius: float
     disc_thickness: float
     friction_coefficient: float = 0.0
+    niti_loading_start_stress: float = 5.2e8
+    niti_loading_finish_stress: float = 6.0e8
+    niti_unloading_start_stress: float = 3.0e8
+    niti_unloading_finish_stress: float = 2.0e8
+    niti_transformation_strain: float = 0.07
+    niti_residual_strain: float = 0.002
 
     def __post_init__(self) -> None:
         if not isinstance(self.n_discs, int) or isinstance(self.n_discs, bool) or self.n_discs < 2:
@@ -74,6 +86,7 @@ class RobotParams:
         mu = self.friction_coefficient
         if not isinstance(mu, (int, float)) or not math.isfinite(mu) or mu < 0.0:
             raise ValueError(f"friction_coefficient = {mu!r} is out of range: must be finite, >= 0")
+        self._check_niti()
         if self.pitch_radius <= self.backbone_diameter / 2:
             raise ValueError(
                 f"pitch_radius = {self.pitch_radius!r} is out of range: must be > backbone "
@@ -89,6 +102,22 @@ class RobotParams:
                 f"disc_thickness = {self.disc_thickness!r} is out of range: must be < section "
                 f"length {self.length / self.n_sections!r}"
             )
+
+    def _check_niti(self) -> None:
+        """0 <= σMf <= σMs <= σAs <= σAf, σMf <= σAf, 0 < εL <= 0.2, 0 <= εres < εL."""
+        order = ("niti_unloading_finish_stress", "niti_unloading_start_stress",
+                 "niti_loading_start_stress", "niti_loading_finish_stress")
+        lo = 0.0
+        for name in order:
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= 1e10:
+                raise ValueError(f"{name} = {v!r} is out of range: allowed [{lo:g}, 1e10] Pa "
+                                 f"(order {' <= '.join(order)})")
+            lo = v
+        for name, hi in (("niti_transformation_strain", 0.2), ("niti_residual_strain", self.niti_transformation_strain)):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not math.isfinite(v) or not 0.0 <= v <= hi or (v == 0 and hi == 0.2):
+                raise ValueError(f"{name} = {v!r} is out of range: allowed {'(0' if hi == 0.2 else '[0'}, {hi:g}]")
 
     # ---- derived quantities (all SI) ---------------------------------------------------
     @property

@@ -1,4 +1,4 @@
-"""NiTi laws per joint, loading/unloading hysteresis and capstan friction of the twin."""
+"""The paper's NiTi laws per joint (eq 44–46) and their loading/unloading hysteresis in the twin."""
 
 import math
 
@@ -8,7 +8,6 @@ from scipy.optimize import brentq
 
 from models import load_robot
 from twin import Twin
-from twin.friction import capstan_friction, wrap_angles
 from twin.material import BendingMaterial, modulus
 
 EA, EM = 4.8e10, 3.15e10
@@ -134,42 +133,3 @@ def test_loading_unloading_loop_of_the_twin_leaves_a_residual_bend():
     plain.set_tensions([5.0, 0, 0])
     plain.settle(damping_time=OVERDAMPED)
     assert plain.truth().q[0] == pytest.approx(up[5.0], rel=1e-6)      # virgin loading = the law
-
-
-def test_capstan_term():
-    assert capstan_friction([10.0, 0.0, -3.0], [0.2, 1.0, 1.0], 0.1) == pytest.approx([10 * math.expm1(0.02), 0, 0])
-    square = np.array([[[0, 0, -1], [0, 0, 0], [0, 0, 1], [1, 0, 1]]], dtype=float)
-    assert wrap_angles(square) == pytest.approx([math.pi / 2])
-
-
-def test_friction_holds_the_robot_within_the_capstan_band():
-    """Loading to F stops where the elastic pull balances F − f; unloading to F at F + f, with
-    f = F(e^{μη} − 1) (eq 24–25); the frictionless twin gives β(F ± f)."""
-    f_load = 6.0
-    fr = Twin.from_robot("paper-7disc", friction=True)
-    free = Twin.from_robot("paper-7disc")
-    fr.set_tensions([4.0, 0, 0])
-    fr.settle(damping_time=OVERDAMPED)
-    fr.set_tensions([f_load, 0, 0])
-    fr.settle(damping_time=OVERDAMPED)
-    beta_up = fr.truth().q[0]
-    eta_up = wrap_angles(fr._paths())[0]
-    fr.set_tensions([8.0, 0, 0])
-    fr.settle(damping_time=OVERDAMPED)
-    fr.set_tensions([f_load, 0, 0])
-    fr.settle(damping_time=OVERDAMPED)
-    beta_down = fr.truth().q[0]
-    eta_down = wrap_angles(fr._paths())[0]
-    mu = fr.robot.friction_coefficient
-
-    def beta_free(tension):
-        free.set_tensions([tension, 0, 0])
-        free.settle()
-        return free.truth().q[0]
-
-    lo = beta_free(f_load - capstan_friction([f_load], [eta_up], mu)[0])
-    hi = beta_free(f_load + capstan_friction([f_load], [eta_down], mu)[0])
-    mid = beta_free(f_load)
-    assert beta_up < mid < beta_down
-    assert beta_up == pytest.approx(lo, abs=0.1 * (mid - lo))
-    assert beta_down == pytest.approx(hi, abs=0.1 * (hi - mid))

@@ -1,21 +1,33 @@
-"""Cable–disc friction: capstan sizing of the dry friction a cable meets in its disc holes.
+"""Cables of the twin: friction hole by hole, slack ropes, the tension profile along each cable.
 
-A cable bent by the wrap angle η_j over its holes needs F_j·e^{μη_j} on one side to slide
-against F_j on the other (capstan law), so its sliding is resisted by
+**Tension profile.** Cable j runs from its gauge (below the base, between the robot and the
+weight or actuator) through hole 0 (base disc), the holes of discs 1..n−1, to its anchor in the
+end disc. T_g is the gauge tension, T_k the tension in segment k (hole k → hole k+1). With
+L_k the partial tendon from hole k to the anchor and f_k = T_{k−1} − T_k (T_{−1} = T_g) the
+friction of hole k, the virtual work of the cable on the robot is
 
-    f_j = F_j (e^{μ η_j} − 1)                                            (eq 24–25)
+    −Σ_k T_k ∂|s_k|/∂q = −T_g ∂L_0/∂q + Σ_k f_k ∂L_k/∂q,
 
-opposing the sliding l̇_j of cable j through its holes (paper-notes discrepancy 7), re-sized
-every step from the current pull and route.
+so each hole's friction is a force on its own partial tendon L_k, against the sliding l̇_k of
+the cable through that hole.
 
-Dry friction is solved per step at velocity level (:class:`CableFriction`), not with
-MuJoCo's ``frictionloss``: MuJoCo solves constraint forces with the mass matrix M while
-``implicitfast`` integrates with M + h·D, and the stiff axial joints' damping D makes the
-two disagree so much that a frictionloss constraint never sticks (measured: loading and
-unloading equilibria identical to 5 digits with μ = 0.1). Here the step's own matrix
-H = M + h·D is used: with l̇_free the cable speeds after a friction-free step and
-A = h·J·H⁻¹·Jᵀ, the forces f (|f_j| ≤ f_max,j) make l̇_free + A·f = 0 where they can
-(stick) and saturate otherwise (slip), by projected Gauss–Seidel on the 3×3 problem.
+**Capstan law per hole.** A cable turning by η_k at hole k (η_0 from the vertical entry of the
+rope, η_k between segments k−1 and k) slides only when T_high = T_low·e^{μη_k}; while it sticks
+
+    T_{k−1} e^{−μη_k} ≤ T_k ≤ T_{k−1} e^{μη_k},   i.e.  f_k ∈ [T_{k−1}(1 − e^{μη_k}), T_{k−1}(1 − e^{−μη_k})].
+
+An optional line friction (``line_wrap`` η_l, same μ) sits between the gauge and hole 0, on L_0.
+
+**Slack.** A rope (hung weight m, actuator pull u) carries T_g = u + m(g + l̈_0) ≥ 0: it cannot
+push. The weight's inertia is the tendon armature of L_0, so a release φ ≤ 0 on L_0 with
+T_g = u + m(g + l̈_0) − φ ≥ 0 and φ·T_g = 0 makes the robot feel no rope while it would push.
+
+**Solve.** All of it at velocity level with the step's own matrix H = M + h·D of
+``implicitfast`` (MuJoCo's ``frictionloss`` rows are solved with M and never stick here, see
+docs/twin.md): l̇ = l̇_free + A·x, A = h·J·H⁻¹·Jᵀ, by projected Gauss–Seidel over the rows in
+cable order (rope, line, holes 0..n−1), the bounds of each row from the tension upstream of it
+(compiled kernel: ``twin.cable_kernel``). Stick is exact (l̇_k = 0), so nothing chatters at
+zero sliding speed; slip dissipates x_r·l̇_r ≤ 0 on every friction row.
 """
 
 from __future__ import annotations
@@ -23,64 +35,89 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-__all__ = ["wrap_angles", "capstan_friction", "CableFriction"]
+from .cable_kernel import cable_solve, gauge_after_step
+
+__all__ = ["CableSolver"]
 
 
-def wrap_angles(paths: np.ndarray) -> np.ndarray:
-    """η (C,) rad: total turning angle of polylines ``paths`` (C, M, 3) at their interior points.
+def _moves(model: mujoco.MjModel, site: int) -> np.ndarray:
+    """(nv,) bool: dofs whose motion moves ``site`` (its body's ancestors, the body included)."""
+    chain, b = set(), int(model.site_bodyid[site])
+    while b > 0:
+        chain.add(b)
+        b = int(model.body_parentid[b])
+    return np.array([int(model.dof_bodyid[i]) in chain for i in range(model.nv)])
 
-    For a cable path hook → base hole → disc holes → anchor this is the angle it wraps
-    over the base hole (entering from the hanging rope) and every intermediate disc.
+
+class CableSolver:
+    """Per-step cable rows of ``model``: friction per hole (``mu`` > 0) and slack ropes.
+
+    Args:
+        model: the twin's model. route: (3, n+1) site ids, base hole to anchor, per cable.
+        cables: (3,) tendon ids (full cables, for the rope-only check).
+        mu: friction coefficient (0: no friction). line_wrap: rad, line friction wrap (0: none).
+    Attributes (after each step): ``gauge`` (3,) N, ``profile`` (3, n+1) N [gauge, segments],
+        ``rates`` (3, n) m/s sliding l̇_k after the step (friction on), ``wraps`` (3, n) rad.
     """
-    seg = np.diff(np.asarray(paths, dtype=float), axis=1)                       # (C, M−1, 3)
-    seg /= np.sqrt(np.einsum("cmi,cmi->cm", seg, seg))[..., None]
-    cos = np.einsum("cmi,cmi->cm", seg[:, 1:], seg[:, :-1])
-    return np.arccos(np.clip(cos, -1.0, 1.0)).sum(axis=1)
 
+    def __init__(self, model: mujoco.MjModel, route: np.ndarray, cables: np.ndarray, *, mu: float,
+                 line_wrap: float = 0.0, sweeps: int = 100, tol: float = 1e-10) -> None:
+        self.route = np.ascontiguousarray(route, dtype=np.int64)
+        self.cables = np.asarray(cables)
+        self.mu, self.line_wrap = float(mu), float(line_wrap)
+        self.sweeps, self.tol = int(sweeps), float(tol)
+        n = self.route.shape[1] - 1
+        self._anc = np.array([[_moves(model, s) for s in row] for row in self.route])
+        chain = [int(model.site_bodyid[s]) for s in self.route.ravel() if model.site_bodyid[s] > 0]
+        self._root = int(model.body_rootid[chain[0]]) if chain else 0
+        self._rowadr, self._rownnz = model.M_rowadr.copy(), model.M_rownnz.copy()
+        self._colind = model.M_colind.copy()
+        self.x = np.zeros((3, n + 2))
+        self.qfrc = np.zeros(model.nv)
+        self.profile = np.zeros((3, n + 1))
+        self.rates = np.zeros((3, n))
+        self.wraps = np.zeros((3, n))
+        self.gauge = np.zeros(3)
+        self.sweeps_used = 0
+        self._qpos, self._qvel = np.zeros(model.nq), np.zeros(model.nv)
 
-def capstan_friction(tensions, wrap, mu: float) -> np.ndarray:
-    """f = F (e^{μη} − 1), (C,) N, for tensions F (C,) N ≥ 0 (negatives count as 0) and η (C,) rad."""
-    f = np.maximum(np.asarray(tensions, dtype=float), 0.0)
-    return f * np.expm1(mu * np.asarray(wrap, dtype=float))
+    def reset(self) -> None:
+        self.x[:] = 0.0
+        self.profile[:] = 0.0
+        self.gauge[:] = 0.0
 
+    def get_state(self) -> tuple:
+        return self.x.copy(), self.gauge.copy(), self.profile.copy()
 
-class CableFriction:
-    """Velocity-level dry friction on the cable tendons of ``model`` (ids ``cables``)."""
+    def set_state(self, state: tuple) -> None:
+        self.x[:], self.gauge[:], self.profile[:] = state
 
-    def __init__(self, model: mujoco.MjModel, cables: np.ndarray) -> None:
-        self._cables = np.asarray(cables)
-        self._diag = model.M_rowadr + model.M_rownnz - 1            # diagonal of M in its CSR rows
-        self._rhs = np.zeros((1 + len(self._cables), model.nv))
-        self._sol = np.zeros_like(self._rhs)
+    def solve(self, model: mujoco.MjModel, data: mujoco.MjData, pull: np.ndarray, mass: np.ndarray,
+              g: float) -> np.ndarray:
+        """Generalized cable force (nv,) for the coming step; needs ``data.qfrc_smooth`` current."""
+        self.sweeps_used = cable_solve(
+            data.site_xpos, self.route, self._anc, data.cdof, data.subtree_com[self._root], data.M,
+            self._rowadr, self._rownnz, self._colind, model.dof_damping, model.opt.timestep, data.qvel,
+            data.qfrc_smooth, pull, mass, g, self.mu, self.line_wrap, self.x, self.qfrc, self.profile,
+            self.rates, self.wraps, self.sweeps, self.tol)
+        self.gauge[:] = self.profile[:, 0]
+        return self.qfrc
 
-    def forces(self, model: mujoco.MjModel, data: mujoco.MjData, f_max: np.ndarray,
-               *, sweeps: int = 20) -> np.ndarray:
-        """Generalized friction force (nv,) for the coming step; call after ``mj_step1``.
-
-        ``data.qfrc_applied`` must already hold every other applied force.
-        """
-        mujoco.mj_fwdActuation(model, data)
-        mujoco.mj_fwdAcceleration(model, data)                         # qfrc_smooth
-        h = model.opt.timestep
-        jac = data.ten_J.reshape(model.ntendon, model.nv)[self._cables]  # (3, nv)
-        self._rhs[0], self._rhs[1:] = data.qfrc_smooth, jac
-        diag = data.M[self._diag].copy()
-        data.M[self._diag] = diag + h * model.dof_damping               # implicitfast: H = M + h·D
-        mujoco.mj_factorM(model, data)
-        mujoco.mj_solveM(model, data, self._sol, self._rhs)            # H⁻¹ [qfrc_smooth, Jᵀ]
-        data.M[self._diag] = diag
-        mujoco.mj_factorM(model, data)                                 # M again, for mj_step2
-        l_free = (jac @ (data.qvel + h * self._sol[0])).tolist()       # cable speeds without friction
-        a = (h * jac @ self._sol[1:].T).tolist()                       # A = h J H⁻¹ Jᵀ
-        fm = [float(x) for x in f_max]
-        act = [j for j in range(len(fm)) if fm[j] > 0.0]
-        f = [0.0] * len(fm)
-        for _ in range(sweeps):                                        # box-constrained l̇_free + A f = 0
-            change = 0.0
-            for j in act:
-                r = l_free[j] + sum(a[j][k] * f[k] for k in act)
-                new = min(max(f[j] - r / a[j][j], -fm[j]), fm[j])
-                change, f[j] = max(change, abs(new - f[j])), new
-            if change <= 1e-12 * (1.0 + max(fm)):
-                break
-        return jac.T @ np.array(f)
+    def step(self, model: mujoco.MjModel, data: mujoco.MjData, pull: np.ndarray, mass: np.ndarray,
+             g: float) -> None:
+        """``mj_step2`` with the cable rows; call after ``mj_step1`` and the other applied forces."""
+        if self.mu <= 0.0:                               # ropes only: solve only if one would push
+            self._qpos[:], self._qvel[:], t = data.qpos, data.qvel, data.time
+            mujoco.mj_step2(model, data)
+            ten_j = data.ten_J.reshape(model.ntendon, model.nv)[self.cables]
+            if gauge_after_step(ten_j, self._qvel, data.qvel, pull, mass, g, model.opt.timestep,
+                                self.gauge) >= 0.0:
+                self.profile[:] = self.gauge[:, None]
+                self.x[:] = 0.0
+                return
+            data.qpos[:], data.qvel[:], data.time = self._qpos, self._qvel, t   # qfrc_smooth still valid
+        else:
+            mujoco.mj_fwdActuation(model, data)
+            mujoco.mj_fwdAcceleration(model, data)       # qfrc_smooth
+        data.qfrc_applied[:] += self.solve(model, data, pull, mass, g)
+        mujoco.mj_step2(model, data)

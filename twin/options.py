@@ -12,7 +12,7 @@ from models.mjcf_layout import MAX_TIMESTEP, default_elements_per_section
 
 __all__ = ["TwinOptions", "MATERIALS"]
 
-MATERIALS = ("linear", "eq44", "eq45", "eq46")
+MATERIALS = ("linear", "niti", "eq44", "eq45", "eq46")
 
 
 def _bad(name, value, allowed):
@@ -36,10 +36,13 @@ class TwinOptions:
         elements_per_section: k rigid elements per section (None: ceil(12/n)).
         timestep: s, in [1e-5, 2e-3] (docs/twin.md, stability).
         gravity_on_robot: gravity on the robot's own bodies (off: gravity compensation).
-        friction: cable–disc friction as tendon frictionloss from the capstan term.
-        material: NiTi bending law: "linear" (E = Ea), "eq44", "eq45", "eq46".
-        hysteresis: loading/unloading hysteresis (two-branch secant model; needs a
-            non-linear ``material``).
+        friction: cable–disc friction, capstan law hole by hole (twin/friction.py).
+        line_wrap: rad, wrap angle of the actuation line between gauge and base hole
+            (friction there with the robot's μ; 0: none), in [0, 2π].
+        material: NiTi bending law: "linear" (E = Ea), "niti" (superelastic fibre law,
+            twin/niti.py), or the paper's fitted secant laws "eq44", "eq45", "eq46".
+        hysteresis: loading/unloading hysteresis of the paper's laws (two-branch secant
+            model; needs "eq44"/"eq45"/"eq46"; "niti" is hysteretic by itself).
         mocap_rate: Hz, motion-capture sample rate, in (0, 1/timestep].
         mocap_position_noise: m, σ of the tip position noise per axis.
         mocap_orientation_noise: rad, σ of the tip orientation noise per axis.
@@ -56,6 +59,7 @@ class TwinOptions:
     timestep: float = 2e-3
     gravity_on_robot: bool = False
     friction: bool = False
+    line_wrap: float = 0.0
     material: str = "linear"
     hysteresis: bool = False
     mocap_rate: float = 120.0
@@ -78,9 +82,11 @@ class TwinOptions:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be True or False")
         if self.material not in MATERIALS:
             raise _bad("material", self.material, f"one of {MATERIALS}")
-        if self.hysteresis and self.material == "linear":
-            raise ValueError("hysteresis = True needs a non-linear material (eq44, eq45 or eq46); "
-                             "material = 'linear' has no loading branch to depart from")
+        if self.hysteresis and self.material in ("linear", "niti"):
+            raise ValueError(f"hysteresis = True needs one of the paper's laws (eq44, eq45 or eq46); "
+                             f"material = {self.material!r} has " + ("no loading branch to depart from"
+                             if self.material == "linear" else "its own hysteresis (fibre law)"))
+        _num("line_wrap", self.line_wrap, 0.0, 2.0 * math.pi)
         ts = _num("timestep", self.timestep, 1e-5, MAX_TIMESTEP)
         _num("mocap_rate", self.mocap_rate, 0.0, 1.0 / ts, lo_open=True)
         _num("mocap_position_noise", self.mocap_position_noise, 0.0, 0.1)

@@ -18,8 +18,9 @@ from models.mjcf import WEIGHT_DROP, build_spec
 from models.mjcf_layout import ChainLayout
 
 from .errors import SimulationDiverged, diagnose, warning_counts
-from .friction import CableFriction, capstan_friction, wrap_angles
+from .friction import CableSolver
 from .material import BendingMaterial
+from .niti import NiTiBending, NiTiLaw
 from .options import TwinOptions
 from .sensors import Lab, bend_from_rotation
 
@@ -69,16 +70,20 @@ class Twin:
         self._discs = np.array([m.body(f"disc{k}").id for k in range(1, robot.n_sections + 1)])
         self._tip_body, self._tip_site = self._discs[-1], m.site("tip").id
         self._g = float(np.linalg.norm(m.opt.gravity))
-        self._entry = np.array([0.0, 0.0, -1.0])  # cables enter the base holes from below
         self._material = None
-        if options.material != "linear":
+        if options.material == "niti":
+            self._material = NiTiBending(NiTiLaw.from_robot(robot), n_elements=n_el,
+                                         element_length=self.layout.element_length,
+                                         radius=0.5 * robot.backbone_diameter)
+        elif options.material != "linear":
             self._material = BendingMaterial(
                 options.material, n_elements=n_el, element_length=self.layout.element_length,
                 second_moment=robot.backbone_second_moment, youngs_modulus=robot.backbone_youngs_modulus,
                 martensite_modulus=robot.backbone_martensite_modulus, hysteresis=options.hysteresis)
         self._mu = robot.friction_coefficient if options.friction else 0.0
-        self._friction = CableFriction(m, self._cable) if self._mu > 0.0 else None
-        self._per_step = self._material is not None or self._mu > 0.0
+        self._cables = CableSolver(m, self._route, self._cable, mu=self._mu,
+                                   line_wrap=options.line_wrap if self._mu > 0.0 else 0.0)
+        self._gauge_fresh = False   # the solver's gauge is from the latest step at the latest inputs
         self._lab = Lab(position_noise=options.mocap_position_noise,
                         orientation_noise=options.mocap_orientation_noise, tension_noise=options.tension_noise)
         self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
@@ -109,6 +114,7 @@ class Twin:
         self._next_sample = 0
         if self._material is not None:
             self._material.reset()
+        self._cables.reset()
         self.set_hanging_masses(self.options.hanging_masses)
 
     def set_tensions(self, tensions) -> None:
@@ -118,6 +124,7 @@ class Twin:
         """
         t = _vector("tensions", tensions, 3, 0.0, self.options.max_tension)
         self.data.ctrl[self._actuator] = t
+        self._gauge_fresh = False
 
     def set_hanging_masses(self, masses) -> None:
         """Masses (3,) kg in [0, 10] hung on cables 1..3: inertia m (tendon armature), pull m·g."""
@@ -125,6 +132,8 @@ class Twin:
         self.model.tendon_armature[self._cable] = mass
         self.model.actuator_biasprm[self._weight, 0] = mass * self._g
         mujoco.mj_setConst(self.model, self._scratch)   # on scratch data: it resets qpos
+        self.data.qfrc_applied[:] = 0.0                 # cable forces are re-solved every step
+        self._gauge_fresh = False
         mujoco.mj_forward(self.model, self.data)
 
     @property
@@ -152,7 +161,7 @@ class Twin:
     def _advance(self, n: int) -> None:
         m, d = self.model, self.data
         before, saved = warning_counts(d), self._checkpoint()
-        if self._per_step:
+        if self._material is not None or self._mu > 0.0 or np.any(m.tendon_armature[self._cable] > 0.0):
             for _ in range(n):
                 self._one_step()
         else:
@@ -172,7 +181,8 @@ class Twin:
         mujoco.mj_getState(self.model, self.data, self._state, _STATE)
         mat = None if self._material is None else self._material.get_state()
         d = self.data
-        return (self.time, self._state.copy(), mat, d.site_xpos.copy(), d.ten_length.copy(), d.ten_velocity.copy())
+        return (self.time, self._state.copy(), mat, d.site_xpos.copy(), d.ten_length.copy(), d.ten_velocity.copy(),
+                self._cables.get_state(), self._gauge_fresh)
 
     def _restore(self, saved: tuple) -> None:
         d = self.data
@@ -180,10 +190,14 @@ class Twin:
         if self._material is not None:
             self._material.set_state(saved[2])
         d.site_xpos[:], d.ten_length[:], d.ten_velocity[:] = saved[3], saved[4], saved[5]
+        self._cables.set_state(saved[6])
+        self._gauge_fresh = saved[7]
 
     def _one_step(self) -> None:
         m, d = self.model, self.data
-        if self._friction is None:
+        mass = m.tendon_armature[self._cable]
+        if self._mu <= 0.0 and not np.any(mass > 0.0):
+            d.qfrc_applied[:] = 0.0
             if self._material is not None:
                 d.qfrc_applied[self._bend_v] = self._material.correction(d.qpos[self._bend_q])
             mujoco.mj_step(m, d)
@@ -191,13 +205,10 @@ class Twin:
         mujoco.mj_step1(m, d)
         d.qfrc_applied[:] = 0.0
         if self._material is not None:
-            # eq 44–46 per joint (+ hysteresis), as generalized torques on the bending hinges
             d.qfrc_applied[self._bend_v] = self._material.correction(d.qpos[self._bend_q])
-        # eq 24–25: capstan friction f = F(e^{μη} − 1), F the pull ctrl + m·g, on each cable's sliding
-        eta = wrap_angles(self._paths())
-        f_max = capstan_friction(d.ctrl[self._actuator] + self.hanging_masses * self._g, eta, self._mu)
-        d.qfrc_applied[:] += self._friction.forces(m, d, f_max)
-        mujoco.mj_step2(m, d)
+        # capstan friction hole by hole and slack ropes, at velocity level (twin/friction.py)
+        self._cables.step(m, d, d.ctrl[self._actuator], mass, self._g)
+        self._gauge_fresh = True
 
     def run(self, duration: float, *, callback=None) -> list[Measurement]:
         """Simulate ``duration`` s, sampling the lab at the mocap rate (samples at k/rate s).
@@ -259,14 +270,25 @@ class Twin:
         return float(max(hinge, axial))
 
     # ---- readouts -------------------------------------------------------------------------
-    def _paths(self) -> np.ndarray:
-        """(3, n + 2, 3) m: a point below each base hole, then the holes up to the anchor."""
-        holes = self.data.site_xpos[self._route]
-        return np.concatenate([holes[:, :1] + self._entry, holes], axis=1)
-
     def _tensions(self) -> np.ndarray:
-        """Tension (3,) N of each cable at the base: ctrl + m·(g + l̈) (rope inextensible)."""
-        return self.data.ctrl[self._actuator] + self.hanging_masses * (self._g + self._cable_acceleration())
+        """Gauge tension (3,) N of each cable: T = ctrl + m·(g + l̈) ≥ 0 (a slack rope reads 0).
+
+        After a step, the cable solve's own value (l̈ over that step); before any step at the
+        current inputs, l̈ at the synced state, clipped at 0.
+        """
+        if self._gauge_fresh:
+            return self._cables.gauge.copy()
+        t = self.data.ctrl[self._actuator] + self.hanging_masses * (self._g + self._cable_acceleration())
+        return np.maximum(t, 0.0)
+
+    def tension_profile(self) -> np.ndarray:
+        """(3, n + 1) N per cable: the gauge, then segment k = 0..n−1 (hole k → hole k+1).
+
+        Without friction every segment carries the gauge tension.
+        """
+        if self._gauge_fresh:
+            return self._cables.profile.copy()
+        return np.repeat(self._tensions()[:, None], self.robot.n_sections + 1, axis=1)
 
     def _cable_acceleration(self) -> np.ndarray:
         """l̈ (3,) m/s² of the cable lengths at a synced state: J·q̈ + J̇·q̇.
