@@ -38,8 +38,8 @@ class HangingWeightsConfig:
     cable: int = field(default=1, metadata={"range": (1, 3), "help": "cable carrying the weights"})
     unload: bool = field(default=False, metadata={"help": "also take the weights off again, in reverse"})
     material: str = field(default="linear", metadata={
-        "choices": ("linear", "eq44", "eq45", "eq46", "auto"),
-        "help": "twin NiTi bending law (auto: eq44 for 3 discs, eq46 for 7)"})
+        "choices": ("linear", "niti", "eq44", "eq45", "eq46", "auto"),
+        "help": "twin NiTi bending law (auto: niti, the superelastic fibre law)"})
     hysteresis: bool = field(default=False, metadata={"help": "twin loading/unloading hysteresis"})
     friction: bool = field(default=False, metadata={"help": "twin cable-disc friction"})
     correction: str = field(default="auto", metadata={
@@ -81,7 +81,7 @@ def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) ->
     from twin import Twin
 
     progress = progress or (lambda *_: None)
-    material = _auto(config.material, robot, _AUTO_CORRECTION)
+    material = "niti" if config.material == "auto" else config.material
     law = _auto(config.correction, robot, _AUTO_CORRECTION)
     twin = Twin.from_robot(robot, material=material, hysteresis=config.hysteresis,
                            friction=config.friction, mocap_rate=config.mocap_rate, seed=seed)

@@ -27,7 +27,8 @@ def _priors() -> dict:
 
 
 PRIOR_NAMES = ("paper", "force")
-_AUTO_LAW = {3: "eq45", 7: "eq46"}  # the paper's with-external-force corrections
+_AUTO_LAW = {3: "niti", 7: "niti"}  # twin: the superelastic fibre law (twin/niti.py)
+_PAPER_LAW = {3: "eq45", 7: "eq46"}  # estimators: the paper's with-external-force corrections
 
 
 def _m(default, help_text, *, unit=None, range_=None, choices=None):
@@ -52,8 +53,8 @@ class PushConfig:
     unload: bool = _m(False, "ramp back to 0 over ramp_s after the hold")
     hanging_mass_kg: float = _m(0.5, "weight on `cable`", unit="kg", range_=(0.0, 5.0))
     cable: int = _m(1, "cable carrying the weight", range_=(1, 3))
-    material: str = _m("auto", "twin NiTi bending law (auto: eq45 for 3 discs, eq46 for 7)",
-                       choices=("linear", "eq44", "eq45", "eq46", "auto"))
+    material: str = _m("auto", "twin NiTi bending law (auto: niti, the superelastic fibre law)",
+                       choices=("linear", "niti", "eq44", "eq45", "eq46", "auto"))
     hysteresis: bool = _m(False, "twin loading/unloading hysteresis")
     friction: bool = _m(True, "twin cable-disc friction (capstan)")
     gravity_on_robot: bool = _m(False, "gravity on the robot's own bodies")
@@ -65,7 +66,8 @@ class PushConfig:
                                      choices=("IFS", "EIFS", "EFOGM"))
     lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "oracle"), "Lc modes to run",
                                    choices=("constant", "measured", "model", "oracle"))
-    modulus: str = _m("auto", "estimators' modulus law (auto: the twin's material; constant if linear)",
+    modulus: str = _m("auto", "estimators' modulus law (auto: the twin's paper law; eq45/eq46 if niti; "
+                      "constant if linear)",
                       choices=("constant", "eq44", "eq45", "eq46", "auto"))
     routing: str = _m("arc", "estimators' and simulation's cable routing: arc (the paper's eq 6-7) or chord "
                       "(eq 5, straight between discs, as the twin)", choices=("arc", "chord"))
@@ -123,7 +125,7 @@ def _weights(config: PushConfig) -> np.ndarray:
 
 
 def _twin_material(value: str, robot) -> str:
-    return _AUTO_LAW.get(robot.n_discs, "eq46") if value == "auto" else value
+    return _AUTO_LAW.get(robot.n_discs, "niti") if value == "auto" else value
 
 
 def _twin_run(config, robot, seed, progress, direction):
@@ -182,7 +184,8 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     direction = _unit(config.direction)
     log, frames, t0, material = _twin_run(config, robot, seed, progress, direction)
     t = log.time - t0
-    law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
+    law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else
+                                                           _PAPER_LAW.get(robot.n_discs, "eq46") if material == "niti" else material)
     model = AnalyticModel(robot, modulus=law, friction=config.friction,
                           include_disc_mass=config.estimator_disc_mass, routing=config.routing)
     prior = _priors()[config.prior]

@@ -18,7 +18,7 @@ def _jacobians(twin):
     mujoco.mj_forward(m, d)
     n = twin.robot.n_sections
     jac, wraps = np.zeros((3, n, m.nv)), np.zeros((3, n))
-    _tendon_jacobians(d.site_xpos, c.route, c._anc, d.cdof, d.subtree_com[c._root], n, jac, wraps)
+    _tendon_jacobians(d.site_xpos, c.route, c._nanc, d.cdof, d.subtree_com[c._root], n, jac, wraps)
     return jac, wraps
 
 
@@ -168,3 +168,27 @@ def test_line_friction_between_gauge_and_robot():
 def test_line_wrap_is_checked():
     with pytest.raises(ValueError, match="line_wrap"):
         Twin.from_robot("paper-7disc", line_wrap=-0.1)
+
+
+@pytest.mark.parametrize("weight", [0.0, 0.5])
+def test_compiled_step_equals_mujocos_step2_with_the_same_cable_forces(weight):
+    """The compiled loop integrates q̇' = q̇ + h·H⁻¹(qfrc_smooth + qfrc) itself; MuJoCo's mj_step2
+    with the same applied forces (the Python path of the paper's laws) gives the same step."""
+    twin = Twin.from_robot("paper-7disc", friction=True, hanging_masses=(weight, 0, 0))
+    twin.set_tensions([3.0, 0, 0])
+    twin.set_tip_wrench([0.4, 0.1, 0, 0, 0, 0])
+    twin.step(150)
+    m, d = twin.model, twin.data
+    ref = mujoco.MjData(m)
+    mujoco.mj_copyData(ref, m, d)
+    state = twin._cables.get_state()
+    twin.step(1)
+    fast = (d.qpos.copy(), d.qvel.copy(), d.time)
+    mujoco.mj_copyData(d, m, ref)
+    twin._cables.set_state(state)
+    mujoco.mj_step1(m, d)
+    d.qfrc_applied[:] = 0.0
+    twin._cables.step(m, d, d.ctrl[twin._actuator], m.tendon_armature[twin._cable], twin._g)
+    assert d.time == fast[2]
+    assert d.qvel == pytest.approx(fast[1], abs=1e-12 * np.abs(fast[1]).max())
+    assert d.qpos == pytest.approx(fast[0], abs=1e-14)

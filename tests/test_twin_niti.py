@@ -23,13 +23,22 @@ def _bending(n=3, le=0.03):
 
 
 def test_section_integral_is_e_i_kappa_in_the_linear_range():
+    """Σ_fibres w·σ(ε)·(y, −x) with the fibre law = Ea·I·κ below the plateau, and the joint's
+    correction (which skips virgin elastic joints) is 0 there."""
     mat = _bending()
     assert mat.second_moment == pytest.approx(math.pi * C**4 / 4, rel=1e-13)
     rng = np.random.default_rng(1)
-    theta = rng.normal(0, 1e-3, (3, 2))                          # outer fibre |κ|c ≤ 0.02 %
-    m = mat.moment(theta)
-    assert m == pytest.approx(LAW.ea * math.pi * C**4 / 4 / 0.03 * theta, rel=1e-12)
-    assert np.abs(mat.correction(theta)).max() < 1e-12 * np.abs(m).max()
+    theta = rng.normal(0, 1.0, (3, 2))
+    theta *= 0.9 * LAW.start_am / LAW.ea * 0.03 / C / np.linalg.norm(theta, axis=1)[:, None]
+    x, y, w = mat._fx, mat._fy, mat._fw
+    for th in theta:
+        kx, ky = th / 0.03
+        sig = np.array([fibre_stress(np.array([kx * yf - ky * xf]), LAW.array(), _fresh())[0]
+                        for xf, yf in zip(x, y)])
+        moment = np.array([np.sum(w * sig * y), -np.sum(w * sig * x)])
+        assert moment == pytest.approx(LAW.ea * math.pi * C**4 / 4 * th / 0.03, rel=1e-12)
+    assert np.abs(mat.correction(theta)).max() == 0.0
+    assert mat.moment(theta) == pytest.approx(LAW.ea * math.pi * C**4 / 4 / 0.03 * theta, rel=1e-12)
 
 
 def test_fibre_law_is_continuous_and_monotone_on_loading():

@@ -19,90 +19,59 @@ __all__ = ["cable_solve", "gauge_after_step"]
 
 
 @numba.njit(cache=True)
-def _cholesky(h):
-    """In place: lower-triangular L with L·Lᵀ = h (upper part left as is)."""
-    n = h.shape[0]
-    for j in range(n):
-        s = h[j, j]
-        for k in range(j):
-            s -= h[j, k] * h[j, k]
-        d = math.sqrt(s)
-        h[j, j] = d
-        for i in range(j + 1, n):
-            s = h[i, j]
-            for k in range(j):
-                s -= h[i, k] * h[j, k]
-            h[i, j] = s / d
-
-
-@numba.njit(cache=True)
-def _forward(lo, b, out):
-    """out = L⁻¹ b (L lower triangular)."""
-    for i in range(b.shape[0]):
-        s = b[i]
-        for k in range(i):
-            s -= lo[i, k] * out[k]
-        out[i] = s / lo[i, i]
-
-
-@numba.njit(cache=True)
-def _tendon_jacobians(xpos, route, anc, cdof, com, n_jac, jac, wraps):
+def _tendon_jacobians(xpos, route, nanc, cdof, com, n_jac, jac, wraps):
     """Partial-tendon Jacobians jac[j, k] = ∂L_k/∂q (nv,) for k < n_jac and hole wrap angles.
 
-    L_k = Σ_{i≥k} |p_{i+1} − p_i| over the route sites of cable j (site Jacobians from cdof:
-    ∂p/∂q_i = cdof_lin,i + cdof_rot,i × (p − com) for the dofs ``anc`` moving the site).
+    L_k = Σ_{i≥k} |s_i|, s_i = p_{i+1} − p_i between route sites. A dof moving both ends of
+    s_i moves it rigidly, so only the dofs between the two sites count (the chain moves site
+    (j, k) by its first nanc[j, k] dofs): ∂|s_i|/∂q_d = u·(cdof_lin,d + cdof_rot,d × (p_{i+1} − com)).
     """
     nv = cdof.shape[0]
     n = route.shape[1] - 1
-    jp = np.zeros((n + 1, 3, nv))
     for j in range(3):
-        for k in range(n + 1):
-            p = xpos[route[j, k]]
-            for i in range(nv):
-                if anc[j, k, i]:
-                    r0, r1, r2 = p[0] - com[0], p[1] - com[1], p[2] - com[2]
-                    w0, w1, w2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
-                    jp[k, 0, i] = cdof[i, 3] + w1 * r2 - w2 * r1
-                    jp[k, 1, i] = cdof[i, 4] + w2 * r0 - w0 * r2
-                    jp[k, 2, i] = cdof[i, 5] + w0 * r1 - w1 * r0
-                else:
-                    jp[k, 0, i] = jp[k, 1, i] = jp[k, 2, i] = 0.0
-        prev = np.array([0.0, 0.0, 1.0])                 # the rope enters the base hole from below
         acc = np.zeros(nv)
         for k in range(n - 1, -1, -1):
             a, b = xpos[route[j, k]], xpos[route[j, k + 1]]
             u = b - a
             u /= math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
-            for i in range(nv):                          # ∂|s_k|/∂q = uᵀ(∂p_{k+1} − ∂p_k)
-                acc[i] += (u[0] * (jp[k + 1, 0, i] - jp[k, 0, i]) + u[1] * (jp[k + 1, 1, i] - jp[k, 1, i])
-                           + u[2] * (jp[k + 1, 2, i] - jp[k, 2, i]))
+            r0, r1, r2 = b[0] - com[0], b[1] - com[1], b[2] - com[2]
+            for i in range(nanc[j, k], nanc[j, k + 1]):
+                w0, w1, w2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
+                acc[i] += (u[0] * (cdof[i, 3] + w1 * r2 - w2 * r1) + u[1] * (cdof[i, 4] + w2 * r0 - w0 * r2)
+                           + u[2] * (cdof[i, 5] + w0 * r1 - w1 * r0))
             if k < n_jac:
                 jac[j, k] = acc
+        prev0, prev1, prev2 = 0.0, 0.0, 1.0              # the rope enters the base hole from below
         for k in range(n):                               # η_k: turn of the cable at hole k
             a, b = xpos[route[j, k]], xpos[route[j, k + 1]]
             u = b - a
             u /= math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
-            c = prev[0] * u[0] + prev[1] * u[1] + prev[2] * u[2]
+            c = prev0 * u[0] + prev1 * u[1] + prev2 * u[2]
             wraps[j, k] = math.acos(min(1.0, max(-1.0, c)))
-            prev = u
+            prev0, prev1, prev2 = u[0], u[1], u[2]
 
 
 @numba.njit(cache=True)
-def cable_solve(xpos, route, anc, cdof, com, mval, rowadr, rownnz, colind, damping, h, qvel, qfrc_smooth,
-                pull, mass, g, mu, line_wrap, x, qfrc, profile, rates, wraps, sweeps, tol):
+def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, diag, damping, h, qvel, qfrc_smooth,
+                pull, mass, g, mu, line_wrap, x, qfrc, profile, rates, wraps, sweeps, tol, dv, want_dv, vnew,
+                integrate):
     """Solve the cable rows of one step; returns the sweeps used.
 
-    In: site positions xpos (nsite, 3) m, route (3, n+1) site ids, anc (3, n+1, nv) dof moves
-    site, cdof (nv, 6), com (3,) m, M in MuJoCo's CSR (mval, rowadr, rownnz, colind), damping
-    (nv,), h s, qvel (nv,), qfrc_smooth (nv,), pull (3,) N actuator, mass (3,) kg hung, g m/s²,
+    In: mj_factorM and mj_solveM pointers, model and data addresses, site positions xpos
+    (nsite, 3) m, route (3, n+1) site ids, nanc (3, n+1) dofs moving each site, cdof (nv, 6),
+    com (3,) m, data.M and the index of its diagonal, damping (nv,), h s, qvel (nv,), qfrc_smooth (nv,), pull (3,) N actuator, mass (3,) kg hung, g m/s²,
     μ, line_wrap rad. x (3, n+2) rows [rope, line, hole 0..n−1], warm start, updated.
     Out: qfrc (nv,) N or N·m, profile (3, n+1) N [gauge, segment 0..n−1], rates (3, n) l̇_k
-    after the step m/s, wraps (3, n) rad.
+    after the step m/s, wraps (3, n) rad; if ``want_dv``, dv (nv,) = h·H⁻¹·qfrc, m/s or rad/s;
+    if ``integrate``, vnew (nv,) = q̇ + h·H⁻¹(qfrc_smooth + qfrc), the implicitfast velocity
+    update (H = M + h·D: dof damping is the model's only velocity derivative).
+    data.qLD is left holding the factor of H (the implicit step factors its own H; without
+    constraints nothing else reads qLD before the next mj_step1).
     """
     nv, n = qvel.shape[0], route.shape[1] - 1
     n_jac = n if mu > 0.0 else 1
     jac = np.zeros((3, n_jac, nv))
-    _tendon_jacobians(xpos, route, anc, cdof, com, n_jac, jac, wraps)
+    _tendon_jacobians(xpos, route, nanc, cdof, com, n_jac, jac, wraps)
     act = np.zeros(3, dtype=np.bool_)
     for j in range(3):
         act[j] = pull[j] > 0.0 or mass[j] > 0.0
@@ -115,33 +84,36 @@ def cable_solve(xpos, route, anc, cdof, com, mval, rowadr, rownnz, colind, dampi
     rates[:] = 0.0
     if cols == 0:
         x[:] = 0.0
+        if integrate:                                    # nothing to solve: MuJoCo's own step
+            vnew[0] = np.nan
         return 0
-    hm = np.zeros((nv, nv))                              # H = M + h·D (lower part)
+    for i in range(nv):                                  # qLD ← factor of H = M + h·D
+        mval[diag[i]] += h * damping[i]
+    f_factor(m, d)
     for i in range(nv):
-        for a in range(rownnz[i]):
-            hm[i, colind[rowadr[i] + a]] = mval[rowadr[i] + a]
-        hm[i, i] += h * damping[i]
-    _cholesky(hm)
-    ys = np.empty(nv)
-    _forward(hm, qfrc_smooth, ys)
-    ycol = np.empty((cols, nv))
+        mval[diag[i]] -= h * damping[i]
+    rhs = np.empty((cols + 1, nv))
+    rhs[0] = qfrc_smooth
     cj = np.empty(cols, dtype=np.int64)                  # cable and hole of each column
     ck = np.empty(cols, dtype=np.int64)
     c = 0
     for j in range(3):
         if act[j]:
             for k in range(n_jac):
-                _forward(hm, jac[j, k], ycol[c])
+                rhs[c + 1] = jac[j, k]
                 cj[c], ck[c] = j, k
                 c += 1
+    sol = np.empty((cols + 1, nv))
+    f_solve(m, d, sol.ctypes.data, rhs.ctypes.data, cols + 1)          # H⁻¹ [qfrc_smooth, Jᵀ]
     amat = np.empty((cols, cols))
     vel = np.empty(cols)                                 # l̇ of each column with the current x
     v0 = np.empty(cols)
     for a in range(cols):
-        v0[a] = np.dot(jac[cj[a], ck[a]], qvel)
-        vel[a] = v0[a] + h * np.dot(ycol[a], ys)
+        ja = jac[cj[a], ck[a]]
+        v0[a] = np.dot(ja, qvel)
+        vel[a] = v0[a] + h * np.dot(ja, sol[0])
         for b in range(a + 1):
-            amat[a, b] = amat[b, a] = h * np.dot(ycol[a], ycol[b])
+            amat[a, b] = amat[b, a] = h * np.dot(ja, sol[b + 1])
     col0 = np.full(3, -1, dtype=np.int64)
     for a in range(cols):
         if ck[a] == 0:
@@ -164,6 +136,18 @@ def cable_solve(xpos, route, anc, cdof, com, mval, rowadr, rownnz, colind, dampi
             qfrc[i] += xa * jac[j, k, i]
         if mu > 0.0:
             rates[j, k] = vel[a]
+    if integrate:                                        # q̇' = q̇ + h H⁻¹ (qfrc_smooth + Σ X_c J_cᵀ)
+        for i in range(nv):
+            vnew[i] = qvel[i] + h * sol[0, i]
+        for a in range(cols):
+            j, k = cj[a], ck[a]
+            xa = x[j, 2 + k] + (x[j, 0] + x[j, 1] if k == 0 else 0.0)
+            for i in range(nv):
+                vnew[i] += h * xa * sol[a + 1, i]
+    if want_dv:                                          # dv = h H⁻¹ qfrc
+        f_solve(m, d, dv.ctypes.data, qfrc.ctypes.data, 1)
+        for i in range(nv):
+            dv[i] *= h
     return used
 
 

@@ -36,17 +36,22 @@ import mujoco
 import numpy as np
 
 from .cable_kernel import cable_solve, gauge_after_step
+from .mjc import FACTOR_M, SOLVE_M
 
 __all__ = ["CableSolver"]
 
 
-def _moves(model: mujoco.MjModel, site: int) -> np.ndarray:
-    """(nv,) bool: dofs whose motion moves ``site`` (its body's ancestors, the body included)."""
+def _moving_dofs(model: mujoco.MjModel, site: int) -> int:
+    """How many dofs move ``site``; they must be the first ones (a serial chain from the base)."""
     chain, b = set(), int(model.site_bodyid[site])
     while b > 0:
         chain.add(b)
         b = int(model.body_parentid[b])
-    return np.array([int(model.dof_bodyid[i]) in chain for i in range(model.nv)])
+    moves = np.array([int(model.dof_bodyid[i]) in chain for i in range(model.nv)])
+    count = int(moves.sum())
+    if not np.all(moves[:count]):
+        raise ValueError(f"site {model.site(site).name!r}: the dofs moving it are not the chain's first {count}")
+    return count
 
 
 class CableSolver:
@@ -67,11 +72,12 @@ class CableSolver:
         self.mu, self.line_wrap = float(mu), float(line_wrap)
         self.sweeps, self.tol = int(sweeps), float(tol)
         n = self.route.shape[1] - 1
-        self._anc = np.array([[_moves(model, s) for s in row] for row in self.route])
+        self._nanc = np.array([[_moving_dofs(model, s) for s in row] for row in self.route], dtype=np.int64)
+        if np.any(np.diff(self._nanc, axis=1) < 0):
+            raise ValueError("cable routes must run from the base toward the end disc")
         chain = [int(model.site_bodyid[s]) for s in self.route.ravel() if model.site_bodyid[s] > 0]
         self._root = int(model.body_rootid[chain[0]]) if chain else 0
-        self._rowadr, self._rownnz = model.M_rowadr.copy(), model.M_rownnz.copy()
-        self._colind = model.M_colind.copy()
+        self._diag = (model.M_rowadr + model.M_rownnz - 1).astype(np.int64)   # diagonal of M in its CSR rows
         self.x = np.zeros((3, n + 2))
         self.qfrc = np.zeros(model.nv)
         self.profile = np.zeros((3, n + 1))
@@ -96,10 +102,10 @@ class CableSolver:
               g: float) -> np.ndarray:
         """Generalized cable force (nv,) for the coming step; needs ``data.qfrc_smooth`` current."""
         self.sweeps_used = cable_solve(
-            data.site_xpos, self.route, self._anc, data.cdof, data.subtree_com[self._root], data.M,
-            self._rowadr, self._rownnz, self._colind, model.dof_damping, model.opt.timestep, data.qvel,
+            FACTOR_M, SOLVE_M, model._address, data._address, data.site_xpos, self.route, self._nanc, data.cdof,
+            data.subtree_com[self._root], data.M, self._diag, model.dof_damping, model.opt.timestep, data.qvel,
             data.qfrc_smooth, pull, mass, g, self.mu, self.line_wrap, self.x, self.qfrc, self.profile,
-            self.rates, self.wraps, self.sweeps, self.tol)
+            self.rates, self.wraps, self.sweeps, self.tol, self._qvel, False, self._qvel, False)
         self.gauge[:] = self.profile[:, 0]
         return self.qfrc
 

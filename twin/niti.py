@@ -124,9 +124,20 @@ def fibre_stress(strains, p, state):
 
 @numba.njit(cache=True)
 def _section(theta, inv_le, fx, fy, fw, p, state, k_lin, out):
-    """out (N, 2) = k_lin·θ − M(θ) N·m for joints θ (N, 2); fibre states (N, F, 4) advance."""
+    """out (N, 2) = k_lin·θ − M(θ) N·m for joints θ (N, 2); fibre states (N, F, 4) advance.
+
+    A joint whose fibres are all virgin austenite (ξ = εp = 0) and stay below σAs is linear,
+    M = Ea·I·κ exactly: its correction is 0 and its fibres are left as they are.
+    """
     for i in range(theta.shape[0]):
         kx, ky = theta[i, 0] * inv_le, theta[i, 1] * inv_le
+        clean, emax = True, 0.0
+        for f in range(fx.shape[0]):
+            clean = clean and state[i, f, 0] == 0.0 and state[i, f, 2] == 0.0
+            emax = max(emax, abs(kx * fy[f] - ky * fx[f]))
+        if clean and p[0] * emax <= p[2]:
+            out[i, 0] = out[i, 1] = 0.0
+            continue
         mx, my = 0.0, 0.0
         for f in range(fx.shape[0]):
             sig = _fibre(kx * fy[f] - ky * fx[f], p, state[i, f])

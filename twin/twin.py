@@ -23,6 +23,7 @@ from .material import BendingMaterial
 from .niti import NiTiBending, NiTiLaw
 from .options import TwinOptions
 from .sensors import Lab, bend_from_rotation
+from .step_kernel import C_FUNCTIONS, run_steps
 
 __all__ = ["Twin"]
 
@@ -84,11 +85,36 @@ class Twin:
         self._cables = CableSolver(m, self._route, self._cable, mu=self._mu,
                                    line_wrap=options.line_wrap if self._mu > 0.0 else 0.0)
         self._gauge_fresh = False   # the solver's gauge is from the latest step at the latest inputs
+        self._compiled = options.material in ("linear", "niti")   # paper laws: Python per step
         self._lab = Lab(position_noise=options.mocap_position_noise,
                         orientation_noise=options.mocap_orientation_noise, tension_noise=options.tension_noise)
         self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
         self._scratch = mujoco.MjData(m)
+        self._kargs = self._kernel_args() if self._compiled else None
         self.reset()
+
+    def _kernel_args(self) -> tuple:
+        """Arguments of :func:`twin.step_kernel.run_steps` after n: views of the model and data."""
+        m, d, c, n_el = self.model, self.data, self._cables, self.layout.n_elements
+        if isinstance(self._material, NiTiBending):
+            mat = (True, *self._material.kernel_args())
+        else:
+            mat = (False, 1.0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(8), np.zeros((n_el, 1, 4)), 0.0)
+        root = c._root
+        return (*C_FUNCTIONS, m._address, d._address, d.qpos, d.qvel, d.qfrc_applied, d.qfrc_smooth, d.ctrl,
+                d.ten_J.reshape(m.ntendon, m.nv), d.site_xpos, d.cdof, d.subtree_com[root], d.M,
+                np.ascontiguousarray(self._bend_q), np.ascontiguousarray(self._bend_v), *mat,
+                np.zeros((n_el, 2)), np.zeros((n_el, 2)), c.route, c._nanc, c._diag,
+                m.dof_damping, float(m.opt.timestep), self._actuator.astype(np.int64), m.tendon_armature,
+                self._cable.astype(np.int64), self._g, c.mu, c.line_wrap, c.x, c.qfrc, c.profile, c.rates,
+                c.wraps, c.gauge, np.zeros(m.nv), np.zeros(m.nv), np.zeros((3, m.nv)), c.sweeps, c.tol)
+
+    def _run_compiled(self, n: int) -> None:
+        """n steps in :func:`twin.step_kernel.run_steps`; it returns the new time when it integrates itself."""
+        t = run_steps(n, *self._kargs, float(self.data.time))
+        if self._mu > 0.0:
+            self.data.time = t
+        self._gauge_fresh = True
 
     @classmethod
     def from_robot(cls, robot: str | RobotParams, **options) -> "Twin":
@@ -162,8 +188,11 @@ class Twin:
         m, d = self.model, self.data
         before, saved = warning_counts(d), self._checkpoint()
         if self._material is not None or self._mu > 0.0 or np.any(m.tendon_armature[self._cable] > 0.0):
-            for _ in range(n):
-                self._one_step()
+            if self._compiled:
+                self._run_compiled(n)
+            else:
+                for _ in range(n):
+                    self._one_step()
         else:
             mujoco.mj_step(m, d, nstep=n)
         if diagnose(m, d, before) is None:
@@ -195,6 +224,9 @@ class Twin:
 
     def _one_step(self) -> None:
         m, d = self.model, self.data
+        if self._compiled:
+            self._run_compiled(1)
+            return
         mass = m.tendon_armature[self._cable]
         if self._mu <= 0.0 and not np.any(mass > 0.0):
             d.qfrc_applied[:] = 0.0

@@ -1,0 +1,83 @@
+"""Benchmark: the twin's step over bare ``mj_step`` on the same model, measured in one process.
+
+paper-7disc (or ``--robot``), 500 g on cable 1, settled, then a slow 0.5 N push along +x so the
+cables slide. Each variant's ``Twin.step(n)`` and ``mujoco.mj_step(model, data, nstep=n)`` on a
+copy of the same state are timed in interleaved repeats; the JSON reports the median ratio and
+the cold / warm start of the compiled kernels (import + first step).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+__all__ = ["bench_variant", "main"]
+
+VARIANTS = {"defaults": {}, "friction": {"friction": True}, "niti": {"material": "niti"},
+            "friction+niti": {"friction": True, "material": "niti"}}
+TARGET = {"friction+niti": 1.6, "defaults": 1.1}
+
+
+def bench_variant(robot: str, options: dict, *, steps: int, repeats: int) -> dict:
+    import mujoco
+
+    from twin import Twin
+
+    twin = Twin.from_robot(robot, hanging_masses=(0.5, 0.0, 0.0), **options)
+    twin.settle()
+    twin.set_tip_wrench([0.5, 0, 0, 0, 0, 0])
+    twin.step(50)                                        # compiled, warm
+    bare = mujoco.MjData(twin.model)
+    t_twin, t_bare = [], []
+    for _ in range(repeats):
+        mujoco.mj_copyData(bare, twin.model, twin.data)
+        t0 = time.perf_counter()
+        mujoco.mj_step(twin.model, bare, nstep=steps)
+        t_bare.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        twin.step(steps)
+        t_twin.append(time.perf_counter() - t0)
+    ratios = [a / b for a, b in zip(t_twin, t_bare)]
+    return {"options": options, "steps": steps, "repeats": repeats,
+            "twin_us_per_step": round(1e6 * statistics.median(t_twin) / steps, 2),
+            "bare_us_per_step": round(1e6 * statistics.median(t_bare) / steps, 2),
+            "ratio_median": round(statistics.median(ratios), 3), "ratio_min": round(min(ratios), 3)}
+
+
+def _start_cost() -> dict:
+    """Seconds for import + first friction+niti step in a fresh interpreter (cache as it is)."""
+    code = ("import time; t0 = time.perf_counter(); from twin import Twin; "
+            "t = Twin.from_robot('paper-7disc', friction=True, material='niti', hanging_masses=(0.5, 0, 0)); "
+            "t.step(1); print(time.perf_counter() - t0)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=os.environ)
+    return float(out.stdout.strip())
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--robot", default="paper-7disc")
+    p.add_argument("--steps", type=int, default=1000)
+    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--no-start", action="store_true", help="skip the cold/warm start measurement")
+    args = p.parse_args(argv)
+    if args.steps < 1 or args.repeats < 1:
+        raise ValueError(f"--steps = {args.steps}, --repeats = {args.repeats}: both must be >= 1")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    runs = {name: bench_variant(args.robot, opts, steps=args.steps, repeats=args.repeats)
+            for name, opts in VARIANTS.items()}
+    out = {"benchmark": "twin-ratio", "robot": args.robot, "runs": runs,
+           "targets": {k: {"ratio": v, "met": runs[k]["ratio_median"] <= v} for k, v in TARGET.items()}}
+    if not args.no_start:
+        out["start_s"] = {"first": round(_start_cost(), 3), "second": round(_start_cost(), 3)}
+    print(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,95 @@
+"""The twin's step loop in compiled code: n steps per call, MuJoCo's C step halves called directly.
+
+Per step: ``mj_step1``; the NiTi section correction on the bending dofs (twin/niti.py); the
+cable rows (twin/friction.py, twin/cable_kernel.py): with friction, ``mj_fwdActuation`` and
+``mj_fwdAcceleration`` for qfrc_smooth, the row solve, then ``mj_step2``; ropes only, ``mj_step2``
+first and, if a rope would push, the release φ is solved on the same step and its velocity and
+position change h·H⁻¹Jᵀφ added (exactly the step with φ applied, qpos through
+``mj_integratePos``). The C functions are called through ctypes pointers on the model's and
+data's addresses, so the arrays passed in are views of the same memory MuJoCo writes.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from . import mjc
+from .cable_kernel import cable_solve, gauge_after_step
+from .niti import section_update
+
+__all__ = ["C_FUNCTIONS", "run_steps"]
+
+#: the pointers ``run_steps`` takes first
+C_FUNCTIONS = (mjc.STEP1, mjc.STEP2, mjc.FWD_ACTUATION, mjc.FWD_ACCELERATION, mjc.INTEGRATE_POS, mjc.FACTOR_M,
+               mjc.SOLVE_M)
+
+
+@numba.njit(cache=True)
+def run_steps(n, f_step1, f_step2, f_act, f_acc, f_int, f_factor, f_solve, m, d, qpos, qvel, qfrc_applied, qfrc_smooth, ctrl,
+              ten_j, site_xpos, cdof, com, mval, bend_q, bend_v, niti_on, inv_le, fx, fy, fw, p, state, k_lin,
+              theta, corr, route, nanc, diag, damping, h, act_id, armature, cab_id, g, mu,
+              line_wrap, x, qfrc_c, profile, rates, wraps, gauge, qvel0, dv, tj, sweeps, tol, time):
+    """Advance ``n`` steps from simulated ``time``; returns the time after them, s.
+
+    With friction the velocity update q̇' = q̇ + h·H⁻¹(qfrc_smooth + qfrc) is the row solve's own
+    (implicitfast with H = M + h·D), q' by ``mj_integratePos``, and ``mj_step2`` is not called:
+    the caller writes the returned time to data.time (MuJoCo's own accumulation, t += h).
+    Otherwise ``mj_step2`` advances data.time itself.
+    """
+    nv = qvel.shape[0]
+    pull, mass = np.empty(3), np.empty(3)
+    for _ in range(n):
+        any_mass = False
+        for j in range(3):
+            pull[j], mass[j] = ctrl[act_id[j]], armature[cab_id[j]]
+            any_mass = any_mass or mass[j] > 0.0
+        f_step1(m, d)
+        qfrc_applied[:] = 0.0
+        if niti_on:
+            for i in range(bend_q.shape[0]):
+                theta[i, 0], theta[i, 1] = qpos[bend_q[i, 0]], qpos[bend_q[i, 1]]
+            section_update(theta, inv_le, fx, fy, fw, p, state, k_lin, corr)
+            for i in range(bend_q.shape[0]):
+                qfrc_applied[bend_v[i, 0]] = corr[i, 0]
+                qfrc_applied[bend_v[i, 1]] = corr[i, 1]
+        if mu > 0.0:
+            f_act(m, d)
+            f_acc(m, d)
+            cable_solve(f_factor, f_solve, m, d, site_xpos, route, nanc, cdof, com, mval, diag, damping, h, qvel,
+                        qfrc_smooth, pull, mass, g, mu, line_wrap, x, qfrc_c, profile, rates, wraps, sweeps, tol,
+                        dv, False, qvel0, True)
+            for i in range(nv):
+                qfrc_applied[i] += qfrc_c[i]
+            if np.isnan(qvel0[0]):                       # no cable pulled: MuJoCo's step
+                f_step2(m, d)
+                time += h
+            else:
+                qvel[:] = qvel0
+                f_int(m, qpos.ctypes.data, qvel.ctypes.data, h)
+                time += h
+        elif any_mass:
+            qvel0[:] = qvel
+            for j in range(3):
+                tj[j] = ten_j[cab_id[j]]
+            f_step2(m, d)
+            if gauge_after_step(tj, qvel0, qvel, pull, mass, g, h, gauge) < 0.0:
+                cable_solve(f_factor, f_solve, m, d, site_xpos, route, nanc, cdof, com, mval, diag, damping, h, qvel0,
+                            qfrc_smooth, pull, mass, g, mu, line_wrap, x, qfrc_c, profile, rates, wraps, sweeps,
+                            tol, dv, True, qvel0, False)
+                for i in range(nv):
+                    qvel[i] += dv[i]
+                f_int(m, qpos.ctypes.data, dv.ctypes.data, h)
+            else:
+                x[:] = 0.0
+                for j in range(3):
+                    for k in range(profile.shape[1]):
+                        profile[j, k] = gauge[j]
+        else:
+            f_step2(m, d)
+            for j in range(3):
+                for k in range(profile.shape[1]):
+                    profile[j, k] = pull[j]
+        for j in range(3):
+            gauge[j] = profile[j, 0]
+    return time
