@@ -48,12 +48,13 @@ def bench_variant(robot: str, options: dict, *, steps: int, repeats: int) -> dic
             "ratio_median": round(statistics.median(ratios), 3), "ratio_min": round(min(ratios), 3)}
 
 
-def _start_cost() -> dict:
-    """Seconds for import + first friction+niti step in a fresh interpreter (cache as it is)."""
+def _start_cost(cache_dir: str) -> float:
+    """Seconds for import + first friction+niti step in a fresh interpreter, numba cache in ``cache_dir``."""
     code = ("import time; t0 = time.perf_counter(); from twin import Twin; "
             "t = Twin.from_robot('paper-7disc', friction=True, material='niti', hanging_masses=(0.5, 0, 0)); "
             "t.step(1); print(time.perf_counter() - t0)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=os.environ)
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
     return float(out.stdout.strip())
 
 
@@ -74,7 +75,10 @@ def main(argv=None) -> int:
     out = {"benchmark": "twin-ratio", "robot": args.robot, "runs": runs,
            "targets": {k: {"ratio": v, "met": runs[k]["ratio_median"] <= v} for k, v in TARGET.items()}}
     if not args.no_start:
-        out["start_s"] = {"first": round(_start_cost(), 3), "second": round(_start_cost(), 3)}
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as cache:          # cold: empty JIT cache; warm: the same again
+            out["start_s"] = {"cold": round(_start_cost(cache), 3), "warm": round(_start_cost(cache), 3)}
     print(json.dumps(out, indent=2))
     return 0
 
