@@ -1,14 +1,16 @@
 """CI comparison: x-push on the twin, estimated vs true tip force.
 
-Thresholds come from the first honest measurement (seeds 0/1/2, 5 s ramp, default config:
-twin eq 46 NiTi law + capstan friction + lab noise, estimators on orientation-based q,
-arc routing as the paper), MAE over the push window (pre-roll excluded), |ΔF| in N:
-    IFS (every Lc mode)  0.0325 / 0.0325 / 0.0331
-    EIFS   constant 0.367 / 0.351 / 0.353   model 0.280 / 0.280 / 0.280   oracle 0.240 / 0.239 / 0.241
-    EFOGM  constant 0.430 / 0.411 / 0.408   model 0.348 / 0.347 / 0.342   oracle 0.154 / 0.155 / 0.161
-Seed-to-seed spread is ≤ 5 %; each threshold is the largest measurement × 1.25, rounded
+Paper-reproduction configuration: twin with the paper's eq 46 NiTi law (``material = "eq46"``;
+the default twin material is the superelastic fibre law, docs/twin.md §3), hole-by-hole
+capstan friction and slack ropes (§4), lab noise, estimators on orientation-based q, arc
+routing as the paper; 5 s ramp, MAE over the push window (pre-roll excluded), |ΔF| in N,
+measured on seeds 0/1/2:
+    IFS (every Lc mode)  0.0458 / 0.0459 / 0.0464
+    EIFS   constant 0.366 / 0.349 / 0.351   model 0.283 / 0.284 / 0.284   oracle 0.147 / 0.147 / 0.148
+    EFOGM  constant 0.429 / 0.408 / 0.407   model 0.351 / 0.348 / 0.345   oracle 0.070 / 0.066 / 0.062
+Seed-to-seed spread is ≤ 12 %; each threshold is the largest measurement × 1.25, rounded
 up, so a regression of more than ~20 % fails while noise and float-level platform
-changes do not. Recorded in docs/estimators.md.
+changes do not.
 """
 
 import numpy as np
@@ -19,14 +21,14 @@ from scenarios import x_push
 from scenarios.config import load_config
 
 # (estimator, lc mode) -> |ΔF| MAE threshold, N
-THRESHOLD_NORM = {("IFS", "constant"): 0.042, ("IFS", "oracle"): 0.042,
-                  ("EIFS", "constant"): 0.46, ("EIFS", "model"): 0.36, ("EIFS", "oracle"): 0.31,
-                  ("EFOGM", "constant"): 0.54, ("EFOGM", "model"): 0.44, ("EFOGM", "oracle"): 0.21}
+THRESHOLD_NORM = {("IFS", "constant"): 0.058, ("IFS", "oracle"): 0.058,
+                  ("EIFS", "constant"): 0.46, ("EIFS", "model"): 0.36, ("EIFS", "oracle"): 0.19,
+                  ("EFOGM", "constant"): 0.54, ("EFOGM", "model"): 0.44, ("EFOGM", "oracle"): 0.087}
 
 
 @pytest.fixture(scope="module")
 def result():
-    config = load_config(x_push.CONFIG, None, {"ramp_s": 5.0})
+    config = load_config(x_push.CONFIG, None, {"ramp_s": 5.0, "material": "eq46"})
     return x_push.run(config, robot=load_robot("paper-7disc"), seed=0)
 
 
