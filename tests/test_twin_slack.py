@@ -24,13 +24,13 @@ def _push(twin, force, steps):
     return np.array(gauge), np.array(accel)
 
 
-@pytest.mark.parametrize("friction", [False, True])
-def test_fast_push_slackens_the_rope_instead_of_pushing(friction):
+@pytest.mark.parametrize("friction, material", [(False, "linear"), (True, "linear"), (False, "eq46")])
+def test_fast_push_slackens_the_rope_instead_of_pushing(friction, material):
     """A 3 N step push bends the robot toward cable 1 faster than the 500 g weight can fall
     (the old twin read −2.9 N). Taut steps: T = m(g + l̈) >= 0; slack steps: T = 0 and the
-    cable end accelerates down faster than free fall, l̈ <= −g."""
+    cable end accelerates down faster than free fall, l̈ <= −g. (eq46: the Python step loop.)"""
     mass = 0.5
-    twin = Twin.from_robot("paper-7disc", hanging_masses=(mass, 0, 0), friction=friction)
+    twin = Twin.from_robot("paper-7disc", hanging_masses=(mass, 0, 0), friction=friction, material=material)
     gauge, accel = _push(twin, 3.0, 150)
     assert gauge.min() >= 0.0
     slack = gauge < 1e-9
