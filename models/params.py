@@ -6,6 +6,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from .validation import number
+
 __all__ = ["RobotParams"]
 
 
@@ -104,20 +106,16 @@ class RobotParams:
             )
 
     def _check_niti(self) -> None:
-        """0 <= σMf <= σMs <= σAs <= σAf, σMf <= σAf, 0 < εL <= 0.2, 0 <= εres < εL."""
+        """0 <= σMf <= σMs <= σAs <= σAf <= 1e10 Pa, 0 < εL <= 0.2, 0 <= εres <= εL."""
         order = ("niti_unloading_finish_stress", "niti_unloading_start_stress",
                  "niti_loading_start_stress", "niti_loading_finish_stress")
-        lo = 0.0
-        for name in order:
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= 1e10:
-                raise ValueError(f"{name} = {v!r} is out of range: allowed [{lo:g}, 1e10] Pa "
-                                 f"(order {' <= '.join(order)})")
-            lo = v
-        for name, hi in (("niti_transformation_strain", 0.2), ("niti_residual_strain", self.niti_transformation_strain)):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v) or not 0.0 <= v <= hi or (v == 0 and hi == 0.2):
-                raise ValueError(f"{name} = {v!r} is out of range: allowed {'(0' if hi == 0.2 else '[0'}, {hi:g}]")
+        values = [number(name, getattr(self, name), 0.0, 1e10) for name in order]
+        for k in range(3):
+            if values[k] > values[k + 1]:
+                raise ValueError(f"{order[k]} = {values[k]!r} is out of range: allowed <= {order[k + 1]} "
+                                 f"= {values[k + 1]!r} (order {' <= '.join(order)})")
+        number("niti_transformation_strain", self.niti_transformation_strain, 0.0, 0.2, lo_open=True)
+        number("niti_residual_strain", self.niti_residual_strain, 0.0, self.niti_transformation_strain)
 
     # ---- derived quantities (all SI) ---------------------------------------------------
     @property

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from models.mjcf_layout import MAX_TIMESTEP, default_elements_per_section
+from models.validation import number
 
 __all__ = ["TwinOptions", "MATERIALS"]
 
@@ -86,7 +87,7 @@ class TwinOptions:
             raise ValueError(f"hysteresis = True needs one of the paper's laws (eq44, eq45 or eq46); "
                              f"material = {self.material!r} has " + ("no loading branch to depart from"
                              if self.material == "linear" else "its own hysteresis (fibre law)"))
-        _num("line_wrap", self.line_wrap, 0.0, 2.0 * math.pi)
+        number("line_wrap", self.line_wrap, 0.0, 2.0 * math.pi)
         ts = _num("timestep", self.timestep, 1e-5, MAX_TIMESTEP)
         _num("mocap_rate", self.mocap_rate, 0.0, 1.0 / ts, lo_open=True)
         _num("mocap_position_noise", self.mocap_position_noise, 0.0, 0.1)
