@@ -35,6 +35,12 @@ class RobotParams:
         disc_radius: outer radius of a disc, m (> pitch_radius).
         disc_thickness: m.
         friction_coefficient: mu of the cable-hole contact (capstan law), >= 0.
+        niti_loading_start_stress, niti_loading_finish_stress: austenite → martensite
+            plateau of the backbone's superelastic law, start and end, Pa (twin only).
+        niti_unloading_start_stress, niti_unloading_finish_stress: martensite → austenite
+            plateau on unloading, start (higher) and end (lower, >= 0), Pa (twin only).
+        niti_transformation_strain: recoverable strain of full transformation, 1.
+        niti_residual_strain: permanent strain left by a full transformation, 1.
     """
 
     name: str
@@ -53,6 +59,12 @@ class RobotParams:
     disc_radius: float
     disc_thickness: float
     friction_coefficient: float = 0.0
+    niti_loading_start_stress: float = 5.2e8
+    niti_loading_finish_stress: float = 6.0e8
+    niti_unloading_start_stress: float = 3.0e8
+    niti_unloading_finish_stress: float = 2.0e8
+    niti_transformation_strain: float = 0.07
+    niti_residual_strain: float = 0.002
 
     def __post_init__(self) -> None:
         integer("n_discs", self.n_discs, 2)
@@ -65,6 +77,7 @@ class RobotParams:
             number(field, getattr(self, field), 0.0, math.inf, lo_open=True)
         number("backbone_poisson_ratio", self.backbone_poisson_ratio, 0.0, 0.5, lo_open=True, hi_open=True)
         number("friction_coefficient", self.friction_coefficient, 0.0)
+        self._check_niti()
         if self.pitch_radius <= self.backbone_diameter / 2:
             raise out_of_range("pitch_radius", self.pitch_radius,
                                f"> backbone radius {self.backbone_diameter / 2!r}")
@@ -73,6 +86,18 @@ class RobotParams:
         if self.disc_thickness >= self.length / self.n_sections:
             raise out_of_range("disc_thickness", self.disc_thickness,
                                f"< section length {self.length / self.n_sections!r}")
+
+    def _check_niti(self) -> None:
+        """0 <= σMf <= σMs <= σAs <= σAf <= 1e10 Pa, 0 < εL <= 0.2, 0 <= εres <= εL."""
+        order = ("niti_unloading_finish_stress", "niti_unloading_start_stress",
+                 "niti_loading_start_stress", "niti_loading_finish_stress")
+        values = [number(name, getattr(self, name), 0.0, 1e10) for name in order]
+        for k in range(3):
+            if values[k] > values[k + 1]:
+                raise ValueError(f"{order[k]} = {values[k]!r} is out of range: allowed <= {order[k + 1]} "
+                                 f"= {values[k + 1]!r} (order {' <= '.join(order)})")
+        number("niti_transformation_strain", self.niti_transformation_strain, 0.0, 0.2, lo_open=True)
+        number("niti_residual_strain", self.niti_residual_strain, 0.0, self.niti_transformation_strain)
 
     # ---- derived quantities (all SI) ---------------------------------------------------
     @property

@@ -19,6 +19,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                         "paper Fig 2: calibration weights on cable 1, beta twin vs models"),
     "step-response": ("scenarios.experiments.step_response",
                       "paper eq 42-43: identify omega_n, zeta, G(s) from twin and model"),
+    "niti-fit": ("scenarios.experiments.niti_fit",
+                 "the twin's beta under weights read back as a secant modulus E(beta), piecewise fit (JSON)"),
     "sweep": ("scenarios.sweeps.sweep", "grid / random sweep of any scenario, parallel (local or Ray), resumable"),
 }
 

@@ -47,8 +47,8 @@ class HangingWeightsConfig:
     cable: int = field(default=1, metadata={"range": (1, 3), "help": "cable carrying the weights"})
     unload: bool = field(default=False, metadata={"help": "also take the weights off again, in reverse"})
     material: str = field(default="linear", metadata={
-        "choices": ("linear", "eq44", "eq45", "eq46", "auto"),
-        "help": "twin NiTi bending law (auto: eq44 for 3 discs, eq46 for 7)"})
+        "choices": ("linear", "niti", "eq44", "eq45", "eq46", "auto"),
+        "help": "twin NiTi bending law (auto: niti, the superelastic fibre law)"})
     hysteresis: bool = field(default=False, metadata={"help": "twin loading/unloading hysteresis"})
     friction: bool = field(default=False, metadata={"help": "twin cable-disc friction"})
     correction: str = field(default="auto", metadata={
@@ -225,7 +225,7 @@ def to_result(config: HangingWeightsConfig, *, robot, seed: int, material: str, 
 
 def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
     """Run the calibration-weight experiment on one robot: simulate → model β → score → result."""
-    material = _auto(config.material, robot, _AUTO_CORRECTION)
+    material = "niti" if config.material == "auto" else config.material
     law = _auto(config.correction, robot, _AUTO_CORRECTION)
     steps, g = simulate(config, robot=robot, seed=seed, material=material, progress=progress)
     betas = model_betas(config, robot, law, g, steps)
