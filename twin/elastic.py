@@ -32,7 +32,7 @@ import numpy as np
 __all__ = ["rotation_vectors", "ball_torques", "torsion_torques", "elastic_energy"]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _log(w: float, x: float, y: float, z: float) -> tuple:
     if w < 0.0:                      # q and −q: the same rotation, take |φ| ≤ π
         w, x, y, z = -w, -x, -y, -z
@@ -50,7 +50,7 @@ def rotation_vectors(qpos: np.ndarray, qadr: np.ndarray, out: np.ndarray) -> Non
         out[i, 0], out[i, 1], out[i, 2] = _log(qpos[a], qpos[a + 1], qpos[a + 2], qpos[a + 3])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _jl_inv(px: float, py: float, pz: float, fx: float, fy: float, fz: float) -> tuple:
     t2 = px * px + py * py + pz * pz
     if t2 < 1e-6:                    # c(θ) = 1/12 + θ²/720 + O(θ⁴)

@@ -64,7 +64,7 @@ class NiTiLaw:
                          self.eps_l, self.eps_res])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _root(a: float, b: float, c: float) -> float:
     """Larger root of a·x² + b·x + c = 0 (a ≥ 0, b > 0), stable for a → 0."""
     return -2.0 * c / (b + math.sqrt(max(b * b - 4.0 * a * c, 0.0)))
