@@ -53,14 +53,15 @@ def bench_variant(robot: str, options: dict, *, steps: int, repeats: int) -> dic
             "ratio_median": round(statistics.median(ratios), 3), "ratio_min": round(min(ratios), 3)}
 
 
-def _start_cost(cache_dir: str) -> float:
-    """Seconds for import + first friction+niti step in a fresh interpreter, numba cache in ``cache_dir``."""
-    code = ("import time; t0 = time.perf_counter(); from twin import Twin; "
+def _start_cost(cache_dir: str) -> dict:
+    """Import + first friction+niti step in a fresh interpreter, numba cache in ``cache_dir``: wall and CPU s."""
+    code = ("import time; t0, c0 = time.perf_counter(), time.process_time(); from twin import Twin; "
             "t = Twin.from_robot('paper-7disc', friction=True, material='niti', hanging_masses=(0.5, 0, 0)); "
-            "t.step(1); print(time.perf_counter() - t0)")
+            "t.step(1); print(time.perf_counter() - t0, time.process_time() - c0)")
     env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
-    return float(out.stdout.strip())
+    wall, cpu = (float(v) for v in out.stdout.split())
+    return {"wall": round(wall, 2), "cpu": round(cpu, 2)}
 
 
 def add_arguments(parser) -> None:
@@ -87,7 +88,7 @@ def main(args) -> int:
            "targets": {k: {"ratio": v, "met": runs[k]["ratio_median"] <= v} for k, v in TARGET.items()}}
     if not (quick or getattr(args, "no_start", False)):
         with tempfile.TemporaryDirectory() as cache:          # cold: empty JIT cache; warm: the same again
-            out["start_s"] = {"cold": round(_start_cost(cache), 3), "warm": round(_start_cost(cache), 3)}
+            out["start_s"] = {"cold": _start_cost(cache), "warm": _start_cost(cache)}
     print(json.dumps(out, indent=2))
     return 0
 
