@@ -22,7 +22,7 @@ from .cable_kernel import cable_solve, gauge_after_step
 from .elastic import ball_torques, rotation_vectors, torsion_torques
 from .niti import section_update
 
-__all__ = ["C_FUNCTIONS", "run_steps", "LAW_LINEAR", "LAW_NITI", "LAW_GIVEN"]
+__all__ = ["C_FUNCTIONS", "run_steps", "loop_arguments", "LAW_LINEAR", "LAW_NITI", "LAW_GIVEN"]
 
 #: bending law of ``run_steps``: none beyond the native springs, the NiTi section, moments given
 LAW_LINEAR, LAW_NITI, LAW_GIVEN = 0, 1, 2
@@ -30,6 +30,26 @@ LAW_LINEAR, LAW_NITI, LAW_GIVEN = 0, 1, 2
 #: the pointers ``run_steps`` takes first
 C_FUNCTIONS = (mjc.STEP1, mjc.STEP2, mjc.FWD_ACTUATION, mjc.FWD_ACCELERATION, mjc.INTEGRATE_POS, mjc.FACTOR_M,
                mjc.SOLVE_M)
+
+
+def loop_arguments(m, d, cables, ball_q, ball_v, dk, law, section, phi, corr, actuator, cable, g) -> tuple:
+    """The arguments of :func:`run_steps` after n and before time: views of model ``m`` and data ``d``.
+
+    cables: the :class:`twin.friction.CableSolver` (its outputs are written in place); ball_q,
+    ball_v (N,) joint addresses; dk N·m/rad; law LAW_*; section: NiTiBending.kernel_args() or
+    None; phi (N, 3), corr (N, 2) scratch / given moments; actuator, cable (3,) ids; g m/s².
+    """
+    n_el = phi.shape[0]
+    if section is None:                                  # placeholders of the same types: one specialisation
+        section = (1.0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(8), np.zeros((n_el, 1, 4)), 0.0)
+    c = cables
+    return (*C_FUNCTIONS, m._address, d._address, d.qpos, d.qvel, d.qfrc_applied, d.qfrc_smooth, d.ctrl,
+            d.ten_J.reshape(m.ntendon, m.nv), d.site_xpos, d.cdof, d.subtree_com[c._root], d.M,
+            np.asarray(ball_q, dtype=np.int64), np.asarray(ball_v, dtype=np.int64), float(dk), int(law), *section,
+            phi, np.zeros((n_el, 2)), corr, c.route, c._nanc, c._diag,
+            m.dof_damping, float(m.opt.timestep), np.asarray(actuator, dtype=np.int64), m.tendon_armature,
+            np.asarray(cable, dtype=np.int64), float(g), c.mu, c.line_wrap, c.x, c.qfrc, c.profile, c.rates,
+            c.wraps, c.gauge, np.zeros(m.nv), np.zeros(m.nv), np.zeros((3, m.nv)), c.sweeps, c.tol)
 
 
 @numba.njit(cache=True)

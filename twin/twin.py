@@ -25,7 +25,7 @@ from .material import BendingMaterial
 from .niti import NiTiBending, NiTiLaw
 from .options import TwinOptions
 from .sensors import Lab, LabSample, TwinTruth, bend_from_rotation
-from .step_kernel import C_FUNCTIONS, LAW_GIVEN, LAW_LINEAR, LAW_NITI, run_steps
+from .step_kernel import LAW_GIVEN, LAW_LINEAR, LAW_NITI, loop_arguments, run_steps
 
 __all__ = ["Twin"]
 
@@ -92,19 +92,10 @@ class Twin:
 
     def _kernel_args(self) -> tuple:
         """Arguments of :func:`twin.step_kernel.run_steps` after n: views of the model and data."""
-        m, d, c, n_el = self.model, self.data, self._cables, self.layout.n_elements
-        self._corr = np.zeros((n_el, 2))      # bending moments on φ⊥, N·m (LAW_GIVEN: set per step)
-        if self._law == LAW_NITI:
-            section = self._material.kernel_args()
-        else:
-            section = (1.0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(8), np.zeros((n_el, 1, 4)), 0.0)
-        return (*C_FUNCTIONS, m._address, d._address, d.qpos, d.qvel, d.qfrc_applied, d.qfrc_smooth, d.ctrl,
-                d.ten_J.reshape(m.ntendon, m.nv), d.site_xpos, d.cdof, d.subtree_com[c._root], d.M,
-                self._ball_q.astype(np.int64), self._ball_v.astype(np.int64), self._dk, self._law, *section,
-                self._phi, np.zeros((n_el, 2)), self._corr, c.route, c._nanc, c._diag,
-                m.dof_damping, float(m.opt.timestep), self._actuator.astype(np.int64), m.tendon_armature,
-                self._cable.astype(np.int64), self._g, c.mu, c.line_wrap, c.x, c.qfrc, c.profile, c.rates,
-                c.wraps, c.gauge, np.zeros(m.nv), np.zeros(m.nv), np.zeros((3, m.nv)), c.sweeps, c.tol)
+        self._corr = np.zeros((self.layout.n_elements, 2))   # moments on φ⊥, N·m (LAW_GIVEN: set per step)
+        section = self._material.kernel_args() if self._law == LAW_NITI else None
+        return loop_arguments(self.model, self.data, self._cables, self._ball_q, self._ball_v, self._dk,
+                              self._law, section, self._phi, self._corr, self._actuator, self._cable, self._g)
 
     def _run_compiled(self, n: int) -> None:
         """n steps in :func:`twin.step_kernel.run_steps`; it returns the new time when it integrates itself."""
