@@ -43,6 +43,6 @@ def short_push(robot7):
     """
     config = push_pipeline.PushConfig(preroll_s=0.1, ramp_s=0.3, hold_s=0.0, simulate_model=False)
     run = push_pipeline.simulate(config, robot=robot7, seed=0)
-    law, model = push_pipeline.estimator_model(config, robot7, run.material)
+    law, model = push_pipeline.estimator_model(config, robot7)
     estimates = push_pipeline.estimate(run.log, push_pipeline.observers(config, model))
     return config, run, law, estimates, push_pipeline.score(run, estimates)

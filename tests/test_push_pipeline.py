@@ -49,7 +49,7 @@ def test_scores_are_typed_and_equal_the_error_they_summarise(short_push):
 def test_estimate_runs_on_a_lab_log_without_truth(short_push, robot7):
     """The estimate stage needs only raw sensors (every Lc mode but the oracle)."""
     config, run, law, estimates, _ = short_push
-    _, model = push_pipeline.estimator_model(config, robot7, run.material)
+    _, model = push_pipeline.estimator_model(config, robot7)
     observers = {k: o for k, o in push_pipeline.observers(config, model).items() if k.lc_mode != "oracle"}
     lab = estimate(_lab_only(run.log), observers)
     for key, out in lab.items():

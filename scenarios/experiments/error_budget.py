@@ -113,7 +113,7 @@ def _one(args):
     push_kwargs, robot, seed, mode = args
     config = PushConfig(**push_kwargs)
     run = push.simulate(config, robot=robot, seed=seed)
-    _, model = push.estimator_model(config, robot, run.material)
+    _, model = push.estimator_model(config, robot)
     scores = push.score(run, push.estimate(run.log, push.observers(config, model)))
     mae: dict = {}
     for key, sc in scores.items():

@@ -185,7 +185,7 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
                    window=t >= config.preroll_s - 1e-9)
 
 
-def estimator_model(config: PushConfig, robot, material: str) -> tuple[str, AnalyticModel]:
+def estimator_model(config: PushConfig, robot) -> tuple[str, AnalyticModel]:
     """The estimators' modulus law (``config.modulus``, independent of the twin's) and model."""
     law = config.modulus
     return law, AnalyticModel(robot, modulus=law, friction=config.friction,
@@ -267,7 +267,7 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     """Run one push experiment on ``robot`` (RobotParams): simulate → estimate → score → result."""
     progress = progress or (lambda *_: None)
     run = simulate(config, robot=robot, seed=seed, progress=progress)
-    law, model = estimator_model(config, robot, run.material)
+    law, model = estimator_model(config, robot)
     estimates = estimate(run.log, observers(config, model))
     scores = score(run, estimates)
     q_model = None
