@@ -205,7 +205,7 @@ def test_help_lists_config_keys(capsys):
 # every scenario command with a config key its --help must list
 _SCENARIO_HELP = {"x-push": "ramp_s", "push": "direction", "hanging-weights": "weights_g",
                   "step-response": "duration_s", "error-budget": "sources", "model": "--modulus",
-                  "sweep": "--param", "bench": "--quick"}
+                  "sweep": "--param", "bench": "--quick", "niti-fit": "--material"}
 
 
 @pytest.mark.slow
@@ -241,6 +241,6 @@ def test_every_experiment_declares_its_registered_command():
             declared[module.COMMAND] = module.__name__
             assert command_name(module) == module.COMMAND
     assert set(declared) == {"x-push", "push", "error-budget", "hanging-weights", "step-response", "model",
-                             "calibrate", "estimate"}
+                             "calibrate", "estimate", "niti-fit"}
     for command, module in declared.items():
         assert COMMANDS[command][0] == module

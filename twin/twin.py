@@ -20,10 +20,12 @@ from models.validation import integer, vector
 
 from .elastic import ball_torques, rotation_vectors, torsion_torques
 from .errors import SimulationDiverged, diagnose, warning_counts
-from .friction import CableFriction, capstan_friction, wrap_angles
+from .friction import CableSolver
 from .material import BendingMaterial
+from .niti import NiTiBending, NiTiLaw
 from .options import TwinOptions
 from .sensors import Lab, LabSample, TwinTruth, bend_from_rotation
+from .step_kernel import LAW_GIVEN, LAW_LINEAR, LAW_NITI, loop_arguments, run_steps
 
 __all__ = ["Twin"]
 
@@ -64,21 +66,43 @@ class Twin:
         self._discs = np.array([m.body(f"disc{k}").id for k in range(1, robot.n_sections + 1)])
         self._tip_body, self._tip_site = self._discs[-1], m.site("tip").id
         self._g = float(np.linalg.norm(m.opt.gravity))
-        self._entry = np.array([0.0, 0.0, -1.0])  # cables enter the base holes from below
         self._material = None
-        if options.material != "linear":
+        if options.material == "niti":
+            self._material = NiTiBending(NiTiLaw.from_robot(robot), n_elements=n_el,
+                                         element_length=self.layout.element_length,
+                                         radius=0.5 * robot.backbone_diameter)
+        elif options.material != "linear":
             self._material = BendingMaterial(
                 options.material, n_elements=n_el, element_length=self.layout.element_length,
                 second_moment=robot.backbone_second_moment, youngs_modulus=robot.backbone_youngs_modulus,
                 martensite_modulus=robot.backbone_martensite_modulus, hysteresis=options.hysteresis)
         self._mu = robot.friction_coefficient if options.friction else 0.0
-        self._friction = CableFriction(m, self._cable) if self._mu > 0.0 else None
-        self._per_step = self._material is not None or self._mu > 0.0 or self._dk != 0.0
+        self._cables = CableSolver(m, self._route, self._cable, mu=self._mu,
+                                   line_wrap=options.line_wrap if self._mu > 0.0 else 0.0)
+        self._gauge_fresh = False   # the solver's gauge is from the latest step at the latest inputs
+        # bending law of the compiled loop; the paper's eq 44–46 give their moments from Python
+        self._law = (LAW_LINEAR if self._material is None else
+                     LAW_NITI if isinstance(self._material, NiTiBending) else LAW_GIVEN)
         self._lab = Lab(position_noise=options.mocap_position_noise,
                         orientation_noise=options.mocap_orientation_noise, tension_noise=options.tension_noise)
         self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
         self._scratch = mujoco.MjData(m)
+        self._kargs = self._kernel_args()
         self.reset()
+
+    def _kernel_args(self) -> tuple:
+        """Arguments of :func:`twin.step_kernel.run_steps` after n: views of the model and data."""
+        self._corr = np.zeros((self.layout.n_elements, 2))   # moments on φ⊥, N·m (LAW_GIVEN: set per step)
+        section = self._material.kernel_args() if self._law == LAW_NITI else None
+        return loop_arguments(self.model, self.data, self._cables, self._ball_q, self._ball_v, self._dk,
+                              self._law, section, self._phi, self._corr, self._actuator, self._cable, self._g)
+
+    def _run_compiled(self, n: int) -> None:
+        """n steps in :func:`twin.step_kernel.run_steps`; it returns the new time when it integrates itself."""
+        t = run_steps(n, *self._kargs, float(self.data.time))
+        if self._mu > 0.0:
+            self.data.time = t
+        self._gauge_fresh = True
 
     @classmethod
     def from_robot(cls, robot: str | RobotParams, **options) -> "Twin":
@@ -104,6 +128,7 @@ class Twin:
         self._next_sample = 0
         if self._material is not None:
             self._material.reset()
+        self._cables.reset()
         self.set_hanging_masses(self.options.hanging_masses)
 
     def set_tensions(self, tensions) -> None:
@@ -113,6 +138,7 @@ class Twin:
         """
         t = vector("tensions", tensions, 3, 0.0, self.options.max_tension)
         self.data.ctrl[self._actuator] = t
+        self._gauge_fresh = False
 
     def set_hanging_masses(self, masses) -> None:
         """Masses (3,) kg in [0, 10] hung on cables 1..3: inertia m (tendon armature), pull m·g."""
@@ -120,6 +146,8 @@ class Twin:
         self.model.tendon_armature[self._cable] = mass
         self.model.actuator_biasprm[self._weight, 0] = mass * self._g
         mujoco.mj_setConst(self.model, self._scratch)   # on scratch data: it resets qpos
+        self.data.qfrc_applied[:] = 0.0                 # cable forces are re-solved every step
+        self._gauge_fresh = False
         mujoco.mj_forward(self.model, self.data)
 
     @property
@@ -160,15 +188,12 @@ class Twin:
     def _advance(self, n: int) -> None:
         m, d = self.model, self.data
         before, saved = warning_counts(d), self._checkpoint()
-        if self._per_step and self._material is None and self._friction is None:
-            # linear law, no friction: the torsion kernel and mj_step, bound once (≈ 6 µs/step less overhead)
-            qpos, qfrc, adr, dk, dof, step = d.qpos, d.qfrc_applied, self._ball_q, self._dk, self._ball_v, mujoco.mj_step
-            for _ in range(n):
-                torsion_torques(qpos, adr, dk, dof, qfrc)
-                step(m, d)
-        elif self._per_step:
+        if self._law == LAW_GIVEN:
             for _ in range(n):
                 self._one_step()
+        elif self._dk != 0.0 or self._material is not None or self._mu > 0.0 or np.any(
+                m.tendon_armature[self._cable] > 0.0):
+            self._run_compiled(n)
         else:
             mujoco.mj_step(m, d, nstep=n)
         if diagnose(m, d, before) is None:
@@ -186,7 +211,8 @@ class Twin:
         mujoco.mj_getState(self.model, self.data, self._state, _STATE)
         mat = None if self._material is None else self._material.get_state()
         d = self.data
-        return (self.time, self._state.copy(), mat, d.site_xpos.copy(), d.ten_length.copy(), d.ten_velocity.copy())
+        return (self.time, self._state.copy(), mat, d.site_xpos.copy(), d.ten_length.copy(), d.ten_velocity.copy(),
+                self._cables.get_state(), self._gauge_fresh)
 
     def _restore(self, saved: tuple) -> None:
         d = self.data
@@ -194,35 +220,30 @@ class Twin:
         if self._material is not None:
             self._material.set_state(saved[2])
         d.site_xpos[:], d.ten_length[:], d.ten_velocity[:] = saved[3], saved[4], saved[5]
+        self._cables.set_state(saved[6])
+        self._gauge_fresh = saved[7]
 
     def _elastic_torques(self) -> None:
         """Ball-joint torques MuJoCo does not apply (twin/elastic.py) into ``qfrc_applied``.
 
-        Torsion (k_t − k_b) and, with a NiTi law, its bending correction on θ = φ⊥, mapped by J_l⁻¹(φ).
+        Torsion (k_t − k_b) and, with a bending law, its correction on θ = φ⊥, mapped by J_l⁻¹(φ).
+        The Python form of the compiled loop's torque (a test reference; the loop computes its own).
         """
         d = self.data
         if self._material is None:
             torsion_torques(d.qpos, self._ball_q, self._dk, self._ball_v, d.qfrc_applied)
             return
         rotation_vectors(d.qpos, self._ball_q, self._phi)
-        # eq 44–46 per joint (+ hysteresis) on the bending part φ⊥ of the relative rotation
+        # NiTi fibre law or eq 44–46 per joint (+ hysteresis) on the bending part φ⊥ of the relative rotation
         ball_torques(self._phi, self._material.correction(self._phi[:, :2]), self._dk, self._ball_v,
                      d.qfrc_applied)
 
     def _one_step(self) -> None:
-        m, d = self.model, self.data
-        if self._friction is None:
-            self._elastic_torques()
-            mujoco.mj_step(m, d)
-            return
-        mujoco.mj_step1(m, d)
-        d.qfrc_applied[:] = 0.0
-        self._elastic_torques()
-        # eq 24–25: capstan friction f = F(e^{μη} − 1), F the pull ctrl + m·g, on each cable's sliding
-        eta = wrap_angles(self._paths())
-        f_max = capstan_friction(d.ctrl[self._actuator] + self.hanging_masses * self._g, eta, self._mu)
-        d.qfrc_applied[:] += self._friction.forces(m, d, f_max)
-        mujoco.mj_step2(m, d)
+        """One step of the compiled loop; the paper's laws (eq 44–46) hand it their moments on φ⊥."""
+        if self._law == LAW_GIVEN:
+            rotation_vectors(self.data.qpos, self._ball_q, self._phi)
+            self._corr[:] = self._material.correction(self._phi[:, :2])
+        self._run_compiled(1)
 
     def run(self, duration: float, *, callback=None) -> list[LabSample]:
         """Simulate ``duration`` s, sampling the lab at the mocap rate (samples at k/rate s).
@@ -284,14 +305,25 @@ class Twin:
         return float(max(hinge, axial))
 
     # ---- readouts -------------------------------------------------------------------------
-    def _paths(self) -> np.ndarray:
-        """(3, n + 2, 3) m: a point below each base hole, then the holes up to the anchor."""
-        holes = self.data.site_xpos[self._route]
-        return np.concatenate([holes[:, :1] + self._entry, holes], axis=1)
-
     def _tensions(self) -> np.ndarray:
-        """Tension (3,) N of each cable at the base: ctrl + m·(g + l̈) (rope inextensible)."""
-        return self.data.ctrl[self._actuator] + self.hanging_masses * (self._g + self._cable_acceleration())
+        """Gauge tension (3,) N of each cable: T = ctrl + m·(g + l̈) ≥ 0 (a slack rope reads 0).
+
+        After a step, the cable solve's own value (l̈ over that step); before any step at the
+        current inputs, l̈ at the synced state, clipped at 0.
+        """
+        if self._gauge_fresh:
+            return self._cables.gauge.copy()
+        t = self.data.ctrl[self._actuator] + self.hanging_masses * (self._g + self._cable_acceleration())
+        return np.maximum(t, 0.0)
+
+    def tension_profile(self) -> np.ndarray:
+        """(3, n + 1) N per cable: the gauge, then segment k = 0..n−1 (hole k → hole k+1).
+
+        Without friction every segment carries the gauge tension.
+        """
+        if self._gauge_fresh:
+            return self._cables.profile.copy()
+        return np.repeat(self._tensions()[:, None], self.robot.n_sections + 1, axis=1)
 
     def _cable_acceleration(self) -> np.ndarray:
         """l̈ (3,) m/s² of the cable lengths at a synced state: J·q̈ + J̇·q̇.

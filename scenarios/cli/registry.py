@@ -24,6 +24,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "calibrate": ("scenarios.experiments.calibrate",
                   "hanging-weight calibration on the twin: gauges, E(beta), mu -> calibration.toml"),
     "plot": ("scenarios.cli.plot", "PNG / SVG figures of a run directory (paper Fig 2, Fig 4-6, step, budget)"),
+    "niti-fit": ("scenarios.experiments.niti_fit",
+                 "the twin's beta under weights read back as a secant modulus E(beta), piecewise fit (JSON)"),
     "sweep": ("scenarios.sweeps.sweep", "grid / random sweep of any scenario, parallel (local or Ray), resumable"),
 }
 

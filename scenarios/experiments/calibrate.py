@@ -43,7 +43,7 @@ class CalibrateConfig:
     cables: tuple[int, ...] = field(default=(1, 2, 3), metadata={"range": (1, 3), "help": "cables, in turn"})
     unload: bool = field(default=True, metadata={"help": "take the weights off again (gives mu)"})
     material: str = field(default="auto", metadata={
-        "choices": ("linear", "eq44", "eq45", "eq46", "auto"), "help": "twin NiTi law (auto: as x-push)"})
+        "choices": ("linear", "niti", "eq44", "eq45", "eq46", "auto"), "help": "twin NiTi law (auto: as x-push)"})
     friction: bool = field(default=True, metadata={"help": "twin cable-disc friction"})
     routing: str = field(default="arc", metadata={"choices": ("arc", "chord"),
                                                   "help": "the estimators' cable routing the fit uses"})

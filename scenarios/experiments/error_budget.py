@@ -9,9 +9,11 @@ contribution = MAE(ideal + source) − MAE(ideal), per estimator, |ΔF| MAE in N
 
 Sources (twin side or estimator side):
   axial_compression   estimators use constant Lc (nominal under the weight)
-  niti_modulus        twin NiTi bending law (eq 46 per joint), estimators eq 46
-  hysteresis          loading/unloading hysteresis on top of the NiTi law (its
-                      contribution is counted against niti_modulus alone)
+  niti_modulus        twin's superelastic NiTi fibre law (twin/niti.py) instead of the
+                      linear twin; estimators keep the constant nominal Ea
+  eq46_modulus        twin on the paper's fitted secant law eq 46 per joint instead
+  hysteresis          the paper's loading/unloading hysteresis on top of eq 46 (its
+                      contribution is counted against eq46_modulus alone)
   friction            capstan cable–disc friction (twin and EFOGM's Q_f)
   mocap_noise         σ 0.2 mm position, 5 mrad orientation
   gauge_noise         σ 0.01 N per tension gauge
@@ -48,13 +50,14 @@ DEFAULT_ROBOTS = ("paper-7disc",)
 
 _NO_NOISE = {"mocap_position_noise": 0.0, "mocap_orientation_noise": 0.0, "tension_noise": 0.0}
 IDEAL = {"material": "linear", "hysteresis": False, "friction": False, "gravity_on_robot": False,
-         "q_source": "orientation", "estimator_disc_mass": True, "modulus": "auto", "routing": "chord",
+         "q_source": "orientation", "estimator_disc_mass": True, "modulus": "constant", "routing": "chord",
          **_NO_NOISE}
 # source -> (overrides on the ideal push, Lc mode read, baseline variant of its contribution)
 SOURCES = {
     "axial_compression": ({}, "constant", "ideal"),
-    "niti_modulus": ({"material": "eq46"}, "oracle", "ideal"),
-    "hysteresis": ({"material": "eq46", "hysteresis": True}, "oracle", "niti_modulus"),
+    "niti_modulus": ({"material": "niti"}, "oracle", "ideal"),
+    "eq46_modulus": ({"material": "eq46"}, "oracle", "ideal"),
+    "hysteresis": ({"material": "eq46", "hysteresis": True}, "oracle", "eq46_modulus"),
     "friction": ({"friction": True}, "oracle", "ideal"),
     "mocap_noise": ({"mocap_position_noise": 0.2e-3, "mocap_orientation_noise": 5e-3}, "oracle", "ideal"),
     "gauge_noise": ({"tension_noise": 0.01}, "oracle", "ideal"),
@@ -87,12 +90,14 @@ def _variants(config: ErrorBudgetConfig) -> dict[str, tuple[dict, str]]:
     out = {"ideal": ({}, "oracle")}
     for name in config.sources:
         overrides, mode, baseline = SOURCES[name]
-        if baseline != "ideal" and baseline not in out:  # e.g. hysteresis needs niti_modulus
+        if baseline != "ideal" and baseline not in out:  # e.g. hysteresis needs eq46_modulus
             out[baseline] = SOURCES[baseline][:2]
         out[name] = (overrides, mode)
     together = {}
     for name in config.sources:
         together.update(SOURCES[name][0])
+    if "niti_modulus" in config.sources:   # all together = the real robot: the fibre law (own hysteresis)
+        together.update(material="niti", hysteresis=False)
     modes = {SOURCES[n][1] for n in config.sources}
     out["all"] = (together, "constant" if "constant" in modes else "oracle")
     return out
@@ -108,7 +113,7 @@ def _one(args):
     push_kwargs, robot, seed, mode = args
     config = PushConfig(**push_kwargs)
     run = push.simulate(config, robot=robot, seed=seed)
-    _, model = push.estimator_model(config, robot, run.material)
+    _, model = push.estimator_model(config, robot)
     scores = push.score(run, push.estimate(run.log, push.observers(config, model)))
     mae: dict = {}
     for key, sc in scores.items():
@@ -176,7 +181,7 @@ def format_table(result: ScenarioResult) -> str:
     header, rows = result.tables["budget"]
     title = (f"error budget — {result.summary['robot']}: |ΔF| MAE (N), mean ± std over seeds; "
              "contribution = MAE − MAE(baseline)")
-    notes = ["baseline is 'ideal', except hysteresis (counted against niti_modulus)",
+    notes = ["baseline is 'ideal', except hysteresis (counted against eq46_modulus)",
              "ideal = linear twin, no friction/noise/gravity, q from orientation, true Lc, disc masses and "
              "chord routing modelled"]
     return format_text_table(header, rows, title=title, notes=notes)

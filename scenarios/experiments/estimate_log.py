@@ -46,8 +46,8 @@ class EstimateConfig:
     lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "oracle"),
                                    "Lc modes to run (oracle only if the log has the true q)",
                                    choices=("constant", "measured", "model", "oracle"))
-    modulus: str = _m("auto", "estimators' modulus law (auto: the paper's for the preset, eq45 for 3 discs, "
-                      "eq46 for 7; ignored with --calibration)", choices=("constant", "eq44", "eq45", "eq46", "auto"))
+    modulus: str = _m("constant", "estimators' modulus law: constant (the preset's Ea), eq44-46, or auto (the "
+                      "paper's for the preset, eq45 for 3 discs, eq46 for 7); ignored with --calibration", choices=("constant", "eq44", "eq45", "eq46", "auto"))
     calibrated_modulus: str = _m("piecewise", "form of the calibrated E(beta) with --calibration",
                                  choices=("piecewise", "smooth"))
     routing: str = _m("arc", "cable routing: arc (eq 6-7) or chord (eq 5)", choices=("arc", "chord"))

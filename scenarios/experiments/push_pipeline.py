@@ -17,7 +17,7 @@ from estimators import AnalyticModel, MeasurementLog
 from estimators.log_file import save_log
 from scenarios.experiments.lab import step_times, to_log
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
-                                            estimate, paper_law, score_forces)
+                                            estimate, score_forces)
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult
@@ -52,8 +52,8 @@ class PushConfig:
     unload: bool = _m(False, "ramp back to 0 over ramp_s after the hold")
     hanging_mass_kg: float = _m(0.5, "weight on `cable`", unit="kg", range_=(0.0, 5.0))
     cable: int = _m(1, "cable carrying the weight", range_=(1, 3))
-    material: str = _m("auto", "twin NiTi bending law (auto: eq45 for 3 discs, eq46 for 7)",
-                       choices=("linear", "eq44", "eq45", "eq46", "auto"))
+    material: str = _m("auto", "twin NiTi bending law (auto: niti, the superelastic fibre law)",
+                       choices=("linear", "niti", "eq44", "eq45", "eq46", "auto"))
     hysteresis: bool = _m(False, "twin loading/unloading hysteresis")
     friction: bool = _m(True, "twin cable-disc friction (capstan)")
     gravity_on_robot: bool = _m(False, "gravity on the robot's own bodies")
@@ -65,8 +65,9 @@ class PushConfig:
                                      choices=("IFS", "EIFS", "EFOGM"))
     lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "oracle"), "Lc modes to run",
                                    choices=("constant", "measured", "model", "oracle"))
-    modulus: str = _m("auto", "estimators' modulus law (auto: the twin's material; constant if linear)",
-                      choices=("constant", "eq44", "eq45", "eq46", "auto"))
+    modulus: str = _m("constant", "estimators' modulus law: constant (the nominal preset's Ea) or one of "
+                      "the paper's fitted corrections; never taken from the twin",
+                      choices=("constant", "eq44", "eq45", "eq46"))
     routing: str = _m("arc", "estimators' and simulation's cable routing: arc (the paper's eq 6-7) or chord "
                       "(eq 5, straight between discs, as the twin)", choices=("arc", "chord"))
     q_source: str = _m("orientation", "beta, gamma from the end-disc orientation or (as the paper) from "
@@ -124,7 +125,8 @@ def _weights(config: PushConfig) -> np.ndarray:
 
 
 def _twin_material(value: str, robot) -> str:
-    return paper_law(robot) if value == "auto" else value
+    """The twin's law: "auto" is the superelastic fibre law (the real robot's backbone)."""
+    return "niti" if value == "auto" else value
 
 
 @dataclass
@@ -182,9 +184,9 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
                    window=t >= config.preroll_s - 1e-9)
 
 
-def estimator_model(config: PushConfig, robot, material: str) -> tuple[str, AnalyticModel]:
-    """The estimators' modulus law ("auto": the twin's; constant for a linear twin) and model."""
-    law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
+def estimator_model(config: PushConfig, robot) -> tuple[str, AnalyticModel]:
+    """The estimators' modulus law (``config.modulus``, independent of the twin's) and model."""
+    law = config.modulus
     return law, AnalyticModel(robot, modulus=law, friction=config.friction,
                               include_disc_mass=config.estimator_disc_mass, routing=config.routing)
 
@@ -269,7 +271,7 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     """Run one push experiment on ``robot`` (RobotParams): simulate → estimate → score → result."""
     progress = progress or (lambda *_: None)
     run = simulate(config, robot=robot, seed=seed, progress=progress)
-    law, model = estimator_model(config, robot, run.material)
+    law, model = estimator_model(config, robot)
     estimates = estimate(run.log, observers(config, model))
     scores = score(run, estimates)
     q_model = None
