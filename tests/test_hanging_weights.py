@@ -112,10 +112,11 @@ def test_cli_writes_summary_and_rrd(tmp_path, capsys):
     assert doc["scenario"] == "hanging-weights" and doc["config"]["scenario"]["weights_g"] == [300.0, 600.0]
     assert len(doc["tables"]["beta_vs_weight"]["rows"]) == 2
     rows = sum(c.num_rows for c in RrdReader(tmp_path / "hw.rrd").stream()
-               if c.entity_path == "/q/beta/true" and not c.is_static)
+               if c.entity_path == "/q/beta" and not c.is_static)
     with open(tmp_path / "q.csv") as fh:
         n_csv = sum(1 for _ in fh) - 1
-    assert rows == n_csv and 2 * 12 <= rows <= 2 * 13  # 0.1 s at 120 Hz per weight
+    assert 2 * 12 <= n_csv <= 2 * 13  # 0.1 s at 120 Hz per weight
+    assert rows == len(range(0, n_csv, 4))  # the recording keeps every 4th: 30 Hz
     assert "β mocap" in capsys.readouterr().out
 
 

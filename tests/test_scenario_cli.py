@@ -142,13 +142,15 @@ def _fake_module():
     mod.DEFAULT_ROBOTS = ("paper-3disc",)
 
     def run(config, *, robot, seed, progress=None):
-        from scenarios.io.recording import synthetic_result
+        from scenarios.io.recording import stream_frame, synthetic_result
 
         res = synthetic_result(n=50, n_frames=3, seed=seed)
         t = np.linspace(0, config.duration, 50)
         res.time = t
         res.series = {**res.series, "osc/x/true": np.cos(config.omega * t)}
         res.name, res.config = "fake", {"omega": config.omega, "robot": robot.name}
+        for frame in res.frames:  # live 3D, as a run loop does
+            stream_frame(frame)
         progress(1.0, "done")
         return res
 
@@ -174,9 +176,9 @@ def test_cli_end_to_end(tmp_path, capsys):
         assert np.allclose(data[:, 1], np.cos(3.0 * data[:, 0]), rtol=0, atol=1e-15)
         from rerun.chunk import RrdReader
 
-        rows = sum(c.num_rows for c in RrdReader(tmp_path / f"run-{robot}.rrd").stream()
-                   if c.entity_path == "/osc/x/true" and not c.is_static)
-        assert rows == 50
+        chunks = [c for c in RrdReader(tmp_path / f"run-{robot}.rrd").stream() if not c.is_static]
+        assert sum(c.num_rows for c in chunks if c.entity_path == "/osc/x") == 50
+        assert sum(c.num_rows for c in chunks if c.entity_path == "/world/backbone") == 3  # streamed once
 
 
 def test_cli_bad_input_one_line(tmp_path, capsys):

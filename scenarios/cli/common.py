@@ -28,8 +28,8 @@ from pathlib import Path
 from models import load_robot
 from scenarios.cli.registry import command_of_module
 from scenarios.io.config import describe_config, load_config, parse_override
-from scenarios.io.recording import (DEFAULT_CONNECT_URL, close_recording, default_blueprint, log_result,
-                                    open_recording)
+from scenarios.io.recording import (DEFAULT_CONNECT_URL, LiveStream, close_recording, default_blueprint,
+                                    log_result, open_recording, serve_url)
 from scenarios.io.results import ScenarioResult, write_outputs
 
 __all__ = ["add_common_arguments", "run_scenario", "execute", "script_main", "run_guarded",
@@ -64,7 +64,7 @@ class Progress:
 
 def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
                          default_robots: tuple[str, ...] = ("paper-7disc",)) -> None:
-    """--robot, --config, --set, --out, --rrd, --spawn, --connect, --seed, --quiet; the
+    """--robot, --config, --set, --out, --rrd, --spawn, --serve, --connect, --seed, --quiet; the
     config keys (with defaults, units and ranges) are listed in the epilog."""
     parser.add_argument("--robot", nargs="+", default=list(default_robots), metavar="R",
                         help="robot preset name(s) or .toml path(s); each is run in turn "
@@ -77,7 +77,10 @@ def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
                              "(one sub-directory per robot when several are run)")
     parser.add_argument("--rrd", metavar="PATH",
                         help="save a rerun recording (PATH-<robot>.rrd when several robots)")
-    parser.add_argument("--spawn", action="store_true", help="spawn a rerun viewer and stream to it")
+    parser.add_argument("--spawn", action="store_true", help="spawn a rerun viewer and stream to it live")
+    parser.add_argument("--serve", action="store_true",
+                        help=f"serve rerun's web viewer on 127.0.0.1 and stream to it live "
+                             f"({serve_url().replace('%', '%%')})")
     parser.add_argument("--connect", nargs="?", const=DEFAULT_CONNECT_URL, metavar="URL",
                         help=f"stream to a running rerun viewer (default URL {DEFAULT_CONNECT_URL})")
     parser.add_argument("--seed", type=int, default=0, metavar="N",
@@ -116,29 +119,33 @@ def execute(module, args) -> list[ScenarioResult]:
         if not out_root.is_dir() or not os.access(out_root, os.W_OK):
             raise ValueError(f"--out {args.out!r} is not a writable directory")
     label = command_name(module)
+    serve = bool(getattr(args, "serve", False))
+    viewer = args.spawn or bool(args.connect) or serve
     results = []
     for robot in robots:
         progress = Progress(f"{label} {robot.name}", quiet=args.quiet)
-        t0 = time.perf_counter()
-        result = module.run(config, robot=robot, seed=args.seed, progress=progress)
-        t_run = time.perf_counter() - t0
-        if args.out is not None:
-            out = Path(args.out) / robot.name if multi else Path(args.out)
-            write_outputs(result, out)
-            progress.write(f"wrote {out}")
-        t_log = 0.0
-        if args.rrd is not None or args.spawn or args.connect:
-            t1 = time.perf_counter()
+        rec = None
+        if args.rrd is not None or viewer:
             rec = open_recording(
                 rrd=_per_robot_path(Path(args.rrd), robot.name, multi) if args.rrd else None,
-                spawn=args.spawn, connect=args.connect, name=f"{result.name} {robot.name}",
-                blueprint=default_blueprint(result.series))
-            try:
-                log_result(result, rec, disc_radius=robot.disc_radius,
-                           disc_thickness=robot.disc_thickness)
-            finally:
-                close_recording(rec)
+                spawn=args.spawn, connect=args.connect, serve=serve, name=f"{label} {robot.name}",
+                blueprint=default_blueprint(robot_length=robot.length) if viewer else None)
+        live = LiveStream(rec, disc_radius=robot.disc_radius, disc_thickness=robot.disc_thickness)
+        try:
+            t0 = time.perf_counter()
+            with live.active():
+                result = module.run(config, robot=robot, seed=args.seed, progress=progress)
+            t_run = time.perf_counter() - t0
+            if args.out is not None:
+                out = Path(args.out) / robot.name if multi else Path(args.out)
+                write_outputs(result, out)
+                progress.write(f"wrote {out}")
+            t1 = time.perf_counter()
+            log_result(result, rec, disc_radius=robot.disc_radius, disc_thickness=robot.disc_thickness,
+                       robot_length=robot.length, live=live)
             t_log = time.perf_counter() - t1
+        finally:
+            close_recording(rec, keep_serving=serve and robot is robots[-1])
         progress.write(f"run {t_run:.2f} s, rerun logging {t_log:.2f} s")
         print(module.format_table(result), flush=True)
         results.append(result)

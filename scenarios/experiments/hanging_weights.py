@@ -22,6 +22,7 @@ from scenarios.cli.common import entry_points, script_main
 from scenarios.experiments.lab import to_log
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
+from scenarios.io.recording import stream_frame
 from scenarios.io.results import Frame, ScenarioResult, format_text_table
 from twin import Twin
 
@@ -126,8 +127,9 @@ def simulate(config: HangingWeightsConfig, *, robot, seed: int, material: str,
         twin.set_hanging_masses(masses)
         twin.settle(tol=config.settle_tol, max_time=config.settle_max_s)
         log = to_log(twin.run(config.measure_s))
-        steps.append(WeightStep(weight_g=w_g, phase=phase, force_N=masses[j] * g, log=log,
-                                frame=Frame.from_twin(twin)))
+        frame = Frame.from_twin(twin)
+        stream_frame(frame)
+        steps.append(WeightStep(weight_g=w_g, phase=phase, force_N=masses[j] * g, log=log, frame=frame))
         progress((k + 1) / len(sequence),
                  f"{w_g:g} g ({phase}): beta true {float(np.mean(log.true_q[:, 0])):.4f} rad")
     return steps, g

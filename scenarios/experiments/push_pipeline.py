@@ -19,6 +19,7 @@ from scenarios.experiments.lab import to_log
 from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
+from scenarios.io.recording import stream_frame
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult
 from twin import Twin
 
@@ -83,7 +84,8 @@ class PushConfig:
     simulate_model: bool = _m(True, "run the analytic model's dynamic simulation alongside")
     model_disc_mass: bool = _m(False, "analytic simulation includes the disc masses")
     estimator_disc_mass: bool = _m(False, "estimators' model includes the disc masses (the paper's does not)")
-    frame_interval_s: float = _m(0.25, "3D snapshot interval", unit="s", range_=(0.001, 100.0))
+    frame_interval_s: float = _m(1 / 30, "3D snapshot interval (1/30 s: 30 frames per simulated second)",
+                                 unit="s", range_=(0.001, 100.0))
 
     def __post_init__(self) -> None:
         _unit(self.direction)
@@ -172,14 +174,15 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
         t = sample.time - t0
         progress(t / total, f"t = {t:.1f} s")
         if sampler.due(t):
-            frames.append(Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])}))
+            frame = Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])})
+            frame.time -= t0
+            frames.append(frame)
+            stream_frame(frame)
         # the push for the next interval, evaluated at its midpoint
         f = push_profile(config, np.array([t + 0.5 / config.mocap_rate]))[0]
         tw.set_tip_wrench(np.concatenate([f * direction, np.zeros(3)]))
 
     log = to_log(twin.run(total, callback=on_sample))
-    for fr in frames:
-        fr.time -= t0
     t = log.time - t0
     return PushRun(log=log, frames=frames, t=t, t0=t0, material=material, direction=direction,
                    window=t >= config.preroll_s - 1e-9)
@@ -240,6 +243,7 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
         for a, ax in enumerate(AXES):
             series[names.force(ax, key.label)] = out.wrench[:, a]
             series[names.error(ax, key.label)] = scores[key].error[:, a]
+        series[names.error_norm(key.estimator, key.lc_mode)] = np.linalg.norm(scores[key].error, axis=1)
         if key.estimator == "EIFS" or (key.estimator == "EFOGM" and "EIFS" not in config.estimators):
             series[names.q("Lc", key.lc_mode)] = out.q[:, 2]
     for fr in run.frames:

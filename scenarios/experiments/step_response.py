@@ -27,6 +27,7 @@ from scenarios.experiments.identification import (SecondOrderFit, identify_secon
 from scenarios.experiments.lab import to_log
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
+from scenarios.io.recording import stream_frame
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult, format_text_table
 from twin import Twin
 
@@ -142,6 +143,7 @@ def simulate(config: StepResponseConfig, *, robot, seed: int, progress=None) -> 
     def on_sample(tw, sample):
         if sampler.due(sample.time):
             frames.append(Frame.from_twin(tw))
+            stream_frame(frames[-1])
         progress((sample.time - t_step) / config.duration_s, "twin")
 
     log = to_log(twin.run(config.duration_s, callback=on_sample))
