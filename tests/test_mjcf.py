@@ -128,3 +128,93 @@ def test_plain_rod_options_drop_the_secondary_backbones_and_discs():
     mujoco.mj_kinematics(model, data)
     disc = model.body("disc3").id
     assert data.xipos[disc] == pytest.approx(data.xpos[disc], abs=1e-15)   # a wrench there acts at the centre
+
+
+# ---- the generated file on its own ---------------------------------------------------------
+def _file_model(robot):
+    return mujoco.MjModel.from_xml_path(str(model_dir(robot) / "robot.xml"))
+
+
+@pytest.mark.parametrize("robot", PRESETS)
+def test_header_names_generator_and_preset(robot):
+    text = (model_dir(robot) / "robot.xml").read_text(encoding="utf-8")
+    head = text.split("\n")[1]
+    assert head.strip().startswith("<!--") and "models/mjcf.py" in head and f"'{robot}'" in head
+    assert "do not edit" in head and "generator defaults" in head
+    custom = robot_xml(robot, timestep=1e-3).split("\n")[1]
+    assert "'timestep': 0.001" in custom
+
+
+@pytest.mark.parametrize("robot", PRESETS)
+def test_default_classes_carry_the_families(robot):
+    """Every joint, robot geom and hole site takes its family's class; the class holds the constants."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring((model_dir(robot) / "robot.xml").read_text(encoding="utf-8"))
+    joints = list(root.find("worldbody").iter("joint"))
+    assert joints
+    assert all(j.get("class") == ("axial" if j.get("name").endswith("_axial") else "ball") for j in joints)
+    assert all(g.get("class") == ("disc" if g.get("name").startswith("disc") else "rod")
+               for g in root.find("worldbody").iter("geom"))
+    assert all(s.get("class") == "hole" for s in root.find("worldbody").iter("site") if s.get("name") != "tip")
+    # the constants are written once, in the classes, not per element
+    assert not any(j.get("stiffness") for j in root.find("worldbody").iter("joint"))
+    model = _file_model(robot)
+    built = build_spec(robot).compile()
+    assert model.jnt_stiffness == pytest.approx(built.jnt_stiffness, rel=1e-5)   # 6 digits in the XML
+    assert model.dof_damping == pytest.approx(built.dof_damping, rel=1e-5)
+    assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
+
+
+@pytest.mark.parametrize("robot", PRESETS)
+def test_home_and_load_keyframes(robot):
+    """home = qpos0; the 500 g key is at rest (it stays put) and bent as the analytic
+    constant-curvature model with the same physics (linear E, chord routing eq 5, no
+    friction) puts it, to the chain's discretisation error."""
+    from estimators import AnalyticModel
+
+    r = load_robot(robot)
+    model = _file_model(robot)
+    data = mujoco.MjData(model)
+    home = model.key("home")
+    assert home.qpos == pytest.approx(model.qpos0, abs=0) and np.all(home.ctrl == 0)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("load_500g_cable1").id)
+    assert data.ctrl[model.actuator("weight1").id] == 0.5
+    mujoco.mj_forward(model, data)
+    tip0 = data.site("tip").xpos.copy()
+    beta = math.acos(data.site("tip").xmat.reshape(3, 3)[2, 2])
+    analytic = AnalyticModel(r, modulus="constant", friction=False, routing="chord",
+                             hanging_masses=np.array([0.5, 0.0, 0.0])).solve_static(np.zeros(3))
+    assert beta == pytest.approx(analytic[0], rel=0.01)   # measured: 0.3 % (3 and 7 discs)
+    mujoco.mj_step(model, data, nstep=round(1.0 / model.opt.timestep))
+    assert np.linalg.norm(data.site("tip").xpos - tip0) < 1e-6 * r.length   # at rest: 1 s changes nothing
+
+
+@pytest.mark.parametrize("robot", PRESETS)
+def test_every_actuator_acts(robot):
+    """No inert actuator: a control inside its range changes the tendon force of each one."""
+    model = _file_model(robot)
+    data = mujoco.MjData(model)
+    for a in range(model.nu):
+        data.ctrl[:] = 0.0
+        mujoco.mj_forward(model, data)
+        f0 = data.actuator_force[a]
+        data.ctrl[a] = 0.5 * model.actuator_ctrlrange[a, 1]
+        mujoco.mj_forward(model, data)
+        assert abs(data.actuator_force[a] - f0) > 1e-3, model.actuator(a).name
+
+
+@pytest.mark.parametrize("robot", PRESETS)
+def test_declared_sensors_are_the_twins_tip_readout(robot):
+    """The file declares exactly the sensors the twin reads, and the twin's tip pose is theirs
+    (checked against the site's own pose)."""
+    from twin import Twin
+
+    model = _file_model(robot)
+    assert sorted(model.sensor(i).name for i in range(model.nsensor)) == ["tip_pos", "tip_quat"]
+    tw = Twin.from_robot(robot, hanging_masses=(0.3, 0.0, 0.0), friction=False)
+    tw.run(0.05)
+    truth = tw.truth()
+    site = tw.data.site("tip")
+    assert truth.tip_position == pytest.approx(site.xpos, abs=1e-15)
+    assert truth.tip_rotation == pytest.approx(site.xmat.reshape(3, 3), abs=1e-12)

@@ -318,8 +318,10 @@ class Twin:
         """Ground truth now: q (β, γ from the end disc; Lc = L0 + Σ axial), wrench, tensions, tip pose."""
         self._sync()
         d = self.data
-        p = d.site_xpos[self._tip_site].copy()
-        r = d.site_xmat[self._tip_site].reshape(3, 3).copy()
+        p = d.sensor("tip_pos").data.copy()   # the MJCF's end-disc pose sensors
+        r = np.empty(9)
+        mujoco.mju_quat2Mat(r, d.sensor("tip_quat").data)
+        r = r.reshape(3, 3)
         beta, gamma = bend_from_rotation(r)
         lc = self.robot.length + float(np.sum(d.qpos[self._axial_q]))
         return TwinTruth(q=np.array([beta, gamma, lc]), wrench=self._disc_wrench[-1].copy(), tensions=self._tensions(),

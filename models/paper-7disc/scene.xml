@@ -17,6 +17,6 @@
     <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>
     <geom name="floor" pos="0 0 -0.3" size="0 0 0.05" type="plane" material="groundplane"
       contype="0" conaffinity="0"/>
-    <camera name="side" pos="0.444 -0.444 0.085" xyaxes="1 1 0 0 0 1"/>
+    <camera name="side" pos="0.037 -0.637912 0.357874" xyaxes="1 0 0 0 0.287348 0.957826"/>
   </worldbody>
 </mujoco>
