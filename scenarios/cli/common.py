@@ -131,6 +131,7 @@ def execute(module, args) -> list[ScenarioResult]:
                 spawn=args.spawn, connect=args.connect, serve=serve, name=f"{label} {robot.name}",
                 blueprint=default_blueprint(robot_length=robot.length) if viewer else None)
         live = LiveStream(rec, disc_radius=robot.disc_radius, disc_thickness=robot.disc_thickness)
+        done = False
         try:
             t0 = time.perf_counter()
             with live.active():
@@ -144,8 +145,9 @@ def execute(module, args) -> list[ScenarioResult]:
             log_result(result, rec, disc_radius=robot.disc_radius, disc_thickness=robot.disc_thickness,
                        robot_length=robot.length, live=live)
             t_log = time.perf_counter() - t1
-        finally:
-            close_recording(rec, keep_serving=serve and robot is robots[-1])
+            done = True
+        finally:  # --serve: the web viewer stays up after the last robot until Ctrl-C
+            close_recording(rec, keep_serving=done and serve and robot is robots[-1])
         progress.write(f"run {t_run:.2f} s, rerun logging {t_log:.2f} s")
         print(module.format_table(result), flush=True)
         results.append(result)

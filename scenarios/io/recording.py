@@ -25,6 +25,8 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import json
+import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -70,9 +72,10 @@ def serve_url(grpc_port: int = SERVE_GRPC_PORT, web_port: int = SERVE_WEB_PORT) 
 
 def _start_server(grpc_port: int, web_port: int) -> subprocess.Popen:
     """``rerun --serve-web`` bound to 127.0.0.1 (the SDK's own server binds every interface)."""
+    # its own process group: ``python -m rerun_cli`` runs the viewer binary as a child
     proc = subprocess.Popen([sys.executable, "-m", "rerun_cli", "--serve-web", "--bind", "127.0.0.1",
                              "--port", str(grpc_port), "--web-viewer-port", str(web_port)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     _time.sleep(1.0)
     if proc.poll() is not None:
         raise ValueError(f"--serve: rerun could not serve on 127.0.0.1 ports {grpc_port}, {web_port} "
@@ -142,10 +145,12 @@ def close_recording(rec, *, keep_serving: bool = False) -> None:
     if server is not None and keep_serving:
         print(f"rerun web viewer: {serve_url()} (Ctrl-C to stop)", file=sys.stderr, flush=True)
         with contextlib.suppress(KeyboardInterrupt):
-            server.wait()
+            while server.poll() is None:  # short sleeps: Ctrl-C lands between them
+                _time.sleep(0.2)
     rec.disconnect()
-    if server is not None:
-        server.terminate()
+    if server is not None and server.poll() is None:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(server.pid, signal.SIGTERM)  # the group started by _start_server
         server.wait(timeout=10)
 
 
