@@ -119,16 +119,17 @@ def test_gauge_tension_carries_the_weights_inertia():
     twin = Twin.from_robot("paper-7disc", hanging_masses=(0.5, 0.0, 0.0), timestep=2.5e-4)
     twin.set_tensions([2.0, 0.0, 0.0])
     h = twin.model.opt.timestep
+    cable = twin.model.tendon("cable1").id
     errors, swing = [], []
     for _ in range(40):
         twin.step(6)
-        twin.truth()                               # syncs the sensors to the current state
-        v_before = twin.data.sensor("cable1_speed").data[0]
+        twin.truth()                               # syncs the derived quantities to the current state
+        v_before = twin.data.ten_velocity[cable]
         twin.step(1)
         tension = twin.truth().tensions[0]
         twin.step(1)
         twin.truth()
-        l_dd = (twin.data.sensor("cable1_speed").data[0] - v_before) / (2 * h)   # central difference
+        l_dd = (twin.data.ten_velocity[cable] - v_before) / (2 * h)   # central difference
         errors.append(tension - (2.0 + 0.5 * (G + l_dd)))
         swing.append(tension - (2.0 + 0.5 * G))
     assert np.ptp(swing) > 1.0                     # the weight's inertia matters here (> 1 N)

@@ -17,6 +17,11 @@ the twin runs; series, estimated forces and the summary follow when the run ends
 Nothing is logged unless a sink is asked for (``--rrd``, ``--spawn``, ``--connect``,
 ``--serve``); no viewer is ever opened otherwise.
 
+Size (x-push at its defaults, 22 s simulated): ≈ 3.8 MB per simulated minute — 3D at
+30 Hz ≈ 1.7 MB/min (≈ 0.95 kB a frame: 45 polyline points, 7 disc poses, 10 arrows, and
+16 B row id + 8 B time per entity row) and the series ≈ 2.1 MB/min (~70 columns at 30 Hz
+in 26 entities). ``ctwin bench recording`` prints ``rrd_MB_per_sim_min``.
+
 ``python -m scenarios.io.recording`` benchmarks the logging of a synthetic x-push-sized result.
 """
 
