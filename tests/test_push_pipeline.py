@@ -62,8 +62,12 @@ def test_to_result_names_series_at_the_output_boundary(short_push, robot7):
                                      estimates=estimates, scores=scores, q_model=None)
     key = ObserverKey("EFOGM", "constant")
     assert np.array_equal(result.series[names.force("x", key.label)], estimates[key].wrench[:, 0])
-    # the error is not kept as a series: it is force − truth, exactly the score's
-    assert not [k for k in result.series if k.startswith("error/")]
+    # the per-axis error is not kept as a series (it is force − truth, exactly the score's);
+    # only its norm |ΔF| is, for the recording's views
+    assert not [k for k in result.series if k.startswith(("error/x", "error/y", "error/z"))]
+    for k in scores:
+        assert np.array_equal(result.series[names.error_norm(k.estimator, k.lc_mode)],
+                              np.linalg.norm(scores[k].error, axis=1))
     assert np.array_equal(result.series[names.force("z", key.label)] - result.series[names.force("z", "true")],
                           scores[key].error[:, 2])
     assert np.array_equal(result.time, np.rint(result.time / 0.002) / 500)  # exact step times n / (1/h)
