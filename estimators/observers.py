@@ -10,49 +10,30 @@ Every observer has ``reset()`` and ``update(measurement) → Estimate``; ``batch
 (:func:`estimators._observer_kernels.observer_sample`; the batch is a compiled loop over
 it), so a batch gives exactly the numbers of ``reset()`` followed by ``update`` on every
 sample.
+
+``ESTIMATORS`` holds these three; ``OBSERVERS`` adds the shape-aware SAFE
+(:mod:`estimators.shape`) and SAFE-Fz0 (SAFE with IFS's prior), which take no Lc mode.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from . import _observer_kernels as ok
+from .estimate import Estimate, EstimateLog
 from .lc_modes import LC_MODES, LcSelector
 from .measurement import Measurement, MeasurementLog
 from .projection import PAPER_PRIOR, Prior
+from .shape import SAFE
 from .velocity import VelocityFilter
 
-__all__ = ["Estimate", "EstimateLog", "IFS", "EIFS", "EFOGM", "estimate_batch", "ESTIMATORS"]
+__all__ = ["Estimate", "EstimateLog", "IFS", "EIFS", "EFOGM", "SAFE", "SAFE_Fz0", "estimate_batch", "ESTIMATORS",
+           "OBSERVERS"]
 
 # IFS (Xu & Simaan): planar tip force only, Fz = 0 and no moments.
 _IFS_PRIOR = Prior(selection=np.diag([0.0, 0, 1, 1, 1, 1]), target=np.zeros(6))
-
-
-@dataclass(frozen=True)
-class Estimate:
-    """One observer output.
-
-    Attributes:
-        time: s.  wrench: (6,) [N, N·m] base frame.  tau: (3,) τ̂e.  q: (3,) q used.
-    """
-
-    time: float
-    wrench: np.ndarray
-    tau: np.ndarray
-    q: np.ndarray
-
-
-@dataclass(frozen=True)
-class EstimateLog:
-    """Observer outputs over a log: time (N,), wrench (N, 6), tau (N, 3), q (N, 3)."""
-
-    time: np.ndarray
-    wrench: np.ndarray
-    tau: np.ndarray
-    q: np.ndarray
 
 
 def _check_tensions(tensions: np.ndarray, tolerance: float) -> None:
@@ -203,7 +184,24 @@ class EFOGM(_Observer):
                          friction=self.friction)
 
 
+class SAFE_Fz0(SAFE):
+    """SAFE (:mod:`estimators.shape`) with IFS's prior: Fz = 0 and no moments (a lateral push).
+
+    Args: as :class:`~estimators.shape.SAFE`, whose ``prior`` this class fixes.
+    """
+
+    name = "SAFE-Fz0"
+
+    def __init__(self, model_or_robot, **kwargs) -> None:
+        if "prior" in kwargs:
+            raise ValueError("SAFE-Fz0 fixes its prior (Fz = 0, no moments); use SAFE for another prior")
+        super().__init__(model_or_robot, prior=_IFS_PRIOR, **kwargs)
+
+
+# the constant-curvature observers: lc_mode / q_source / prior keywords, compiled kernels
 ESTIMATORS = {"IFS": IFS, "EIFS": EIFS, "EFOGM": EFOGM}
+# every observer a scenario can run; the shape-aware ones have the single mode "shape"
+OBSERVERS = {**ESTIMATORS, "SAFE": SAFE, "SAFE-Fz0": SAFE_Fz0}
 
 
 def estimate_batch(estimator: _Observer, log: MeasurementLog) -> EstimateLog:

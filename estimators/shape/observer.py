@@ -30,7 +30,7 @@ from models.validation import boolean, integer, number
 
 from .. import kinematics
 from ..measurement import Measurement, MeasurementLog
-from ..observers import Estimate, EstimateLog
+from ..estimate import Estimate, EstimateLog
 from ..projection import Prior
 from .rod import DiscreteRod
 
