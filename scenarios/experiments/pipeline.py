@@ -14,18 +14,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
-from estimators.observers import ESTIMATORS, EstimateLog
+from estimators.lc_modes import LC_MODES
+from estimators.observers import OBSERVERS, EstimateLog
 from estimators.projection import Prior
 from scenarios.io import names
 
-__all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "AXES"]
+__all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "score_covariance", "AXES"]
 
 AXES = ("x", "y", "z")
 
 
 @dataclass(frozen=True, order=True)
 class ObserverKey:
-    """One observer run: estimator name (IFS, EIFS, EFOGM) × Lc mode."""
+    """One observer run: estimator name (IFS, EIFS, EFOGM, SAFE, SAFE-Fz0) × Lc mode ("shape" for SAFE)."""
 
     estimator: str
     lc_mode: str
@@ -56,15 +57,24 @@ class ForceScore:
 
 
 def build_observers(model: AnalyticModel, *, estimators, lc_modes, q_source: str, prior: Prior,
-                    efogm: dict | None = None) -> dict[ObserverKey, object]:
+                    efogm: dict | None = None, safe: dict | None = None) -> dict[ObserverKey, object]:
     """Fresh observers for every estimator × Lc mode it supports, in the given order.
+
+    An observer without an Lc mode (SAFE, SAFE-Fz0: mode "shape") runs once, whatever
+    ``lc_modes`` lists, with its own prior (SAFE: no moments, Fx, Fy, Fz free; SAFE-Fz0:
+    Fz = 0 too); ``prior`` is the CC observers' eq 31 prior.
 
     Args:
         efogm: extra keyword arguments of EFOGM (gain, velocity_cutoff_hz, friction).
+        safe: extra keyword arguments of SAFE and SAFE-Fz0 (position_noise, ...).
     """
     out = {}
     for name in estimators:
-        cls = ESTIMATORS[name]
+        cls = OBSERVERS[name]
+        if set(cls.lc_modes).isdisjoint(LC_MODES):
+            for mode in cls.lc_modes:
+                out[ObserverKey(name, mode)] = cls(model, **(safe or {}))
+            continue
         for mode in lc_modes:
             if mode not in cls.lc_modes:
                 continue
@@ -89,3 +99,25 @@ def score_forces(estimates: dict[ObserverKey, EstimateLog], true_force: np.ndarr
         out[key] = ForceScore(error=err, mae=np.array([np.mean(np.abs(err[window, a])) for a in range(3)]),
                               mae_norm=float(np.mean(np.linalg.norm(err[window], axis=1))))
     return out
+
+
+def score_covariance(estimate: EstimateLog, score: ForceScore, window: np.ndarray) -> dict | None:
+    """Reported force covariance vs the measured error over ``window`` (None without covariance).
+
+    Per axis a with a free force (predicted variance > 0 somewhere in the window):
+    ``sigma_mean_N`` = mean √P_aa, ``error_std_N`` / ``error_rms_N`` = std / RMS of the error.
+    ``nees_mean`` = mean over the window of eᵀ P⁻¹ e on the free axes (``nees_dof`` of them;
+    a consistent filter gives ≈ nees_dof).
+    """
+    cov = getattr(estimate, "covariance", None)
+    if cov is None:
+        return None
+    p = cov[window][:, :3, :3]
+    free = [a for a in range(3) if np.max(p[:, a, a]) > 0.0]
+    err = score.error[window][:, free]
+    p = p[:, free][:, :, free]
+    nees = np.einsum("ni,ni->n", err, np.linalg.solve(p, err[..., None])[..., 0])
+    per_axis = {"sigma_mean_N": np.sqrt(np.maximum(np.diagonal(p, axis1=1, axis2=2), 0.0)).mean(axis=0),
+                "error_std_N": err.std(axis=0), "error_rms_N": np.sqrt(np.mean(err**2, axis=0))}
+    out = {k: {AXES[a]: float(v[i]) for i, a in enumerate(free)} for k, v in per_axis.items()}
+    return {**out, "nees_mean": float(nees.mean()), "nees_dof": len(free)}

@@ -2,7 +2,8 @@
 
 The x-push experiment with a configurable direction (default [1, 1, 1]/√3) and the
 prior "force" (no moments; Fx, Fy, Fz all free) in eq 31, since the paper's prior
-Fy = 0 is wrong for a general push. Same outputs as ``x-push``.
+Fy = 0 is wrong for a general push, and SAFE without its Fz = 0 variant (the default
+push has a z component). Same outputs as ``x-push``.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, field
 
-from scenarios.experiments.push_pipeline import PRIOR_NAMES, PushConfig, run_push
+from scenarios.experiments.push_pipeline import ESTIMATOR_NAMES, PRIOR_NAMES, PushConfig, run_push
 from scenarios.cli.common import entry_points, script_main
 from scenarios.io.results import ScenarioResult
 from scenarios.experiments.x_push import format_table
@@ -29,6 +30,9 @@ class PushAnyConfig(PushConfig):
         "help": "push direction [x, y, z] (normalised), base frame", "range": (-1e3, 1e3)})
     prior: str = field(default="force", metadata={
         "help": "eq 31 prior: force (no moments) or paper (Fy = 0, no moments)", "choices": PRIOR_NAMES})
+    estimators: tuple[str, ...] = field(default=("IFS", "EIFS", "EFOGM", "SAFE"), metadata={
+        "help": "observers to run (SAFE: shape-aware, Fz free; SAFE-Fz0: SAFE with IFS's prior Fz = 0, "
+                "only for a push without z component)", "choices": ESTIMATOR_NAMES})
 
 
 CONFIG = PushAnyConfig

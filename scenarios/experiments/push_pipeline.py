@@ -14,9 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
+from estimators.observers import OBSERVERS
 from estimators.projection import PAPER_PRIOR, Prior
 from scenarios.experiments.lab import to_log
-from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces
+from scenarios.experiments.pipeline import (AXES, ForceScore, ObserverKey, build_observers, estimate, score_covariance,
+                                            score_forces)
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult
@@ -31,7 +33,10 @@ __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model
 PRIORS = {"paper": PAPER_PRIOR, "force": Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))}
 PRIOR_NAMES = tuple(PRIORS)
 
-_AUTO_LAW = {3: "eq45", 7: "eq46"}  # the paper's with-external-force corrections
+_AUTO_LAW = {3: "eq45", 7: "eq46"}
+
+ESTIMATOR_NAMES = tuple(OBSERVERS)
+_SAFE_MODEL_NOISE_M = 0.1e-3  # SAFE's default model_noise  # the paper's with-external-force corrections
 
 
 def _m(default, help_text, *, unit=None, range_=None, choices=None):
@@ -65,8 +70,10 @@ class PushConfig:
     mocap_position_noise: float = _m(0.2e-3, "mocap position noise sigma", unit="m", range_=(0.0, 0.01))
     mocap_orientation_noise: float = _m(5e-3, "mocap orientation noise sigma", unit="rad", range_=(0.0, 0.5))
     tension_noise: float = _m(0.01, "tension gauge noise sigma", unit="N", range_=(0.0, 10.0))
-    estimators: tuple[str, ...] = _m(("IFS", "EIFS", "EFOGM"), "observers to run",
-                                     choices=("IFS", "EIFS", "EFOGM"))
+    estimators: tuple[str, ...] = _m(("IFS", "EIFS", "EFOGM", "SAFE", "SAFE-Fz0"),
+                                     "observers to run (SAFE: shape-aware, Fz free; SAFE-Fz0: SAFE with IFS's "
+                                     "prior Fz = 0, only for a push without z component)",
+                                     choices=ESTIMATOR_NAMES)
     lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "oracle"), "Lc modes to run",
                                    choices=("constant", "measured", "model", "oracle"))
     modulus: str = _m("auto", "estimators' modulus law (auto: the twin's material; constant if linear)",
@@ -89,6 +96,9 @@ class PushConfig:
         _unit(self.direction)
         if not self.estimators:
             raise ValueError("config key 'estimators' must name at least one estimator")
+        if "SAFE-Fz0" in self.estimators and _unit(self.direction)[2] != 0.0:
+            raise ValueError(f"config key 'estimators' lists SAFE-Fz0, whose prior Fz = 0 contradicts "
+                             f"direction = {tuple(self.direction)!r} (z component != 0): use SAFE")
         if not self.lc_modes:
             raise ValueError("config key 'lc_modes' must name at least one Lc mode")
         n = (_duration(self) - self.preroll_s) * self.mocap_rate
@@ -192,12 +202,25 @@ def estimator_model(config: PushConfig, robot, material: str) -> tuple[str, Anal
                               include_disc_mass=config.estimator_disc_mass, routing=config.routing)
 
 
+def safe_noise(config: PushConfig, model: AnalyticModel) -> dict:
+    """SAFE's measurement noise from the lab's: mocap position / orientation σ, gauge σ.
+
+    The orientation σ is floored at the rod's model error (0.1 mm, SAFE's ``model_noise``)
+    as a tilt over the robot length, so a noise-free lab keeps R positive definite.
+    """
+    floor = _SAFE_MODEL_NOISE_M / model.params.length
+    return {"position_noise": config.mocap_position_noise,
+            "orientation_noise": max(config.mocap_orientation_noise, floor),
+            "tension_noise": config.tension_noise}
+
+
 def observers(config: PushConfig, model: AnalyticModel) -> dict:
     """{ObserverKey: fresh observer} for every configured estimator × Lc mode."""
     return build_observers(model, estimators=config.estimators, lc_modes=config.lc_modes,
                            q_source=config.q_source, prior=PRIORS[config.prior],
                            efogm={"gain": config.kp, "velocity_cutoff_hz": config.velocity_cutoff_hz,
-                                  "friction": config.estimator_friction})
+                                  "friction": config.estimator_friction},
+                           safe=safe_noise(config, model))
 
 
 def score(run: PushRun, estimates: dict) -> dict[ObserverKey, ForceScore]:
@@ -234,8 +257,12 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
     for a, ax in enumerate(AXES):
         series[names.force(ax, "true")] = true_f[:, a]
     mae: dict = {}
+    covariance: dict = {}
     for key, out in estimates.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = scores[key].as_dict()
+        consistency = score_covariance(out, scores[key], run.window)
+        if consistency is not None:
+            covariance.setdefault(key.estimator, {})[key.lc_mode] = consistency
         for a, ax in enumerate(AXES):
             series[names.force(ax, key.label)] = out.wrench[:, a]
             series[names.error(ax, key.label)] = scores[key].error[:, a]
@@ -255,7 +282,7 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
                "prior": config.prior, "n_samples": len(t), "n_samples_mae": int(window.sum()),
                "mae_window_s": [float(t[window][0]), float(t[window][-1])],
                "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
-               "mae_N": mae}
+               "mae_N": mae, "covariance": covariance}
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},

@@ -3,7 +3,8 @@
 The twin settles under the weight; a horizontal force along +X at the end-disc centre is
 ramped slowly 0 → 1.5 N (profile configurable, optional unloading). IFS, EIFS and EFOGM
 (Kp = 12, the paper's prior Fy = 0 and no moments) run at the mocap rate with every Lc
-mode; the analytic model's dynamic simulation runs alongside. Printed: the mean absolute
+mode, and the shape-aware SAFE (Fz free) and SAFE-Fz0 (IFS's prior Fz = 0) beside them;
+the analytic model's dynamic simulation runs alongside. Printed: the mean absolute
 error per estimator × Lc mode (Fx, Fy, Fz, |ΔF|) beside the paper's (EIFS 0.1903 /
 0.0866 N, EFOGM 0.1908 / 0.0293 N with constant / real-time Lc).
 """
@@ -56,7 +57,13 @@ def format_table(result: ScenarioResult) -> str:
              f"twin {s['twin_material']}, estimators' E law {s['estimator_modulus']} (MAE in N)")
     notes = ["paper: §4.2 MAE of the force estimate (the push is along X only, so read it against MAE Fx);",
              "       its constant Lc ↔ 'constant', its real-time Lc (dynamic model fed the measured forces) ↔ 'oracle'",
-             "|ΔF|: mean Euclidean norm of the force-error vector"]
+             "|ΔF|: mean Euclidean norm of the force-error vector",
+             "SAFE: shape-aware (discretised rod, no Lc: mode 'shape'), Fz free; SAFE-Fz0: with IFS's prior Fz = 0"]
+    for est, modes in s.get("covariance", {}).items():
+        for mode, c in modes.items():
+            sig = " ".join(f"{ax} {c['sigma_mean_N'][ax]:.4f}/{c['error_std_N'][ax]:.4f}" for ax in c["sigma_mean_N"])
+            notes.append(f"{est}/{mode}: mean predicted σ / measured error std (N): {sig}; "
+                         f"NEES mean {c['nees_mean']:.1f} ({c['nees_dof']} dof)")
     return format_text_table(header, rows, title=title, notes=notes)
 
 
