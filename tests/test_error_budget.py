@@ -43,6 +43,16 @@ def test_ifs_has_no_axial_row(result):
     assert c["EIFS"] > 0.05 and c["EFOGM"] > 0.05
 
 
+def test_shape_aware_estimators_use_no_lc_and_no_mass_matrix(result):
+    """SAFE's rod model takes only the robot's geometry, modulus law and friction coefficient:
+    the constant-vs-true Lc and the disc masses of the CC model cannot change its estimate."""
+    c = result.summary["contribution_N"]
+    for est in ("SAFE", "SAFE-Fz0"):
+        assert c["axial_compression"][est] == 0.0 and c["disc_mass_ignored"][est] == 0.0
+    stats = result.summary["mae_norm_N"]
+    assert stats["gauge_noise"]["SAFE"]["n"] == 2 and stats["gauge_noise"]["SAFE"]["std"] > 0.0
+
+
 def test_noise_runs_over_seeds_deterministic_runs_once(result):
     stats = result.summary["mae_norm_N"]
     assert stats["ideal"]["EIFS"]["n"] == 1 and stats["ideal"]["EIFS"]["std"] == 0.0

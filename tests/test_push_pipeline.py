@@ -37,7 +37,8 @@ def test_simulate_gives_a_log_with_truth_and_the_push_profile(short_push):
 def test_scores_are_typed_and_equal_the_error_they_summarise(short_push):
     config, run, _, estimates, scores = short_push
     assert set(scores) == set(estimates) and all(isinstance(k, ObserverKey) for k in scores)
-    assert list(scores) == [ObserverKey(e, m) for e in config.estimators for m in config.lc_modes]
+    modes = {e: ("shape",) if e.startswith("SAFE") else config.lc_modes for e in config.estimators}
+    assert list(scores) == [ObserverKey(e, m) for e in config.estimators for m in modes[e]]
     for key, sc in scores.items():
         assert isinstance(sc, ForceScore)
         err = estimates[key].wrench[:, :3] - run.log.true_wrench[:, :3]
@@ -84,9 +85,18 @@ def test_push_commands_end_to_end_short(command, tmp_path, capsys):
                      "--set", "simulate_model=false", "--quiet", "--out", str(out)])
     assert code == 0
     doc = json.loads((out / "summary.json").read_text())
-    assert doc["scenario"] == command and set(doc["mae_N"]) == {"IFS", "EIFS", "EFOGM"}
+    # SAFE-Fz0 (prior Fz = 0) runs by default only on the x-push (no z component)
+    safe = {"SAFE", "SAFE-Fz0"} if command == "x-push" else {"SAFE"}
+    assert doc["scenario"] == command and set(doc["mae_N"]) == {"IFS", "EIFS", "EFOGM"} | safe
+    assert set(doc["covariance"]) == safe and doc["covariance"]["SAFE"]["shape"]["nees_dof"] == 3
     assert ("paper_mae_N" in doc) == (command == "x-push")
     assert "MAE |ΔF|" in capsys.readouterr().out
+
+
+def test_safe_fz0_is_refused_for_a_push_with_a_z_component():
+    with pytest.raises(ValueError, match="SAFE-Fz0"):
+        push_pipeline.PushConfig(direction=(1.0, 0.0, 0.5), estimators=("SAFE-Fz0",))
+    push_pipeline.PushConfig(direction=(1.0, 1.0, 0.0), estimators=("SAFE-Fz0",))
 
 
 def test_ctwin_list_imports_no_scenario_code():

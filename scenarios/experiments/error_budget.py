@@ -5,7 +5,9 @@ with each error source switched on alone, and with all of them together, over se
 seeds. Ideal = linear NiTi twin, no friction, no lab noise, no gravity on the robot,
 estimators on orientation-based q with the true Lc and a model that includes the disc
 masses and routes the cables along chords (eq 5) as the twin does; what is left there is the inherent non-constant-curvature error. A source's
-contribution = MAE(ideal + source) − MAE(ideal), per estimator, |ΔF| MAE in N.
+contribution = MAE(ideal + source) − MAE(ideal), per estimator, |ΔF| MAE in N. The
+estimators are the push's defaults (IFS, EIFS, EFOGM, SAFE, SAFE-Fz0); the shape-aware
+ones have no Lc mode and read their own ("shape") in every variant.
 
 Sources (twin side or estimator side):
   axial_compression   estimators use constant Lc (nominal under the weight)
@@ -113,8 +115,14 @@ def _one(args):
     mae: dict = {}
     for key, sc in scores.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = sc.mae_norm
-    err = {e: np.linalg.norm(np.ascontiguousarray(scores[ObserverKey(e, mode)].error.T), axis=0) for e in mae}
+    err = {e: np.linalg.norm(np.ascontiguousarray(scores[ObserverKey(e, _mode(m, mode))].error.T), axis=0)
+           for e, m in mae.items()}
     return mae, err, run.t
+
+
+def _mode(modes: dict, mode: str) -> str:
+    """The Lc mode read for one estimator: ``mode``, or its only one (SAFE's "shape": no Lc)."""
+    return mode if mode in modes else next(iter(modes))
 
 
 def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
@@ -141,7 +149,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
     for (name, _), (m, _, _) in zip(keys, results):
         mode = variants[name][1]
         for e in estimators:
-            mae.setdefault(name, {}).setdefault(e, []).append(m[e][mode])
+            mae.setdefault(name, {}).setdefault(e, []).append(m[e][_mode(m[e], mode)])
     stats = {name: {e: {"mean": float(np.mean(v)), "std": float(np.std(v)), "n": len(v)}
                     for e, v in per.items()} for name, per in mae.items()}
     contribution = {}
@@ -178,7 +186,9 @@ def format_table(result: ScenarioResult) -> str:
              "contribution = MAE − MAE(baseline)")
     notes = ["baseline is 'ideal', except hysteresis (counted against niti_modulus)",
              "ideal = linear twin, no friction/noise/gravity, q from orientation, true Lc, disc masses and "
-             "chord routing modelled"]
+             "chord routing modelled",
+             "SAFE, SAFE-Fz0 (shape-aware) read their own mode 'shape' in every variant: they use no Lc, "
+             "no q, no mass matrix and no cable routing of the CC model"]
     return format_text_table(header, rows, title=title, notes=notes)
 
 

@@ -266,6 +266,9 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
         for a, ax in enumerate(AXES):
             series[names.force(ax, key.label)] = out.wrench[:, a]
             series[names.error(ax, key.label)] = scores[key].error[:, a]
+        if consistency is not None:  # an observer reporting its covariance (SAFE)
+            for a, ax in enumerate(AXES):
+                series[names.force_sigma(ax, key.label)] = np.sqrt(np.maximum(out.covariance[:, a, a], 0.0))
         if key.estimator == "EIFS" or (key.estimator == "EFOGM" and "EIFS" not in config.estimators):
             series[names.q("Lc", key.lc_mode)] = out.q[:, 2]
     for fr in run.frames:

@@ -6,7 +6,8 @@ and the rerun view (``scenarios.io.results``, ``scenarios.io.recording``).
 
 from __future__ import annotations
 
-__all__ = ["Q_NAMES", "MODEL_GROUP", "observer", "q", "model_q", "tension", "force", "error", "error_norm"]
+__all__ = ["Q_NAMES", "MODEL_GROUP", "observer", "q", "model_q", "tension", "force", "force_sigma", "error",
+           "error_norm"]
 
 Q_NAMES = ("beta", "gamma", "Lc")  # q = [β rad, γ rad, Lc m]
 MODEL_GROUP = "model"  # series on the analytic simulation's own time base
@@ -30,6 +31,11 @@ def tension(cable: int, source: str) -> str:
 def force(axis: str, source: str) -> str:
     """``force/<x|y|z>/<source>``, e.g. source ``true`` or an observer label ``EIFS/constant``."""
     return f"force/{axis}/{source}"
+
+
+def force_sigma(axis: str, source: str) -> str:
+    """``sigma/<x|y|z>/<source>``: predicted 1σ (N) of an observer's force, e.g. ``SAFE/shape``."""
+    return f"sigma/{axis}/{source}"
 
 
 def error(axis: str, source: str) -> str:
