@@ -119,6 +119,7 @@ def test_twin_log_file_replays_the_in_process_estimates_bit_for_bit(tmp_path, sh
     path = save_log(run.log, tmp_path / f"lab{suffix}")
     assert ctwin(["estimate", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
     force = _read_csv(tmp_path / "out" / "force.csv")
+    estimates = {k: v for k, v in estimates.items() if k.estimator in ("IFS", "EIFS", "EFOGM")}  # estimate's default
     assert len(estimates) == 12
     for key, est in estimates.items():
         for a, ax in enumerate("xyz"):
@@ -169,6 +170,7 @@ def test_x_push_save_log_then_estimate(tmp_path):
     log_path = tmp_path / "lab.csv"
     assert ctwin(["x-push", "--set", "preroll_s=0.1", "--set", "ramp_s=0.3", "--set", "hold_s=0.0",
                   "--set", "simulate_model=false", "--set", 'lc_modes=["constant", "model"]',
+                  "--set", 'estimators=["IFS", "EIFS", "EFOGM"]',
                   "--save-log", str(log_path), "--out", str(tmp_path / "run"), "--quiet"]) == 0
     assert ctwin(["estimate", str(log_path), "--set", 'lc_modes=["constant", "model"]',
                   "--out", str(tmp_path / "est"), "--quiet"]) == 0
