@@ -7,6 +7,12 @@ angle 2π(j−1)/3 from +x at pitch radius d. Stable names (used by ``twin``):
 * joints ``e{i}_axial`` (slide z), ``e{i}_ball`` (relative rotation of element i; its native
   stiffness is the bending one, the numeric ``torsion_stiffness`` holds G·J/le for the twin);
 * sites ``disc{m}_c{j}`` (m = 0 base .. n), ``tip`` (end-disc centre);
+* numeric ``torsion_stiffness``: G·J/le_i, one value (uniform chain) or N (per element).
+
+An :class:`~models.as_built.AsBuiltRobot` in place of the preset builds that robot: its
+robot-wide values, each section from its own length (k elements of s_j/k, every joint
+constant and link mass from its element's length), every hole at its own pitch radius,
+every disc with its own mass. ``as_drawn(robot)`` gives the preset's model exactly.
 * tendons ``cable{j}``: base routing site → every disc → end-disc anchor, length l_j (the
   secondary backbone inside the robot). A weight m_j hanging on an inextensible rope over
   the base routing site moves with −l̇_j: it is the tendon's armature m_j (kinetic energy
@@ -24,7 +30,9 @@ import math
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
+from .as_built import AsBuiltRobot
 from .mjcf_layout import MAX_TIMESTEP, ChainLayout, cable_angle, default_elements_per_section
 from .mjcf_options import DEFAULTS, check_options
 from .params import RobotParams
@@ -41,11 +49,11 @@ _RGBA = {"rod": [0.75, 0.75, 0.78, 1], "disc": [0.2, 0.45, 0.8, 1],
          "cable": [0.9, 0.5, 0.1, 1], "tip": [1, 0, 0, 1]}
 
 
-def build_spec(robot: str | RobotParams, **options) -> mujoco.MjSpec:
+def build_spec(robot: str | RobotParams | AsBuiltRobot, **options) -> mujoco.MjSpec:
     """The robot with its cables and weights (no floor, light or camera) as an ``MjSpec``.
 
     Args:
-        robot: preset name, TOML path or :class:`RobotParams`.
+        robot: preset name, TOML path, :class:`RobotParams` or :class:`AsBuiltRobot`.
         **options: any of :data:`DEFAULTS` (SI): ``elements_per_section`` k (None: ceil(12/n)),
             ``timestep`` s, ``gravity`` (3,) m/s², ``gravity_on_robot``, ``hanging_masses``
             (3,) kg, ``max_tension`` N, ``damping_time``, ``axial_damping_time``,
@@ -54,11 +62,19 @@ def build_spec(robot: str | RobotParams, **options) -> mujoco.MjSpec:
     Raises:
         ValueError: unknown option or a value outside its range (the message names it).
     """
-    r = load_robot(robot)
+    built = robot if isinstance(robot, AsBuiltRobot) else None
+    r = built.params if built is not None else load_robot(robot)
     o = check_options(options)
     if o["elements_per_section"] is None:
         o["elements_per_section"] = default_elements_per_section(r.n_sections)
-    lay = ChainLayout(r, o["elements_per_section"], o["secondary_backbones"])
+    lay = ChainLayout(r, o["elements_per_section"], o["secondary_backbones"],
+                      section_lengths=None if built is None else built.section_lengths)
+    n = r.n_sections
+    radii = np.full((n + 1, 3), r.pitch_radius) if built is None else built.hole_pitch_radii
+    if o["disc_mass"] is not None:
+        masses = np.full(n, o["disc_mass"])
+    else:
+        masses = np.full(n, r.disc_mass) if built is None else built.disc_masses
     spec = mujoco.MjSpec()
     spec.modelname = r.name
     spec.compiler.autolimits = True
@@ -70,12 +86,13 @@ def build_spec(robot: str | RobotParams, **options) -> mujoco.MjSpec:
     opt.disableflags = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     spec.stat.center = [0.0, 0.0, 0.5 * (r.length - WEIGHT_DROP)]
     spec.stat.extent = r.length + WEIGHT_DROP
-    _add_base(spec, r, lay)
-    _add_chain(spec, r, lay, o)
+    _add_base(spec, r, lay, radii[0])
+    _add_chain(spec, r, lay, o, radii, masses)
     _add_cables(spec, r, o)
     _add_sensors(spec)
     # torsion G·J/le: the ball joints' native stiffness is the bending one (twin/elastic.py)
-    spec.add_numeric(name="torsion_stiffness", data=[lay.torsion_stiffness])
+    torsion = [lay.torsion_stiffness] if lay.uniform else lay.element_torsion_stiffness().tolist()
+    spec.add_numeric(name="torsion_stiffness", data=torsion)
     return spec
 
 
@@ -130,13 +147,14 @@ def write_model_files(robot: str | RobotParams, directory: str | Path | None = N
 
 
 # ---- pieces -------------------------------------------------------------------------------
-def _disc(body, r: RobotParams, m: int, *, mass: float | None) -> None:
+def _disc(body, r: RobotParams, m: int, radii, *, mass: float | None) -> None:
     kw = {"mass": mass} if mass is not None else {}
     body.add_geom(name=f"disc{m}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                   size=[r.disc_radius, 0.5 * r.disc_thickness, 0], rgba=_RGBA["disc"], **_NO_CONTACT, **kw)
     for j in (1, 2, 3):
         a = cable_angle(j)
-        body.add_site(name=f"disc{m}_c{j}", pos=[r.pitch_radius * math.cos(a), r.pitch_radius * math.sin(a), 0],
+        d = float(radii[j - 1])                      # this hole's pitch radius, m
+        body.add_site(name=f"disc{m}_c{j}", pos=[d * math.cos(a), d * math.sin(a), 0],
                       size=[0.6 * r.cable_diameter, 0, 0], rgba=_RGBA["cable"])
 
 
@@ -146,34 +164,37 @@ def _rod(body, r: RobotParams, name: str, length: float, *, mass: float | None) 
                   fromto=[0, 0, 0, 0, 0, length], rgba=_RGBA["rod"], **_NO_CONTACT, **kw)
 
 
-def _add_base(spec: mujoco.MjSpec, r: RobotParams, lay: ChainLayout) -> None:
-    _disc(spec.worldbody, r, 0, mass=None)
-    _rod(spec.worldbody, r, "rod0", 0.5 * lay.element_length, mass=None)
+def _add_base(spec: mujoco.MjSpec, r: RobotParams, lay: ChainLayout, radii) -> None:
+    _disc(spec.worldbody, r, 0, radii, mass=None)
+    _rod(spec.worldbody, r, "rod0", 0.5 * float(lay.element_lengths[0]), mass=None)
 
 
-def _add_chain(spec: mujoco.MjSpec, r: RobotParams, lay: ChainLayout, o: dict) -> None:
-    le, n_el = lay.element_length, lay.n_elements
+def _add_chain(spec: mujoco.MjSpec, r: RobotParams, lay: ChainLayout, o: dict, radii, masses) -> None:
+    les, n_el = lay.element_lengths.tolist(), lay.n_elements
     gravcomp = 0.0 if o["gravity_on_robot"] else 1.0
-    kb, ka = lay.bending_stiffness, lay.axial_stiffness
+    kbs, kas = lay.element_bending_stiffness().tolist(), lay.element_axial_stiffness().tolist()
     ta, td = o["armature_time"], o["damping_time"]
-    disc_mass = r.disc_mass if o["disc_mass"] is None else o["disc_mass"]
     disc_of = {lay.disc_element(j): j for j in range(1, r.n_sections + 1)}
     parent = spec.worldbody
     for i in range(1, n_el + 1):
-        # joint i at s_i = (i − ½)·le: links le, first and last le/2
-        body = parent.add_body(name=f"e{i}", pos=[0, 0, 0.5 * le if i == 1 else le], gravcomp=gravcomp)
+        le, kb, ka = les[i - 1], kbs[i - 1], kas[i - 1]
+        # joint i at the mid-point of element i: link i from joint i to i + 1 is (le_i + le_{i+1})/2,
+        # the first and last links le_1/2 and le_N/2 (uniform: le, le/2)
+        body = parent.add_body(name=f"e{i}", pos=[0, 0, 0.5 * le if i == 1 else 0.5 * (les[i - 2] + le)],
+                               gravcomp=gravcomp)
         # axial E·A/le; ball: native isotropic (E·Ip + 3·Es·Is)/le on φ = log(R_rel), the torsion
         # G·J/le added by the twin; damping c = τ_d·k_b, armature τ_a²·k_b on all three rotation DOFs
         body.add_joint(name=f"e{i}_axial", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1], stiffness=ka,
                        damping=o["axial_damping_time"] * ka)
         body.add_joint(name=f"e{i}_ball", type=mujoco.mjtJoint.mjJNT_BALL, stiffness=kb, damping=td * kb,
                        armature=ta * ta * kb)
-        link = 0.5 * le if i == n_el else le
+        link = 0.5 * le if i == n_el else 0.5 * (le + les[i])
         _rod(body, r, f"rod{i}", link, mass=lay.line_density * link)
         if i in disc_of:
             j = disc_of[i]
+            disc_mass = float(masses[j - 1])
             disc = body.add_body(name=f"disc{j}", pos=[0, 0, 0.5 * le], gravcomp=gravcomp)
-            _disc(disc, r, j, mass=disc_mass)
+            _disc(disc, r, j, radii[j], mass=disc_mass)
             if disc_mass == 0.0:   # massless: keep the body's (empty) inertial frame at the disc centre
                 disc.explicitinertial, disc.mass, disc.ipos, disc.inertia = True, 0.0, [0, 0, 0], [0, 0, 0]
             if j == r.n_sections:

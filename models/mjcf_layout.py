@@ -2,7 +2,9 @@
 
 The rod of length L0 is cut into N = n·k elements of length le = L0/N. A joint sits at the
 mid-point of every element, s_i = (i − ½)·le, i = 1..N, so the rigid links between joints
-have length le and the first and last links le/2. Bending every joint by θ = κ·le puts the
+have length le and the first and last links le/2. An as-built robot has sections of their own
+lengths s_j (``section_lengths``): section j's k elements are s_j/k long, joint i still sits at
+its element's mid-point, and the link from joint i to joint i + 1 is (le_i + le_{i+1})/2. Bending every joint by θ = κ·le puts the
 link i along the arc's chord direction i·κ·le and the tip tangent exactly on the arc's;
 the tip position is off the arc by O(le²) only (midpoint rule), instead of the (n+1)/n
 overestimate of a chain with its joints at the element bases.
@@ -12,6 +14,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from .params import RobotParams
 
@@ -46,16 +50,39 @@ class ChainLayout:
         elements_per_section: k >= 1.
         secondary_backbones: lump the three secondary backbones' bending stiffness and mass
             on the axis (False: a plain rod, the primary backbone alone).
+        section_lengths: (n,) m, rod length of each section (None: all L0/n). Lengths equal
+            to L0/n within 1e-12·L0 count as uniform, so a robot as drawn gives exactly the
+            uniform chain.
     """
 
     robot: RobotParams
     elements_per_section: int
     secondary_backbones: bool = True
+    section_lengths: tuple | None = None
 
     def __post_init__(self) -> None:
         k = self.elements_per_section
         if not isinstance(k, int) or isinstance(k, bool) or not 1 <= k <= 64:
             raise ValueError(f"elements_per_section = {k!r} is out of range: must be an integer in [1, 64]")
+        if self.section_lengths is not None:
+            r = self.robot
+            s = np.asarray(self.section_lengths, dtype=float)
+            if s.shape != (r.n_sections,) or not np.all(s > 0):
+                raise ValueError(f"section_lengths = {s.tolist()} must be {r.n_sections} positive lengths (m)")
+            uniform = np.all(np.abs(s - r.length / r.n_sections) <= 1e-12 * r.length)
+            object.__setattr__(self, "section_lengths", None if uniform else tuple(s.tolist()))
+
+    @property
+    def uniform(self) -> bool:
+        """All elements le = L0/N long."""
+        return self.section_lengths is None
+
+    @property
+    def element_lengths(self) -> np.ndarray:
+        """(N,) m: le_i, section j's k elements s_j/k each (uniform: L0/N)."""
+        if self.section_lengths is None:
+            return np.full(self.n_elements, self.element_length)
+        return np.repeat(np.asarray(self.section_lengths) / self.elements_per_section, self.elements_per_section)
 
     @property
     def n_elements(self) -> int:
@@ -64,12 +91,15 @@ class ChainLayout:
 
     @property
     def element_length(self) -> float:
-        """le = L0 / N, m."""
+        """le = L0 / N, m (the mean element length of a non-uniform chain)."""
         return self.robot.length / self.n_elements
 
     def joint_arclength(self, i: int) -> float:
-        """s_i = (i − ½)·le of joint i = 1..N in the undeformed rod, m."""
-        return (i - 0.5) * self.element_length
+        """s_i of joint i = 1..N (mid-point of element i) in the undeformed rod, m."""
+        if self.section_lengths is None:
+            return (i - 0.5) * self.element_length
+        le = self.element_lengths
+        return float(np.sum(le[:i - 1]) + 0.5 * le[i - 1])
 
     def disc_element(self, j: int) -> int:
         """Element whose body carries disc j = 1..n (at +le/2 from its joint): j·k."""
@@ -100,6 +130,22 @@ class ChainLayout:
         """E·Ap/le, N/m (primary backbone only, as eq 10)."""
         r = self.robot
         return r.backbone_youngs_modulus * r.backbone_area / self.element_length
+
+    def element_bending_stiffness(self) -> np.ndarray:
+        """(N,) N·m/rad: :attr:`bending_stiffness` of each element from its own length le_i."""
+        r = self.robot
+        secondary = 3.0 * r.cable_youngs_modulus * r.cable_second_moment if self.secondary_backbones else 0.0
+        return (r.backbone_youngs_modulus * r.backbone_second_moment + secondary) / self.element_lengths
+
+    def element_torsion_stiffness(self) -> np.ndarray:
+        """(N,) N·m/rad: G·Jp/le_i."""
+        r = self.robot
+        return r.backbone_shear_modulus * r.backbone_polar_moment / self.element_lengths
+
+    def element_axial_stiffness(self) -> np.ndarray:
+        """(N,) N/m: E·Ap/le_i."""
+        r = self.robot
+        return r.backbone_youngs_modulus * r.backbone_area / self.element_lengths
 
     @property
     def line_density(self) -> float:

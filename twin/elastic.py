@@ -64,22 +64,25 @@ def _jl_inv(px: float, py: float, pz: float, fx: float, fy: float, fz: float) ->
 
 
 @numba.njit(cache=True)
-def ball_torques(phi: np.ndarray, moment: np.ndarray, dk: float, vadr: np.ndarray, qfrc: np.ndarray) -> None:
-    """qfrc[vadr[i]:vadr[i] + 3] = J_l⁻¹(φ_i)·(m_x, m_y, −dk·φ_z): torsion and bending moments (N, 2) N·m."""
+def ball_torques(phi: np.ndarray, moment: np.ndarray, dk: np.ndarray, vadr: np.ndarray, qfrc: np.ndarray) -> None:
+    """qfrc[vadr[i]:vadr[i] + 3] = J_l⁻¹(φ_i)·(m_x, m_y, −dk_i·φ_z): torsion and bending moments (N, 2) N·m.
+
+    ``dk`` (N,) N·m/rad: k_t − k_b of each element (its own length le_i).
+    """
     for i in range(vadr.shape[0]):
         px, py, pz = phi[i, 0], phi[i, 1], phi[i, 2]
-        tx, ty, tz = _jl_inv(px, py, pz, moment[i, 0], moment[i, 1], -dk * pz)
+        tx, ty, tz = _jl_inv(px, py, pz, moment[i, 0], moment[i, 1], -dk[i] * pz)
         a = vadr[i]
         qfrc[a], qfrc[a + 1], qfrc[a + 2] = tx, ty, tz
 
 
 @numba.njit(cache=True)
-def torsion_torques(qpos: np.ndarray, qadr: np.ndarray, dk: float, vadr: np.ndarray, qfrc: np.ndarray) -> None:
-    """Fused :func:`rotation_vectors` + :func:`ball_torques` without bending moments (linear law)."""
+def torsion_torques(qpos: np.ndarray, qadr: np.ndarray, dk: np.ndarray, vadr: np.ndarray, qfrc: np.ndarray) -> None:
+    """Fused :func:`rotation_vectors` + :func:`ball_torques` without bending moments (linear law); dk (N,)."""
     for i in range(qadr.shape[0]):
         a = qadr[i]
         px, py, pz = _log(qpos[a], qpos[a + 1], qpos[a + 2], qpos[a + 3])
-        tx, ty, tz = _jl_inv(px, py, pz, 0.0, 0.0, -dk * pz)
+        tx, ty, tz = _jl_inv(px, py, pz, 0.0, 0.0, -dk[i] * pz)
         b = vadr[i]
         qfrc[b], qfrc[b + 1], qfrc[b + 2] = tx, ty, tz
 

@@ -59,7 +59,7 @@ class BendingMaterial:
 
     Args:
         law: "linear", "eq44", "eq45" or "eq46".
-        n_elements: N. element_length: le, m. second_moment: Ip, m⁴.
+        n_elements: N. element_length: le, m, or (N,) le_i of a non-uniform chain. second_moment: Ip, m⁴.
         youngs_modulus: Ea, Pa (the springs' modulus). martensite_modulus: Em, Pa.
         hysteresis: two-branch secant model (module docstring).
     """
@@ -70,7 +70,14 @@ class BendingMaterial:
         self._start, self._c0, self._c1 = _pieces(law, youngs_modulus, martensite_modulus)
         self._n = int(n_elements)
         self._ea = float(youngs_modulus)
-        self._k_ip = second_moment / element_length      # Ip/le, m³
+        if np.ndim(element_length) == 0:
+            self._k_ip = second_moment / element_length  # Ip/le, m³
+            self._beta_per_theta = float(self._n)        # β_eq = N·|θ|
+        else:
+            le = np.asarray(element_length, dtype=float)
+            self._k_ip = second_moment / le              # Ip/le_i, (N,) m³
+            self._beta_per_theta = le.sum() / le         # β_eq = (L/le_i)·|θ_i|
+        self._k_col = self._k_ip if np.ndim(self._k_ip) == 0 else self._k_ip[:, None]   # against (N, 2)
         self.residual = np.zeros((self._n, 2))           # θr (N, 2), rad
 
     def reset(self) -> None:
@@ -85,22 +92,23 @@ class BendingMaterial:
     def moment(self, theta: np.ndarray) -> np.ndarray:
         """NiTi moment (N, 2) N·m of joints bent by θ (N, 2) rad; updates θr with hysteresis."""
         mag = np.hypot(theta[:, 0], theta[:, 1])
-        b = self._n * mag                                             # β_eq = N·|θ|
+        b = self._beta_per_theta * mag                                # β_eq = N·|θ| (L/le_i·|θ_i|)
         k = np.searchsorted(self._start, b, side="right") - 1
         load = (self._c0[k] + self._c1[k] * b) * self._k_ip           # E(β_eq)·Ip/le
         m_load = load[:, None] * theta                                # eq 44–46 as secant moments
         if not self.hysteresis:
             return m_load
-        m_el = self._ea * self._k_ip * (theta - self.residual)        # elastic about θr
+        m_el = self._ea * self._k_col * (theta - self.residual)       # elastic about θr
         el = np.hypot(m_el[:, 0], m_el[:, 1])
         cap = load * mag                                              # |M_L(θ)|
         over = el > cap
         if np.any(over):
             scale = np.where(over, cap / np.where(over, el, 1.0), 1.0)
             m_el = m_el * scale[:, None]
-            self.residual[over] = theta[over] - m_el[over] / (self._ea * self._k_ip)
+            k_over = self._k_ip if np.ndim(self._k_ip) == 0 else self._k_ip[over, None]
+            self.residual[over] = theta[over] - m_el[over] / (self._ea * k_over)
         return m_el
 
     def correction(self, theta: np.ndarray) -> np.ndarray:
         """τ = Ea·Ip/le·θ − M(θ), (N, 2) N·m: what to add to the linear joint springs."""
-        return self._ea * self._k_ip * theta - self.moment(theta)
+        return self._ea * self._k_col * theta - self.moment(theta)

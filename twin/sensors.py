@@ -86,18 +86,49 @@ class LabSample:
 class Lab:
     """Mocap (σ_p per axis, σ_o per axis of a body-frame rotation) and tension gauges (σ_F).
 
+    A gauge reads ``gain · T(t − skew) + offset + noise`` (gain (3,), offset (3,) N): its
+    clock lags the mocap's by ``time_skew`` s, so the reading stamped t is the tension at
+    t − skew. T(t − skew) is the straight line through the true tensions of the previous
+    and the current lab sample, T_k − (T_k − T_{k−1})·skew/(t_k − t_{k−1}): interpolation for
+    0 ≤ skew ≤ Δt, extrapolation for a lead (skew < 0) or skew > Δt; exact for tensions
+    linear in time, O(T̈·Δt·|skew|) otherwise. Without a previous sample within 1.5 sample
+    periods (the first sample, or after a pause in sampling) the tension is taken as
+    constant, T(t − skew) = T_k.
+
     All noise is drawn from ``rng``, in a fixed order per sample (position, orientation,
     tensions), so the same seed gives the same measurements.
     """
 
-    def __init__(self, *, position_noise: float, orientation_noise: float, tension_noise: float) -> None:
+    def __init__(self, *, position_noise: float, orientation_noise: float, tension_noise: float,
+                 gauge_offset=(0.0, 0.0, 0.0), gauge_gain=(1.0, 1.0, 1.0), time_skew: float = 0.0,
+                 sample_period: float = 1.0) -> None:
         self.position_noise = float(position_noise)
         self.orientation_noise = float(orientation_noise)
         self.tension_noise = float(tension_noise)
+        self.gauge_offset = array("gauge_offset", gauge_offset, (3,))
+        self.gauge_gain = array("gauge_gain", gauge_gain, (3,))
+        self.time_skew = float(time_skew)
+        self.sample_period = float(sample_period)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous sample (a new run)."""
+        self._last: tuple[float, np.ndarray] | None = None
+
+    def _skewed(self, time: float, tensions: np.ndarray) -> np.ndarray:
+        """True tensions (3,) N at time − skew (class docstring)."""
+        last, self._last = self._last, (time, tensions)
+        if self.time_skew == 0.0 or last is None:
+            return tensions
+        dt = time - last[0]
+        if not 0.0 < dt <= 1.5 * self.sample_period:
+            return tensions
+        return tensions - (tensions - last[1]) * (self.time_skew / dt)
 
     def measure(self, rng: np.random.Generator, time: float, truth: TwinTruth) -> LabSample:
         """One sample of all sensors around ``truth`` at ``time`` s."""
         p = truth.tip_position + rng.normal(0.0, self.position_noise, 3)
         r = truth.tip_rotation @ small_rotation(rng, self.orientation_noise)
-        tensions = truth.tensions + rng.normal(0.0, self.tension_noise, 3)
+        tension = self._skewed(float(time), truth.tensions)
+        tensions = self.gauge_gain * tension + self.gauge_offset + rng.normal(0.0, self.tension_noise, 3)
         return LabSample(time=float(time), tip_position=p, tip_rotation=r, tensions=tensions, truth=truth)

@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from models import RobotParams, load_robot
+from models.as_built import AsBuiltRobot, as_built as draw_as_built, as_drawn
 from models.mjcf import WEIGHT_DROP, build_spec
 from models.mjcf_layout import ChainLayout
 from models.validation import integer, vector
@@ -35,15 +36,22 @@ class Twin:
     """MuJoCo twin of one robot. Build with :meth:`from_robot`.
 
     Attributes:
-        robot: :class:`RobotParams`. options: :class:`TwinOptions`. layout: :class:`ChainLayout`.
+        robot: :class:`RobotParams` of the robot as built (``as_built.params``; as drawn: the preset).
+        as_built: :class:`AsBuiltRobot`, the robot and lab the twin simulates (the truth).
+        options: :class:`TwinOptions`. layout: :class:`ChainLayout`.
         model, data: the MuJoCo model and data (read them; drive the twin through the methods).
     """
 
-    def __init__(self, robot: RobotParams, options: TwinOptions) -> None:
+    def __init__(self, robot: RobotParams, options: TwinOptions, as_built: AsBuiltRobot | None = None) -> None:
+        self.as_built = as_drawn(robot) if as_built is None else as_built
+        if self.as_built.nominal is not robot and self.as_built.nominal != robot:
+            raise ValueError(f"as_built was drawn for robot {self.as_built.nominal.name!r}, not {robot.name!r}")
+        robot = self.as_built.params
         self.robot, self.options = robot, options
         gen = options.generator_options(robot.n_sections)
-        self.layout = ChainLayout(robot, gen["elements_per_section"], gen["secondary_backbones"])
-        self.model = build_spec(robot, **gen).compile()
+        self.layout = ChainLayout(robot, gen["elements_per_section"], gen["secondary_backbones"],
+                                  section_lengths=self.as_built.section_lengths)
+        self.model = build_spec(self.as_built, **gen).compile()
         self.data = mujoco.MjData(self.model)
         self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)  # keep a blown-up state
         m, n_el = self.model, self.layout.n_elements
@@ -52,7 +60,10 @@ class Twin:
         self._ball_v = np.array([m.joint(f"e{i}_ball").dofadr[0] for i in e])       # ω_x, ω_y, ω_z (element frame)
         self._rot_v = (self._ball_v[:, None] + np.arange(3)).ravel()
         # k_t − k_b: the torsion stiffness beyond the ball joints' native isotropic one
-        self._dk = float(m.numeric("torsion_stiffness").data[0] - m.jnt_stiffness[m.joint("e1_ball").id])
+        # per element (N,): G·J/le_i − k_b,i
+        ball_ids = np.array([m.joint(f"e{i}_ball").id for i in e])
+        self._dk = np.ascontiguousarray(np.broadcast_to(m.numeric("torsion_stiffness").data, (n_el,))
+                                        - m.jnt_stiffness[ball_ids])
         self._phi = np.zeros((n_el, 3))
         self._axial_q = np.array([m.joint(f"e{i}_axial").qposadr[0] for i in e])
         self._axial_v = np.array([m.joint(f"e{i}_axial").dofadr[0] for i in e])
@@ -68,22 +79,36 @@ class Twin:
         self._material = None
         if options.material != "linear":
             self._material = BendingMaterial(
-                options.material, n_elements=n_el, element_length=self.layout.element_length,
+                options.material, n_elements=n_el,
+                element_length=self.layout.element_length if self.layout.uniform else self.layout.element_lengths,
                 second_moment=robot.backbone_second_moment, youngs_modulus=robot.backbone_youngs_modulus,
                 martensite_modulus=robot.backbone_martensite_modulus, hysteresis=options.hysteresis)
         self._mu = robot.friction_coefficient if options.friction else 0.0
         self._friction = CableFriction(m, self._cable) if self._mu > 0.0 else None
-        self._per_step = self._material is not None or self._mu > 0.0 or self._dk != 0.0
+        self._per_step = self._material is not None or self._mu > 0.0 or bool(np.any(self._dk != 0.0))
+        ab = self.as_built
         self._lab = Lab(position_noise=options.mocap_position_noise,
-                        orientation_noise=options.mocap_orientation_noise, tension_noise=options.tension_noise)
+                        orientation_noise=options.mocap_orientation_noise, tension_noise=options.tension_noise,
+                        gauge_offset=ab.gauge_offset, gauge_gain=ab.gauge_gain, time_skew=ab.time_skew,
+                        sample_period=1.0 / options.mocap_rate)
         self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
         self._scratch = mujoco.MjData(m)
         self.reset()
 
     @classmethod
-    def from_robot(cls, robot: str | RobotParams, **options) -> "Twin":
-        """Twin of a preset name, TOML path or :class:`RobotParams`; ``options`` as :class:`TwinOptions`."""
-        return cls(load_robot(robot), TwinOptions.from_kwargs(**options))
+    def from_robot(cls, robot: str | RobotParams, *, as_built: int | AsBuiltRobot | None = None,
+                   **options) -> "Twin":
+        """Twin of a preset name, TOML path or :class:`RobotParams`; ``options`` as :class:`TwinOptions`.
+
+        ``as_built``: None, the robot as drawn; an int seed >= 0, the robot
+        ``models.as_built.as_built(robot, seed)`` (default tolerances); or an :class:`AsBuiltRobot`.
+        """
+        r = load_robot(robot)
+        if as_built is None or isinstance(as_built, AsBuiltRobot):
+            built = as_built
+        else:
+            built = draw_as_built(r, as_built)
+        return cls(r, TwinOptions.from_kwargs(**options), built)
 
     # ---- state and inputs -----------------------------------------------------------------
     @property
@@ -102,6 +127,7 @@ class Twin:
         self.rng = np.random.default_rng(self.options.seed if seed is None else int(seed))
         self._disc_wrench = np.zeros((self.robot.n_sections, 6))
         self._next_sample = 0
+        self._lab.reset()
         if self._material is not None:
             self._material.reset()
         self.set_hanging_masses(self.options.hanging_masses)
