@@ -9,7 +9,9 @@ gains, E(β) in the paper's piecewise form and a smooth form, and μ (docs/calib
 
 Written: ``calibration.toml`` (load it with ``--calibration FILE`` or
 ``estimators.calibration.load_calibration``), the per-level data and the identified parameters
-beside the twin's true ones.
+beside the twin's true ones: by default the twin is an as-built robot (config key ``as_built``,
+``models.as_built``), so "true" is the as-built robot's E and its lab's gauge offsets and gains,
+all recorded in the summary under "as_built"; the fit itself sees only the nominal preset.
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ class CalibrateConfig:
     material: str = field(default="auto", metadata={
         "choices": ("linear", "eq44", "eq45", "eq46", "auto"), "help": "twin NiTi law (auto: as x-push)"})
     friction: bool = field(default=True, metadata={"help": "twin cable-disc friction"})
+    as_built: int = field(default=0, metadata={"range": (-1, 2**31 - 1),
+                                               "help": "seed of the as-built twin robot (-1: as drawn)"})
     routing: str = field(default="arc", metadata={"choices": ("arc", "chord"),
                                                   "help": "the estimators' cable routing the fit uses"})
     measure_s: float = field(default=0.5, metadata={"range": (0.01, 60.0), "unit": "s",
@@ -91,14 +95,15 @@ def collect(twin, config: CalibrateConfig, progress=None) -> HangingWeightData:
                              source=f"twin hanging weights, cables {list(config.cables)}, {len(seq)} levels each")
 
 
-def _parameters(cal: Calibration, robot) -> tuple[list[str], list[list]]:
-    """Identified vs the twin's true values (the twin is built from ``robot``: ideal gauges)."""
-    g, law = cal.gauges, cal.modulus
+def _parameters(cal: Calibration, built) -> tuple[list[str], list[list]]:
+    """Identified vs the twin's true values (``built``: the twin's AsBuiltRobot, robot and lab)."""
+    g, law, robot = cal.gauges, cal.modulus, built.params
     rows = [["E(0) (Pa)", float(law(0.0)), cal.modulus_se[0], robot.backbone_youngs_modulus],
             ["mu", cal.friction_coefficient, cal.friction_coefficient_se, robot.friction_coefficient]]
     for k in range(3):
-        rows += [[f"gauge {k + 1} offset (N)", float(g.offset[k]), float(g.offset_se[k]), 0.0],
-                 [f"gauge {k + 1} gain", float(g.gain[k]), float(g.gain_se[k]), 1.0]]
+        rows += [[f"gauge {k + 1} offset (N)", float(g.offset[k]), float(g.offset_se[k]),
+                  float(built.gauge_offset[k])],
+                 [f"gauge {k + 1} gain", float(g.gain[k]), float(g.gain_se[k]), float(built.gauge_gain[k])]]
     rows += [[f"E break {i} (rad)", b, None, None] for i, b in enumerate(law.breaks[1:], 1)]
     return ["parameter", "calibrated", "std_error", "true"], rows
 
@@ -106,7 +111,8 @@ def _parameters(cal: Calibration, robot) -> tuple[list[str], list[list]]:
 def run(config: CalibrateConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
     """The calibration experiment on one robot (module doc)."""
     material = _twin_material(config.material, robot)
-    twin = Twin.from_robot(robot, material=material, friction=config.friction, mocap_rate=config.mocap_rate,
+    twin = Twin.from_robot(robot, as_built=None if config.as_built < 0 else config.as_built,
+                           material=material, friction=config.friction, mocap_rate=config.mocap_rate,
                            mocap_position_noise=config.mocap_position_noise,
                            mocap_orientation_noise=config.mocap_orientation_noise,
                            tension_noise=config.tension_noise, seed=seed)
@@ -117,13 +123,14 @@ def run(config: CalibrateConfig, *, robot, seed: int = 0, progress=None) -> Scen
         ("cable", data.cable.astype(float)), ("mass_kg", data.mass), ("beta_rad", data.q[:, 0]),
         ("gamma_rad", data.q[:, 1]), ("Lc_m", data.q[:, 2]), ("reading1_N", data.readings[:, 0]),
         ("reading2_N", data.readings[:, 1]), ("reading3_N", data.readings[:, 2]))}
-    header, rows = _parameters(cal, robot)
+    header, rows = _parameters(cal, twin.as_built)
     summary = {"robot": robot.name, "twin_material": material, "routing": config.routing,
                "n_levels": len(data.mass), "beta_range_rad": list(cal.beta_range),
                "rms_residual_Nm": cal.rms_residual, "friction_coefficient": cal.friction_coefficient,
                "modulus": {"breaks_rad": list(cal.modulus.breaks), "c0_Pa": list(cal.modulus.c0),
                            "c1_Pa_per_rad": list(cal.modulus.c1)},
-               "smooth_modulus": list(cal.smooth), "calibration_file": CALIBRATION_FILE}
+               "smooth_modulus": list(cal.smooth), "calibration_file": CALIBRATION_FILE,
+               "as_built": twin.as_built.to_dict()}
     return ScenarioResult(name=COMMAND, config={"scenario": config_to_dict(config), "robot": robot.name,
                                                 "seed": seed},
                           time=level, series=series, summary=summary, tables={"parameters": (header, rows)},
@@ -136,7 +143,7 @@ def format_table(result: ScenarioResult) -> str:
     title = (f"calibrate — {s['robot']}, twin {s['twin_material']}, {s['n_levels']} levels, "
              f"β {s['beta_range_rad'][0]:.3f}–{s['beta_range_rad'][1]:.3f} rad")
     notes = [f"fit RMS residual {s['rms_residual_Nm']:.3g} N·m (β row); written to {s['calibration_file']} "
-             "with --out", "E(0) is the estimators' model's E at β = 0 (the twin's true value is its preset's)"]
+             "with --out", "E(0) is the estimators' model's E at β = 0; true: the twin's as-built robot and lab"]
     return format_text_table(header, rows, title=title, notes=notes, float_format="{:.5g}")
 
 

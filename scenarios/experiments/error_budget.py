@@ -2,7 +2,7 @@
 
 The x-push (with an unloading ramp, so hysteresis can show) is run on the *ideal* setup,
 with each error source switched on alone, and with all of them together, over several
-seeds. Ideal = linear NiTi twin, no friction, no lab noise, no gravity on the robot,
+seeds. Ideal = the robot as drawn, linear NiTi twin, no friction, no lab noise, no gravity on the robot,
 estimators on orientation-based q with the true Lc and a model that includes the disc
 masses and routes the cables along chords (eq 5) as the twin does; what is left there is the inherent non-constant-curvature error. A source's
 contribution = MAE(ideal + source) − MAE(ideal), per estimator, |ΔF| MAE in N.
@@ -20,6 +20,10 @@ Sources (twin side or estimator side):
   disc_mass_ignored   estimators' model without the disc masses (as the paper)
   arc_routing         estimators' model routes the cables along arcs, ΔL = dβcosα (the
                       paper's eq 6–7) instead of the chords between discs (eq 5)
+  as_built            the twin is an as-built robot and lab (models.as_built; one robot per
+                      seed, drawn with that seed), the estimators keep the nominal preset
+
+Every run's as-built truth is in the summary under "as_built" (variant -> seed -> to_dict()).
 """
 
 from __future__ import annotations
@@ -49,6 +53,7 @@ DEFAULT_ROBOTS = ("paper-7disc",)
 _NO_NOISE = {"mocap_position_noise": 0.0, "mocap_orientation_noise": 0.0, "tension_noise": 0.0}
 IDEAL = {"material": "linear", "hysteresis": False, "friction": False, "gravity_on_robot": False,
          "q_source": "orientation", "estimator_disc_mass": True, "modulus": "auto", "routing": "chord",
+         "as_built": -1,
          **_NO_NOISE}
 # source -> (overrides on the ideal push, Lc mode read, baseline variant of its contribution)
 SOURCES = {
@@ -62,6 +67,7 @@ SOURCES = {
     "gravity": ({"gravity_on_robot": True}, "oracle", "ideal"),
     "disc_mass_ignored": ({"estimator_disc_mass": False}, "oracle", "ideal"),
     "arc_routing": ({"routing": "arc"}, "oracle", "ideal"),
+    "as_built": ({"as_built": 0}, "oracle", "ideal"),
 }
 
 
@@ -99,12 +105,13 @@ def _variants(config: ErrorBudgetConfig) -> dict[str, tuple[dict, str]]:
 
 
 def _is_noisy(overrides: dict) -> bool:
+    """Several seeds: lab noise, or an as-built robot (one drawn per seed)."""
     merged = {**IDEAL, **overrides}
-    return any(merged[k] > 0 for k in _NO_NOISE)
+    return any(merged[k] > 0 for k in _NO_NOISE) or merged["as_built"] >= 0
 
 
 def _one(args):
-    """Worker: one (variant, seed) run → ({estimator: {mode: |ΔF| MAE}}, {estimator: |ΔF|(t)}, t)."""
+    """Worker: one (variant, seed) run → ({estimator: {mode: |ΔF| MAE}}, {estimator: |ΔF|(t)}, t, as-built)."""
     push_kwargs, robot, seed, mode = args
     config = PushConfig(**push_kwargs)
     run = push.simulate(config, robot=robot, seed=seed)
@@ -114,7 +121,7 @@ def _one(args):
     for key, sc in scores.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = sc.mae_norm
     err = {e: np.linalg.norm(np.ascontiguousarray(scores[ObserverKey(e, mode)].error.T), axis=0) for e in mae}
-    return mae, err, run.t
+    return mae, err, run.t, run.as_built
 
 
 def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
@@ -127,7 +134,10 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
     for name, (overrides, mode) in variants.items():
         seeds = range(seed, seed + config.seeds) if _is_noisy(overrides) else [seed]
         for s in seeds:
-            jobs.append(({**base, **overrides}, robot, s, mode))
+            kw = {**base, **overrides}
+            if kw["as_built"] >= 0:       # one as-built robot per seed
+                kw["as_built"] = s
+            jobs.append((kw, robot, s, mode))
             keys.append((name, s))
     workers = config.workers or os.cpu_count() or 1
     results = []
@@ -138,7 +148,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
 
     estimators = list(results[0][0])
     mae: dict = {}
-    for (name, _), (m, _, _) in zip(keys, results):
+    for (name, _), (m, _, _, _) in zip(keys, results):
         mode = variants[name][1]
         for e in estimators:
             mae.setdefault(name, {}).setdefault(e, []).append(m[e][mode])
@@ -154,7 +164,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
     n = min(len(r[2]) for r in results)
     t = results[0][2][:n]
     series = {}
-    for (name, s), (_, err, _) in zip(keys, results):
+    for (name, s), (_, err, _, _) in zip(keys, results):
         if s == seed:
             for e in estimators:
                 series[names.error_norm(e, name)] = err[e][:n]
@@ -165,8 +175,13 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
         row += [f"{stats[name][e]['mean']:.4f} ± {stats[name][e]['std']:.4f}" for e in estimators]
         row += [None if name == "ideal" else contribution[name][e] for e in estimators]
         rows.append(row)
+    truth: dict = {}   # variant -> seed -> the as-built robot's truth (as-built variants only)
+    for (name, s), out in zip(keys, results):
+        if out[3]["seed"] is not None:
+            truth.setdefault(name, {})[str(s)] = out[3]
     summary = {"robot": robot.name, "ideal": IDEAL, "sources": {n: SOURCES[n][0] for n in config.sources},
-               "mae_norm_N": stats, "contribution_N": contribution, "seeds": config.seeds}
+               "mae_norm_N": stats, "contribution_N": contribution, "seeds": config.seeds,
+               "as_built": truth}
     return ScenarioResult(name="error-budget", config={"scenario": config_to_dict(config), "robot": robot.name,
                                                        "seed": seed},
                           time=t, series=series, summary=summary, tables={"budget": (header, rows)})
@@ -177,7 +192,7 @@ def format_table(result: ScenarioResult) -> str:
     title = (f"error budget — {result.summary['robot']}: |ΔF| MAE (N), mean ± std over seeds; "
              "contribution = MAE − MAE(baseline)")
     notes = ["baseline is 'ideal', except hysteresis (counted against niti_modulus)",
-             "ideal = linear twin, no friction/noise/gravity, q from orientation, true Lc, disc masses and "
+             "ideal = robot as drawn, linear twin, no friction/noise/gravity, q from orientation, true Lc, disc masses and "
              "chord routing modelled"]
     return format_text_table(header, rows, title=title, notes=notes)
 

@@ -5,6 +5,10 @@ applied at the end-disc centre and ramped 0 → F_max (optionally held and rampe
 0). The lab samples at the mocap rate; every estimator × Lc mode runs on those samples;
 the analytic model's dynamic simulation runs alongside with the same weight and push.
 MAE of each estimate against the true tip force is reported per axis and for |ΔF|.
+
+The twin is an as-built robot by default (config key ``as_built``: its seed, -1 for the robot
+as drawn; ``models.as_built``); the estimators and the analytic simulation are built from the
+nominal preset. The truth (``AsBuiltRobot.to_dict``) is in the summary under "as_built".
 """
 
 from __future__ import annotations
@@ -60,6 +64,7 @@ class PushConfig:
                        choices=("linear", "eq44", "eq45", "eq46", "auto"))
     hysteresis: bool = _m(False, "twin loading/unloading hysteresis")
     friction: bool = _m(True, "twin cable-disc friction (capstan)")
+    as_built: int = _m(0, "seed of the as-built twin robot and lab (-1: the robot as drawn)", range_=(-1, 2**31 - 1))
     gravity_on_robot: bool = _m(False, "gravity on the robot's own bodies")
     mocap_rate: float = _m(120.0, "mocap and estimator rate", unit="Hz", range_=(1.0, 500.0))
     mocap_position_noise: float = _m(0.2e-3, "mocap position noise sigma", unit="m", range_=(0.0, 0.01))
@@ -143,6 +148,7 @@ class PushRun:
         material: the twin's NiTi law actually used ("auto" resolved).
         direction: (3,) unit push direction, base frame.
         window: (N,) bool, the push (ramp, hold [, unloading]) where the MAE is taken.
+        as_built: the twin's robot and lab as built (``AsBuiltRobot.to_dict()``).
     """
 
     log: MeasurementLog
@@ -152,6 +158,7 @@ class PushRun:
     material: str
     direction: np.ndarray
     window: np.ndarray
+    as_built: dict = field(default_factory=dict)
 
 
 def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
@@ -159,7 +166,8 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
     progress = progress or (lambda *_: None)
     direction = _unit(config.direction)
     material = _twin_material(config.material, robot)
-    twin = Twin.from_robot(robot, material=material, hysteresis=config.hysteresis,
+    twin = Twin.from_robot(robot, as_built=None if config.as_built < 0 else config.as_built,
+                           material=material, hysteresis=config.hysteresis,
                            friction=config.friction, gravity_on_robot=config.gravity_on_robot,
                            mocap_rate=config.mocap_rate, mocap_position_noise=config.mocap_position_noise,
                            mocap_orientation_noise=config.mocap_orientation_noise,
@@ -182,7 +190,7 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
         fr.time -= t0
     t = log.time - t0
     return PushRun(log=log, frames=frames, t=t, t0=t0, material=material, direction=direction,
-                   window=t >= config.preroll_s - 1e-9)
+                   window=t >= config.preroll_s - 1e-9, as_built=twin.as_built.to_dict())
 
 
 def estimator_model(config: PushConfig, robot, material: str) -> tuple[str, AnalyticModel]:
@@ -255,7 +263,7 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
                "prior": config.prior, "n_samples": len(t), "n_samples_mae": int(window.sum()),
                "mae_window_s": [float(t[window][0]), float(t[window][-1])],
                "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
-               "mae_N": mae}
+               "mae_N": mae, "as_built": run.as_built}
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
