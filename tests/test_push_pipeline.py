@@ -72,7 +72,7 @@ def test_error_budget_worker_reads_the_typed_scores(short_push, robot7):
     kwargs = {f: getattr(config, f) for f in config.__dataclass_fields__}
     mae, err, t, truth = error_budget._one((kwargs, robot7, 0, "oracle"))
     assert np.array_equal(t, run.t)
-    assert truth == run.as_built
+    assert truth == run.as_built and truth["seed"] == config.as_built == 0   # the default: an as-built twin
     assert mae["EIFS"]["constant"] == scores[ObserverKey("EIFS", "constant")].mae_norm
     assert err["EFOGM"] == pytest.approx(np.linalg.norm(scores[ObserverKey("EFOGM", "oracle")].error, axis=1),
                                          rel=1e-14)

@@ -4,9 +4,17 @@ The twin gives raw sensor readings plus its truth (``twin.sensors.LabSample``); 
 estimators take :class:`estimators.measurement.Measurement` / ``MeasurementLog``, which
 derive q from the raw pose on their own side. This module is the only place the two
 types meet.
+
+An as-built twin is longer or shorter than the preset by its length tolerance (up to ± 0.2 mm,
+``models.as_built``). The truth handed over states Lc on the estimators' nominal length,
+Lc = L0_nominal + (Lc_true − L0_built), i.e. the true axial compression: the ``oracle`` Lc mode
+is an attribution device for the compression, and an Lc sensor zeroed on the unloaded robot
+would not report the tolerance either (through E·A/L0 ≈ 9e5 N/m, 0.2 mm would read as ~180 N).
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from estimators.measurement import Measurement, MeasurementLog, Truth
 from twin.sensors import LabSample, TwinTruth
@@ -14,18 +22,22 @@ from twin.sensors import LabSample, TwinTruth
 __all__ = ["to_truth", "to_measurement", "to_log"]
 
 
-def to_truth(truth: TwinTruth) -> Truth:
-    """The twin's full truth as the estimators' (here complete) :class:`Truth`."""
-    return Truth(q=truth.q, wrench=truth.wrench, tensions=truth.tensions,
+def to_truth(truth: TwinTruth, length_offset: float = 0.0) -> Truth:
+    """The twin's full truth as the estimators' (here complete) :class:`Truth`.
+
+    ``length_offset``: L0_built − L0_nominal, m, taken off the true Lc (module docstring).
+    """
+    q = truth.q if length_offset == 0.0 else truth.q - np.array([0.0, 0.0, length_offset])
+    return Truth(q=q, wrench=truth.wrench, tensions=truth.tensions,
                  tip_position=truth.tip_position, tip_rotation=truth.tip_rotation)
 
 
-def to_measurement(sample: LabSample) -> Measurement:
+def to_measurement(sample: LabSample, length_offset: float = 0.0) -> Measurement:
     """One lab sample (raw pose, tensions) with its truth, as an estimator-side measurement."""
     return Measurement(time=sample.time, tip_position=sample.tip_position, tip_rotation=sample.tip_rotation,
-                       tensions=sample.tensions, truth=to_truth(sample.truth))
+                       tensions=sample.tensions, truth=to_truth(sample.truth, length_offset))
 
 
-def to_log(samples) -> MeasurementLog:
-    """A sequence of :class:`LabSample` as a :class:`MeasurementLog` with full truth."""
-    return MeasurementLog.from_measurements(to_measurement(s) for s in samples)
+def to_log(samples, *, length_offset: float = 0.0) -> MeasurementLog:
+    """A sequence of :class:`LabSample` as a :class:`MeasurementLog` with full truth (Lc as in to_truth)."""
+    return MeasurementLog.from_measurements(to_measurement(s, length_offset) for s in samples)

@@ -185,7 +185,8 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
         f = push_profile(config, np.array([t + 0.5 / config.mocap_rate]))[0]
         tw.set_tip_wrench(np.concatenate([f * direction, np.zeros(3)]))
 
-    log = to_log(twin.run(total, callback=on_sample))
+    # the oracle's Lc on the nominal length: the true compression (scenarios/experiments/lab.py)
+    log = to_log(twin.run(total, callback=on_sample), length_offset=twin.robot.length - robot.length)
     for fr in frames:
         fr.time -= t0
     t = log.time - t0
