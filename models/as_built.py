@@ -32,7 +32,7 @@ import numpy as np
 from . import validation
 from .params import RobotParams
 
-__all__ = ["Tolerances", "AsBuiltRobot", "as_built", "as_drawn"]
+__all__ = ["Tolerances", "AsBuiltRobot", "as_built", "as_drawn", "resolve"]
 
 
 @dataclass(frozen=True)
@@ -153,3 +153,14 @@ def as_built(robot: RobotParams, seed: int, tolerances: Tolerances = Tolerances(
                            pitch_radius=float(radii.mean()), disc_mass=float(masses.mean()))
     return AsBuiltRobot(nominal=robot, params=params, disc_positions=positions, hole_pitch_radii=radii,
                         disc_masses=masses, gauge_offset=offset, gauge_gain=gain, time_skew=skew, seed=seed)
+
+
+def resolve(robot: RobotParams, value: "int | AsBuiltRobot | None") -> AsBuiltRobot:
+    """The robot ``value`` names: None as drawn, an int seed >= 0 :func:`as_built`, or an AsBuiltRobot of ``robot``."""
+    if value is None:
+        return as_drawn(robot)
+    if isinstance(value, AsBuiltRobot):
+        if value.nominal != robot:
+            raise ValueError(f"as_built was drawn for robot {value.nominal.name!r}, not {robot.name!r}")
+        return value
+    return as_built(robot, value)

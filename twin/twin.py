@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from models import RobotParams, load_robot
-from models.as_built import AsBuiltRobot, as_built as draw_as_built, as_drawn
+from models.as_built import AsBuiltRobot, resolve
 from models.mjcf import WEIGHT_DROP, build_spec
 from models.mjcf_layout import ChainLayout
 from models.validation import integer, vector
@@ -42,10 +42,9 @@ class Twin:
         model, data: the MuJoCo model and data (read them; drive the twin through the methods).
     """
 
-    def __init__(self, robot: RobotParams, options: TwinOptions, as_built: AsBuiltRobot | None = None) -> None:
-        self.as_built = as_drawn(robot) if as_built is None else as_built
-        if self.as_built.nominal is not robot and self.as_built.nominal != robot:
-            raise ValueError(f"as_built was drawn for robot {self.as_built.nominal.name!r}, not {robot.name!r}")
+    def __init__(self, robot: RobotParams, options: TwinOptions,
+                 as_built: int | AsBuiltRobot | None = None) -> None:
+        self.as_built = resolve(robot, as_built)
         robot = self.as_built.params
         self.robot, self.options = robot, options
         gen = options.generator_options(robot.n_sections)
@@ -104,11 +103,7 @@ class Twin:
         ``models.as_built.as_built(robot, seed)`` (default tolerances); or an :class:`AsBuiltRobot`.
         """
         r = load_robot(robot)
-        if as_built is None or isinstance(as_built, AsBuiltRobot):
-            built = as_built
-        else:
-            built = draw_as_built(r, as_built)
-        return cls(r, TwinOptions.from_kwargs(**options), built)
+        return cls(r, TwinOptions.from_kwargs(**options), as_built)
 
     # ---- state and inputs -----------------------------------------------------------------
     @property
