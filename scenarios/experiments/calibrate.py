@@ -143,7 +143,8 @@ def format_table(result: ScenarioResult) -> str:
     title = (f"calibrate — {s['robot']}, twin {s['twin_material']}, {s['n_levels']} levels, "
              f"β {s['beta_range_rad'][0]:.3f}–{s['beta_range_rad'][1]:.3f} rad")
     notes = [f"fit RMS residual {s['rms_residual_Nm']:.3g} N·m (β row); written to {s['calibration_file']} "
-             "with --out", "E(0) is the estimators' model's E at β = 0; true: the twin's as-built robot and lab"]
+             "with --out", "E(0) is the estimators' model's E at β = 0; true: the twin's as-built robot and lab",
+             "the fitted E also absorbs the as-built diameters (the model's I is the nominal one)"]
     return format_text_table(header, rows, title=title, notes=notes, float_format="{:.5g}")
 
 
