@@ -20,11 +20,11 @@ def test_hysteresis_is_counted_against_the_niti_law_it_needs(result):
     """hysteresis runs on top of the eq 46 law: its baseline variant is added even when not
     selected, so its contribution is the loading/unloading part alone."""
     s = result.summary
-    assert set(s["mae_norm_N"]) == {"ideal", "axial_compression", "niti_modulus", "hysteresis", "gauge_noise",
+    assert set(s["mae_norm_N"]) == {"ideal", "axial_compression", "eq46_modulus", "hysteresis", "gauge_noise",
                                     "disc_mass_ignored", "all"}
     stats = s["mae_norm_N"]
     for est, c in s["contribution_N"]["hysteresis"].items():
-        assert c == pytest.approx(stats["hysteresis"][est]["mean"] - stats["niti_modulus"][est]["mean"])
+        assert c == pytest.approx(stats["hysteresis"][est]["mean"] - stats["eq46_modulus"][est]["mean"])
     # with an unloading ramp the residual strain makes hysteresis cost something
     assert s["contribution_N"]["hysteresis"]["EIFS"] > 0.0
 

@@ -49,7 +49,7 @@ def test_scores_are_typed_and_equal_the_error_they_summarise(short_push):
 def test_estimate_runs_on_a_lab_log_without_truth(short_push, robot7):
     """The estimate stage needs only raw sensors (every Lc mode but the oracle)."""
     config, run, law, estimates, _ = short_push
-    _, model = push_pipeline.estimator_model(config, robot7, run.material)
+    _, model = push_pipeline.estimator_model(config, robot7)
     observers = {k: o for k, o in push_pipeline.observers(config, model).items() if k.lc_mode != "oracle"}
     lab = estimate(_lab_only(run.log), observers)
     for key, out in lab.items():
@@ -62,7 +62,15 @@ def test_to_result_names_series_at_the_output_boundary(short_push, robot7):
                                      estimates=estimates, scores=scores, q_model=None)
     key = ObserverKey("EFOGM", "constant")
     assert np.array_equal(result.series[names.force("x", key.label)], estimates[key].wrench[:, 0])
-    assert np.array_equal(result.series[names.error("z", key.label)], scores[key].error[:, 2])
+    # the per-axis error is not kept as a series (it is force − truth, exactly the score's);
+    # only its norm |ΔF| is, for the recording's views
+    assert not [k for k in result.series if k.startswith(("error/x", "error/y", "error/z"))]
+    for k in scores:
+        assert np.array_equal(result.series[names.error_norm(k.estimator, k.lc_mode)],
+                              np.linalg.norm(scores[k].error, axis=1))
+    assert np.array_equal(result.series[names.force("z", key.label)] - result.series[names.force("z", "true")],
+                          scores[key].error[:, 2])
+    assert np.array_equal(result.time, np.rint(result.time / 0.002) / 500)  # exact step times n / (1/h)
     assert result.summary["mae_N"]["EFOGM"]["constant"] == scores[key].as_dict()
     assert names.q("beta", "analytic") not in result.series
 

@@ -91,6 +91,25 @@ def test_element_stiffness_follows_each_element_length():
     assert abs(expected - mean_k) > 20 * abs(got - expected)    # the test tells the two chains apart
 
 
+@pytest.mark.parametrize("material", ["linear", "niti"])
+def test_element_twist_follows_each_element_length(material):
+    """A tip torque M_z twists joint i by φ_z,i = M_z·le_i/(G·J) (torsion G·J/le_i per element, the
+    compiled loop's dk_i = k_t,i − k_b,i); one mean dk would twist every joint alike. The NiTi
+    section sees no bending here, so both laws must give the same closed form."""
+    built = _uneven()
+    twin = Twin.from_robot(ROBOT, as_built=built, secondary_backbones=False, disc_mass=0.0, friction=False,
+                           material=material, **_QUIET)
+    r, le = built.params, twin.layout.element_lengths
+    gj = r.backbone_shear_modulus * r.backbone_polar_moment
+    mz = 2e-4                                         # N·m: φ_z ~ 1e-3 rad per joint, J_l⁻¹ − I ~ 1e-7
+    twin.set_tip_wrench([0, 0, 0, 0, 0, mz])
+    twin.settle(tol=1e-11)
+    q = twin.data.qpos[twin._ball_q[:, None] + np.arange(4)]   # (N, 4) w, x, y, z
+    phi_z = 2.0 * np.arctan2(q[:, 3], q[:, 0])        # pure twist: q = (cos φ/2, 0, 0, sin φ/2)
+    np.testing.assert_allclose(phi_z, mz * le / gj, rtol=1e-5)
+    assert np.ptp(le) / np.mean(le) > 0.5             # the elements differ: a mean dk would be far off
+
+
 def test_gauges_read_gain_times_tension_plus_offset():
     built = dataclasses.replace(as_built(ROBOT, 4), time_skew=0.0)
     twin = Twin.from_robot(ROBOT, as_built=built, hanging_masses=(0.3, 0.1, 0.0), **_QUIET)

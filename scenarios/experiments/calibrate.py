@@ -45,7 +45,7 @@ class CalibrateConfig:
     cables: tuple[int, ...] = field(default=(1, 2, 3), metadata={"range": (1, 3), "help": "cables, in turn"})
     unload: bool = field(default=True, metadata={"help": "take the weights off again (gives mu)"})
     material: str = field(default="auto", metadata={
-        "choices": ("linear", "eq44", "eq45", "eq46", "auto"), "help": "twin NiTi law (auto: as x-push)"})
+        "choices": ("linear", "niti", "eq44", "eq45", "eq46", "auto"), "help": "twin NiTi law (auto: as x-push)"})
     friction: bool = field(default=True, metadata={"help": "twin cable-disc friction"})
     as_built: int = field(default=0, metadata={"range": (-1, 2**31 - 1),
                                                "help": "seed of the as-built twin robot (-1: as drawn)"})
@@ -105,6 +105,8 @@ def _parameters(cal: Calibration, built) -> tuple[list[str], list[list]]:
                   float(built.gauge_offset[k])],
                  [f"gauge {k + 1} gain", float(g.gain[k]), float(g.gain_se[k]), float(built.gauge_gain[k])]]
     rows += [[f"E break {i} (rad)", b, None, None] for i, b in enumerate(law.breaks[1:], 1)]
+    # an unidentified value has a NaN standard error: "n/a" in the table, null in JSON
+    rows = [[v if not isinstance(v, float) or np.isfinite(v) else None for v in r] for r in rows]
     return ["parameter", "calibrated", "std_error", "true"], rows
 
 

@@ -18,24 +18,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
-from estimators.projection import PAPER_PRIOR, Prior
-from scenarios.experiments.lab import to_log
-from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces
+from estimators.log_file import save_log
+from scenarios.experiments.lab import step_times, to_log
+from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
+                                            estimate, score_forces)
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
+from scenarios.io.recording import stream_frame
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult
 from twin import Twin
 
 __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers",
-           "estimate", "score", "simulate_model", "to_result", "run_push", "PRIOR_NAMES", "PRIORS",
+           "estimate", "score", "simulate_model", "to_result", "run_push", "save_lab_log", "PRIOR_NAMES", "PRIORS",
            "AXES"]
 
-# eq 31 priors: "paper" = Se diag(0,1,0,1,1,1), Wse [1,0,1,0,0,0] (Fy = 0, no moments);
-# "force" = no moments only (a pure tip force of any direction)
-PRIORS = {"paper": PAPER_PRIOR, "force": Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))}
-PRIOR_NAMES = tuple(PRIORS)
 
-_AUTO_LAW = {3: "eq45", 7: "eq46"}  # the paper's with-external-force corrections
 
 
 def _m(default, help_text, *, unit=None, range_=None, choices=None):
@@ -60,8 +57,8 @@ class PushConfig:
     unload: bool = _m(False, "ramp back to 0 over ramp_s after the hold")
     hanging_mass_kg: float = _m(0.5, "weight on `cable`", unit="kg", range_=(0.0, 5.0))
     cable: int = _m(1, "cable carrying the weight", range_=(1, 3))
-    material: str = _m("auto", "twin NiTi bending law (auto: eq45 for 3 discs, eq46 for 7)",
-                       choices=("linear", "eq44", "eq45", "eq46", "auto"))
+    material: str = _m("auto", "twin NiTi bending law (auto: niti, the superelastic fibre law)",
+                       choices=("linear", "niti", "eq44", "eq45", "eq46", "auto"))
     hysteresis: bool = _m(False, "twin loading/unloading hysteresis")
     friction: bool = _m(True, "twin cable-disc friction (capstan)")
     as_built: int = _m(0, "seed of the as-built twin robot and lab (-1: the robot as drawn)", range_=(-1, 2**31 - 1))
@@ -74,8 +71,9 @@ class PushConfig:
                                      choices=("IFS", "EIFS", "EFOGM"))
     lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "oracle"), "Lc modes to run",
                                    choices=("constant", "measured", "model", "oracle"))
-    modulus: str = _m("auto", "estimators' modulus law (auto: the twin's material; constant if linear)",
-                      choices=("constant", "eq44", "eq45", "eq46", "auto"))
+    modulus: str = _m("constant", "estimators' modulus law: constant (the nominal preset's Ea) or one of "
+                      "the paper's fitted corrections; never taken from the twin",
+                      choices=("constant", "eq44", "eq45", "eq46"))
     routing: str = _m("arc", "estimators' and simulation's cable routing: arc (the paper's eq 6-7) or chord "
                       "(eq 5, straight between discs, as the twin)", choices=("arc", "chord"))
     q_source: str = _m("orientation", "beta, gamma from the end-disc orientation or (as the paper) from "
@@ -88,7 +86,8 @@ class PushConfig:
     simulate_model: bool = _m(True, "run the analytic model's dynamic simulation alongside")
     model_disc_mass: bool = _m(False, "analytic simulation includes the disc masses")
     estimator_disc_mass: bool = _m(False, "estimators' model includes the disc masses (the paper's does not)")
-    frame_interval_s: float = _m(0.25, "3D snapshot interval", unit="s", range_=(0.001, 100.0))
+    frame_interval_s: float = _m(1 / 30, "3D snapshot interval (1/30 s: 30 frames per simulated second)",
+                                 unit="s", range_=(0.001, 100.0))
 
     def __post_init__(self) -> None:
         _unit(self.direction)
@@ -133,7 +132,8 @@ def _weights(config: PushConfig) -> np.ndarray:
 
 
 def _twin_material(value: str, robot) -> str:
-    return _AUTO_LAW.get(robot.n_discs, "eq46") if value == "auto" else value
+    """The twin's law: "auto" is the superelastic fibre law (the real robot's backbone)."""
+    return "niti" if value == "auto" else value
 
 
 @dataclass
@@ -143,7 +143,7 @@ class PushRun:
     Attributes:
         log: the lab's measurements (raw sensors + truth), time in twin time.
         frames: 3D snapshots, time relative to the push start ``t0``.
-        t: (N,) s, sample times relative to ``t0`` (the settled twin).
+        t: (N,) s, sample times relative to ``t0`` (the settled twin), exact on the twin's step grid.
         t0: s, twin time when the pre-roll starts.
         material: the twin's NiTi law actually used ("auto" resolved).
         direction: (3,) unit push direction, base frame.
@@ -180,23 +180,27 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
         t = sample.time - t0
         progress(t / total, f"t = {t:.1f} s")
         if sampler.due(t):
-            frames.append(Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])}))
+            frame = Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])})
+            frame.time -= t0
+            frames.append(frame)
+            stream_frame(frame)
         # the push for the next interval, evaluated at its midpoint
         f = push_profile(config, np.array([t + 0.5 / config.mocap_rate]))[0]
         tw.set_tip_wrench(np.concatenate([f * direction, np.zeros(3)]))
 
     # the oracle's Lc on the nominal length: the true compression (scenarios/experiments/lab.py)
     log = to_log(twin.run(total, callback=on_sample), length_offset=twin.robot.length - robot.length)
+    h = float(twin.model.opt.timestep)
     for fr in frames:
-        fr.time -= t0
-    t = log.time - t0
+        fr.time = float(step_times(fr.time, h, t0))
+    t = step_times(log.time, h, t0)
     return PushRun(log=log, frames=frames, t=t, t0=t0, material=material, direction=direction,
                    window=t >= config.preroll_s - 1e-9, as_built=twin.as_built.to_dict())
 
 
-def estimator_model(config: PushConfig, robot, material: str) -> tuple[str, AnalyticModel]:
-    """The estimators' modulus law ("auto": the twin's; constant for a linear twin) and model."""
-    law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
+def estimator_model(config: PushConfig, robot) -> tuple[str, AnalyticModel]:
+    """The estimators' modulus law (``config.modulus``, independent of the twin's) and model."""
+    law = config.modulus
     return law, AnalyticModel(robot, modulus=law, friction=config.friction,
                               include_disc_mass=config.estimator_disc_mass, routing=config.routing)
 
@@ -246,8 +250,8 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
     for key, out in estimates.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = scores[key].as_dict()
         for a, ax in enumerate(AXES):
-            series[names.force(ax, key.label)] = out.wrench[:, a]
-            series[names.error(ax, key.label)] = scores[key].error[:, a]
+            series[names.force(ax, key.label)] = out.wrench[:, a]  # error = this − force/<ax>/true
+        series[names.error_norm(key.estimator, key.lc_mode)] = np.linalg.norm(scores[key].error, axis=1)
         if key.estimator == "EIFS" or (key.estimator == "EFOGM" and "EIFS" not in config.estimators):
             series[names.q("Lc", key.lc_mode)] = out.q[:, 2]
     for fr in run.frames:
@@ -268,14 +272,21 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
-                          time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)})
+                          time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)},
+                          lab_log=log)
+
+
+def save_lab_log(result: ScenarioResult, path) -> None:
+    """Write the run's lab log (raw sensors, reference = true wrench, true q) in the
+    ``estimators.log_file`` schema; ``ctwin estimate`` reads it back."""
+    save_log(result.lab_log, path)
 
 
 def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) -> ScenarioResult:
     """Run one push experiment on ``robot`` (RobotParams): simulate → estimate → score → result."""
     progress = progress or (lambda *_: None)
     run = simulate(config, robot=robot, seed=seed, progress=progress)
-    law, model = estimator_model(config, robot, run.material)
+    law, model = estimator_model(config, robot)
     estimates = estimate(run.log, observers(config, model))
     scores = score(run, estimates)
     q_model = None
