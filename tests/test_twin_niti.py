@@ -145,3 +145,22 @@ def test_niti_parameters_are_checked():
         R7.replace(niti_unloading_start_stress=7e8)
     with pytest.raises(ValueError, match="niti_transformation_strain"):
         R7.replace(niti_transformation_strain=0.0)
+
+
+def test_per_element_lengths_match_one_section_per_length():
+    """NiTiBending with (N,) element lengths = N single-joint sections of those lengths, here
+    well into the plateau (the curvature θ/le_i and Ea·I/le_i per joint); bad lengths raise."""
+    le = np.array([0.02, 0.03, 0.045])
+    mixed = NiTiBending(LAW, n_elements=3, element_length=le, radius=C)
+    single = [NiTiBending(LAW, n_elements=1, element_length=x, radius=C) for x in le]
+    strain = 3.0 * LAW.start_am / LAW.ea                   # outer-fibre strain past σAs
+    theta = np.column_stack([strain * le / C, 0.5 * strain * le / C])   # θ = κ·le, κ = ε/c
+    for th in (theta, 0.5 * theta, 0.0 * theta):          # load and unload: the fibre states follow
+        got = mixed.moment(th)
+        want = np.vstack([s.moment(th[i:i + 1]) for i, s in enumerate(single)])
+        assert got == pytest.approx(want, rel=1e-14, abs=1e-18)
+    assert np.abs(mixed.correction(theta)).max() > 0.0      # past the linear range
+    with pytest.raises(ValueError, match="element_length"):
+        NiTiBending(LAW, n_elements=2, element_length=le, radius=C)
+    with pytest.raises(ValueError, match="element_length"):
+        NiTiBending(LAW, n_elements=3, element_length=[0.02, -0.01, 0.03], radius=C)

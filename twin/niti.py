@@ -126,11 +126,13 @@ def fibre_stress(strains, p, state):
 def _section(theta, inv_le, fx, fy, fw, p, state, k_lin, out):
     """out (N, 2) = k_lin·θ − M(θ) N·m for joints θ (N, 2); fibre states (N, F, 4) advance.
 
+    Per joint i: κ = θ_i / le_i with ``inv_le`` (N,) 1/m, and ``k_lin`` (N,) = Ea·I/le_i N·m/rad.
+
     A joint whose fibres are all virgin austenite (ξ = εp = 0) and stay below σAs is linear,
     M = Ea·I·κ exactly: its correction is 0 and its fibres are left as they are.
     """
     for i in range(theta.shape[0]):
-        kx, ky = theta[i, 0] * inv_le, theta[i, 1] * inv_le
+        kx, ky = theta[i, 0] * inv_le[i], theta[i, 1] * inv_le[i]
         clean, emax = True, 0.0
         for f in range(fx.shape[0]):
             clean = clean and state[i, f, 0] == 0.0 and state[i, f, 2] == 0.0
@@ -143,8 +145,8 @@ def _section(theta, inv_le, fx, fy, fw, p, state, k_lin, out):
             sig = _fibre(kx * fy[f] - ky * fx[f], p, state[i, f])
             mx += fw[f] * sig * fy[f]
             my -= fw[f] * sig * fx[f]
-        out[i, 0] = k_lin * theta[i, 0] - mx
-        out[i, 1] = k_lin * theta[i, 1] - my
+        out[i, 0] = k_lin[i] * theta[i, 0] - mx
+        out[i, 1] = k_lin[i] * theta[i, 1] - my
 
 
 def section_fibres(radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -179,7 +181,8 @@ class NiTiBending:
     """NiTi bending correction of N joints, one fibre state per joint and fibre.
 
     Args:
-        law: :class:`NiTiLaw`. n_elements: N. element_length: le, m. radius: backbone radius c, m.
+        law: :class:`NiTiLaw`. n_elements: N. element_length: le, m, one for all joints or (N,) per
+        joint (an as-built chain). radius: backbone radius c, m.
     Same interface as :class:`twin.material.BendingMaterial`: ``correction(θ (N, 2) rad) ->
     (N, 2) N·m``, ``reset``, ``get_state``, ``set_state``.
     """
@@ -187,12 +190,16 @@ class NiTiBending:
     law_name = "niti"
     hysteresis = True
 
-    def __init__(self, law: NiTiLaw, *, n_elements: int, element_length: float, radius: float) -> None:
+    def __init__(self, law: NiTiLaw, *, n_elements: int, element_length, radius: float) -> None:
         self.law = law
         self._p = law.array()
-        self._inv_le = 1.0 / float(element_length)
+        n = int(n_elements)
+        le = np.asarray(element_length, dtype=float)
+        if le.ndim > 1 or (le.ndim == 1 and le.shape != (n,)) or not np.all(le > 0.0):
+            raise ValueError(f"element_length must be > 0, scalar or ({n},); got {element_length!r}")
+        self._inv_le = np.ascontiguousarray(np.broadcast_to(1.0 / le, (n,)))   # (N,) 1/m
         self._fx, self._fy, self._fw = section_fibres(radius)
-        self._k = law.ea * float(np.sum(self._fw * self._fy**2)) * self._inv_le   # Ea·I/le, quadrature I
+        self._k = law.ea * float(np.sum(self._fw * self._fy**2)) * self._inv_le   # (N,) Ea·I/le_i, quadrature I
         self.state = np.zeros((int(n_elements), self._fx.size, 4))
         self._out = np.zeros((int(n_elements), 2))
         self.reset()
@@ -214,7 +221,7 @@ class NiTiBending:
 
     def moment(self, theta: np.ndarray) -> np.ndarray:
         """NiTi moment (N, 2) N·m of joints bent by θ (N, 2) rad (advances the fibre states)."""
-        return self._k * np.asarray(theta, dtype=float) - self.correction(theta)
+        return self._k[:, None] * np.asarray(theta, dtype=float) - self.correction(theta)
 
     def correction(self, theta: np.ndarray) -> np.ndarray:
         """τ = Ea·I/le·θ − M(θ), (N, 2) N·m: what to add to the linear joint springs."""

@@ -36,16 +36,18 @@ def loop_arguments(m, d, cables, ball_q, ball_v, dk, law, section, phi, corr, ac
     """The arguments of :func:`run_steps` after n and before time: views of model ``m`` and data ``d``.
 
     cables: the :class:`twin.friction.CableSolver` (its outputs are written in place); ball_q,
-    ball_v (N,) joint addresses; dk N·m/rad; law LAW_*; section: NiTiBending.kernel_args() or
+    ball_v (N,) joint addresses; dk (N,) or scalar N·m/rad, k_t − k_b per element; law LAW_*; section: NiTiBending.kernel_args() or
     None; phi (N, 3), corr (N, 2) scratch / given moments; actuator, cable (3,) ids; g m/s².
     """
     n_el = phi.shape[0]
     if section is None:                                  # placeholders of the same types: one specialisation
-        section = (1.0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(8), np.zeros((n_el, 1, 4)), 0.0)
+        section = (np.ones(n_el), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(8), np.zeros((n_el, 1, 4)),
+                   np.zeros(n_el))
     c = cables
     return (*C_FUNCTIONS, m._address, d._address, d.qpos, d.qvel, d.qfrc_applied, d.qfrc_smooth, d.ctrl,
             d.ten_J.reshape(m.ntendon, m.nv), d.site_xpos, d.cdof, d.subtree_com[c._root], d.M,
-            np.asarray(ball_q, dtype=np.int64), np.asarray(ball_v, dtype=np.int64), float(dk), int(law), *section,
+            np.asarray(ball_q, dtype=np.int64), np.asarray(ball_v, dtype=np.int64),
+            np.ascontiguousarray(np.broadcast_to(np.asarray(dk, dtype=float), (n_el,))), int(law), *section,
             phi, np.zeros((n_el, 2)), corr, c.route, c._nanc, c._diag,
             m.dof_damping, float(m.opt.timestep), np.asarray(actuator, dtype=np.int64), m.tendon_armature,
             np.asarray(cable, dtype=np.int64), float(g), c.mu, c.line_wrap, c.x, c.qfrc, c.profile, c.rates,
@@ -59,7 +61,8 @@ def run_steps(n, f_step1, f_step2, f_act, f_acc, f_int, f_factor, f_solve, m, d,
               line_wrap, x, qfrc_c, profile, rates, wraps, gauge, qvel0, dv, tj, sweeps, tol, time):
     """Advance ``n`` steps from simulated ``time``; returns the time after them, s.
 
-    Joints: ball_q (N,) quaternion and ball_v (N,) first-dof addresses, dk = k_t − k_b N·m/rad,
+    Joints: ball_q (N,) quaternion and ball_v (N,) first-dof addresses, dk (N,) = k_t − k_b N·m/rad per
+    element, the NiTi section's inv_le (N,) 1/m and k_lin (N,) N·m/rad per element,
     phi (N, 3) rad scratch, theta (N, 2) rad scratch, corr (N, 2) N·m bending moments on φ⊥
     (``law`` LAW_GIVEN: filled by the caller for one step, n = 1).
 
@@ -77,7 +80,7 @@ def run_steps(n, f_step1, f_step2, f_act, f_acc, f_int, f_factor, f_solve, m, d,
             any_mass = any_mass or mass[j] > 0.0
         f_step1(m, d)
         qfrc_applied[:] = 0.0
-        if law == LAW_LINEAR:                            # torsion only: τ = J_l⁻¹(φ)·(0, 0, −dk·φ_z)
+        if law == LAW_LINEAR:                            # torsion only: τ = J_l⁻¹(φ)·(0, 0, −dk_i·φ_z)
             torsion_torques(qpos, ball_q, dk, ball_v, qfrc_applied)
         else:
             rotation_vectors(qpos, ball_q, phi)
