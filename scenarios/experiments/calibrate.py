@@ -27,7 +27,7 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.results import ScenarioResult, format_text_table
 from twin import Twin
 
-__all__ = ["COMMAND", "CONFIG", "CalibrateConfig", "DEFAULT_ROBOTS", "collect", "run", "format_table",
+__all__ = ["COMMAND", "CONFIG", "CalibrateConfig", "DEFAULT_ROBOTS", "collect", "identify", "run", "format_table",
            "add_arguments", "main"]
 
 COMMAND = "calibrate"  # the ctwin sub-command (scenarios.cli.registry)
@@ -103,15 +103,20 @@ def _parameters(cal: Calibration, robot) -> tuple[list[str], list[list]]:
     return ["parameter", "calibrated", "std_error", "true"], rows
 
 
-def run(config: CalibrateConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
-    """The calibration experiment on one robot (module doc)."""
+def identify(config: CalibrateConfig, *, robot, seed: int = 0, progress=None):
+    """The protocol on a fresh twin of ``robot``: (twin material, HangingWeightData, Calibration)."""
     material = _twin_material(config.material, robot)
     twin = Twin.from_robot(robot, material=material, friction=config.friction, mocap_rate=config.mocap_rate,
                            mocap_position_noise=config.mocap_position_noise,
                            mocap_orientation_noise=config.mocap_orientation_noise,
                            tension_noise=config.tension_noise, seed=seed)
     data = collect(twin, config, progress)
-    cal = calibrate_hanging_weights(robot, data, routing=config.routing)
+    return material, data, calibrate_hanging_weights(robot, data, routing=config.routing)
+
+
+def run(config: CalibrateConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
+    """The calibration experiment on one robot (module doc)."""
+    material, data, cal = identify(config, robot=robot, seed=seed, progress=progress)
     level = np.arange(len(data.mass), dtype=float)
     series = {f"level/{name}": v for name, v in (
         ("cable", data.cable.astype(float)), ("mass_kg", data.mass), ("beta_rad", data.q[:, 0]),

@@ -20,6 +20,12 @@ Sources (twin side or estimator side):
   disc_mass_ignored   estimators' model without the disc masses (as the paper)
   arc_routing         estimators' model routes the cables along arcs, ΔL = dβcosα (the
                       paper's eq 6–7) instead of the chords between discs (eq 5)
+  calibration         estimators' E(β), μ and gauge correction from a hanging-weight
+                      calibration (the file `calibration`, or identified on a separate twin
+                      run) instead of the twin's true parameters
+
+Every other variant gives the estimators the parameters `estimator_params` (default
+"true": the budget attributes the error to the sources above).
 """
 
 from __future__ import annotations
@@ -33,6 +39,7 @@ import numpy as np
 
 from scenarios.experiments import push_pipeline as push
 from scenarios.experiments.pipeline import ObserverKey
+from scenarios.experiments.estimator_params import PARAMS, corrected_log
 from scenarios.experiments.push_pipeline import PushConfig
 from scenarios.cli.common import entry_points, script_main
 from scenarios.io import names
@@ -62,6 +69,7 @@ SOURCES = {
     "gravity": ({"gravity_on_robot": True}, "oracle", "ideal"),
     "disc_mass_ignored": ({"estimator_disc_mass": False}, "oracle", "ideal"),
     "arc_routing": ({"routing": "arc"}, "oracle", "ideal"),
+    "calibration": ({"estimator_params": "calibrated"}, "oracle", "ideal"),
 }
 
 
@@ -76,6 +84,10 @@ class ErrorBudgetConfig:
     hold_s: float = field(default=1.0, metadata={"range": (0.0, 3600.0), "unit": "s"})
     unload: bool = field(default=True, metadata={"help": "ramp back to 0 (hysteresis shows only then)"})
     kp: float = field(default=12.0, metadata={"range": (1e-3, 1e4), "unit": "1/s"})
+    estimator_params: str = field(default="true", metadata={
+        "choices": PARAMS, "help": "estimators' parameters of every variant but 'calibration'"})
+    calibration: str = field(default="", metadata={
+        "help": "calibration TOML of the 'calibration' source (\"\": identified on a separate twin run)"})
     workers: int = field(default=0, metadata={"range": (0, 256), "help": "processes (0: all cores)"})
 
 
@@ -100,7 +112,7 @@ def _variants(config: ErrorBudgetConfig) -> dict[str, tuple[dict, str]]:
 
 def _is_noisy(overrides: dict) -> bool:
     merged = {**IDEAL, **overrides}
-    return any(merged[k] > 0 for k in _NO_NOISE)
+    return any(merged[k] > 0 for k in _NO_NOISE) or merged.get("estimator_params") == "calibrated"
 
 
 def _one(args):
@@ -108,8 +120,8 @@ def _one(args):
     push_kwargs, robot, seed, mode = args
     config = PushConfig(**push_kwargs)
     run = push.simulate(config, robot=robot, seed=seed)
-    _, model = push.estimator_model(config, robot, run.material)
-    scores = push.score(run, push.estimate(run.log, push.observers(config, model)))
+    params = push.estimator_parameters(config, robot, run.material, seed)
+    scores = push.score(run, push.estimate(corrected_log(run.log, params), push.observers(config, params.model)))
     mae: dict = {}
     for key, sc in scores.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = sc.mae_norm
@@ -121,7 +133,8 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
     progress = progress or (lambda *_: None)
     base = {**IDEAL, "force_max_N": config.force_max_N, "ramp_s": config.ramp_s, "hold_s": config.hold_s,
             "unload": config.unload, "kp": config.kp, "simulate_model": False,
-            "lc_modes": ("constant", "oracle"), "frame_interval_s": 100.0}
+            "lc_modes": ("constant", "oracle"), "frame_interval_s": 100.0,
+            "estimator_params": config.estimator_params, "calibration": config.calibration}
     variants = _variants(config)
     jobs, keys = [], []
     for name, (overrides, mode) in variants.items():
@@ -166,7 +179,8 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
         row += [None if name == "ideal" else contribution[name][e] for e in estimators]
         rows.append(row)
     summary = {"robot": robot.name, "ideal": IDEAL, "sources": {n: SOURCES[n][0] for n in config.sources},
-               "mae_norm_N": stats, "contribution_N": contribution, "seeds": config.seeds}
+               "mae_norm_N": stats, "contribution_N": contribution, "seeds": config.seeds,
+               "estimator_params": config.estimator_params, "calibration": config.calibration}
     return ScenarioResult(name="error-budget", config={"scenario": config_to_dict(config), "robot": robot.name,
                                                        "seed": seed},
                           time=t, series=series, summary=summary, tables={"budget": (header, rows)})

@@ -15,6 +15,7 @@ import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
 from estimators.projection import PAPER_PRIOR, Prior
+from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
 from scenarios.experiments.lab import to_log
 from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces
 from scenarios.io import names
@@ -23,7 +24,7 @@ from scenarios.io.results import Frame, FrameSampler, ScenarioResult
 from twin import Twin
 
 __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers",
-           "estimate", "score", "simulate_model", "to_result", "run_push", "PRIOR_NAMES", "PRIORS",
+           "estimator_parameters", "estimate", "score", "simulate_model", "to_result", "run_push", "PRIOR_NAMES", "PRIORS",
            "AXES"]
 
 # eq 31 priors: "paper" = Se diag(0,1,0,1,1,1), Wse [1,0,1,0,0,0] (Fy = 0, no moments);
@@ -71,6 +72,10 @@ class PushConfig:
                                    choices=("constant", "measured", "model", "oracle"))
     modulus: str = _m("auto", "estimators' modulus law (auto: the twin's material; constant if linear)",
                       choices=("constant", "eq44", "eq45", "eq46", "auto"))
+    estimator_params: str = _m("nominal", "estimators' parameters: nominal preset, calibrated (the file "
+                               "`calibration`, or identified on a separate twin run if \"\") or the twin's true "
+                               "ones (attribution only); docs/calibration.md", choices=PARAMS)
+    calibration: str = _m("", "calibration TOML for estimator_params = calibrated (\"\": a separate run)")
     routing: str = _m("arc", "estimators' and simulation's cable routing: arc (the paper's eq 6-7) or chord "
                       "(eq 5, straight between discs, as the twin)", choices=("arc", "chord"))
     q_source: str = _m("orientation", "beta, gamma from the end-disc orientation or (as the paper) from "
@@ -192,6 +197,14 @@ def estimator_model(config: PushConfig, robot, material: str) -> tuple[str, Anal
                               include_disc_mass=config.estimator_disc_mass, routing=config.routing)
 
 
+def estimator_parameters(config: PushConfig, robot, material: str, seed: int) -> EstimatorParams:
+    """The estimators' model per ``config.estimator_params`` (scenarios.experiments.estimator_params)."""
+    return resolve(config.estimator_params, config.calibration, robot=robot, seed=seed, material=material,
+                   friction=config.friction, routing=config.routing,
+                   include_disc_mass=config.estimator_disc_mass,
+                   nominal=lambda: estimator_model(config, robot, material))
+
+
 def observers(config: PushConfig, model: AnalyticModel) -> dict:
     """{ObserverKey: fresh observer} for every configured estimator × Lc mode."""
     return build_observers(model, estimators=config.estimators, lc_modes=config.lc_modes,
@@ -205,8 +218,10 @@ def score(run: PushRun, estimates: dict) -> dict[ObserverKey, ForceScore]:
     return score_forces(estimates, run.log.true_wrench[:, :3], run.window)
 
 
-def simulate_model(config: PushConfig, robot, law: str, direction: np.ndarray, t_rel: np.ndarray) -> np.ndarray:
-    """The analytic model's dynamics with the same weight and push: q (N, 3) at ``t_rel`` s."""
+def simulate_model(config: PushConfig, robot, law, direction: np.ndarray, t_rel: np.ndarray) -> np.ndarray:
+    """The analytic model's dynamics with the same weight and push: q (N, 3) at ``t_rel`` s.
+
+    ``robot``: RobotParams of the model; ``law``: modulus name or ModulusLaw."""
     model = AnalyticModel(robot, modulus=law, hanging_masses=_weights(config), include_disc_mass=config.model_disc_mass,
                           friction=config.friction, routing=config.routing)
     q0 = model.solve_static(np.zeros(3))
@@ -219,7 +234,7 @@ def simulate_model(config: PushConfig, robot, law: str, direction: np.ndarray, t
 
 
 def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, law: str, estimates: dict,
-              scores: dict, q_model: np.ndarray | None) -> ScenarioResult:
+              scores: dict, q_model: np.ndarray | None, params: dict | None = None) -> ScenarioResult:
     """Series (named by ``scenarios.io.names``), frames with the estimated forces, summary, MAE table."""
     log, t = run.log, run.t
     q_measured = log.q_position if config.q_source == "position" else log.q_orientation  # what the estimators use
@@ -256,6 +271,8 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
                "mae_window_s": [float(t[window][0]), float(t[window][-1])],
                "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
                "mae_N": mae}
+    if params is not None:
+        summary["estimator_params"] = params
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
@@ -266,12 +283,15 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     """Run one push experiment on ``robot`` (RobotParams): simulate → estimate → score → result."""
     progress = progress or (lambda *_: None)
     run = simulate(config, robot=robot, seed=seed, progress=progress)
-    law, model = estimator_model(config, robot, run.material)
-    estimates = estimate(run.log, observers(config, model))
+    progress(1.0, f"estimator parameters: {config.estimator_params}")
+    params = estimator_parameters(config, robot, run.material, seed)
+    law, model = params.law, params.model
+    estimates = estimate(corrected_log(run.log, params), observers(config, model))
     scores = score(run, estimates)
     q_model = None
     if config.simulate_model:
         progress(1.0, "analytic dynamic simulation")
-        q_model = simulate_model(config, robot, law, run.direction, run.t)
+        sim_law = law if params.source == "nominal" else params.model.modulus
+        q_model = simulate_model(config, params.model.params, sim_law, run.direction, run.t)
     return to_result(config, robot=robot, seed=seed, name=name, run=run, law=law, estimates=estimates,
-                     scores=scores, q_model=q_model)
+                     scores=scores, q_model=q_model, params=params.summary())
