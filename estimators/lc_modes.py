@@ -6,6 +6,9 @@
   same order: far too coarse, as the paper found, §4.2);
 * ``model``: Lc from the tensions alone through the axial equilibrium
   ∂V/∂Lc(β, γ, Lc) = (D F)₃ at the measured β, γ (i.e. assuming no external axial load);
+* ``simulated``: the paper's real-time Lc, the analytic model simulated online from the
+  gauges and the *known* push (``truth.wrench``; :mod:`estimators.lc_simulated`), flagged
+  as using the known push (:data:`USES_KNOWN_PUSH`);
 * ``oracle``: the twin's true Lc (attribution only: it needs the simulation's truth).
 """
 
@@ -14,12 +17,14 @@ from __future__ import annotations
 import numpy as np
 
 from . import _observer_kernels as _ok
+from .lc_simulated import SimulatedLc
 from .measurement import Measurement, MeasurementLog
 from .modulus import PiecewiseLinearModulus
 
-__all__ = ["LC_MODES", "Q_SOURCES", "LcSelector", "axial_equilibrium_lc"]
+__all__ = ["LC_MODES", "Q_SOURCES", "USES_KNOWN_PUSH", "LcSelector", "axial_equilibrium_lc"]
 
-LC_MODES = ("constant", "measured", "model", "oracle")
+LC_MODES = ("constant", "measured", "model", "simulated", "oracle")
+USES_KNOWN_PUSH = ("simulated",)  # Lc modes fed the applied push (comparison with the paper only)
 Q_SOURCES = ("position", "orientation")
 
 
@@ -80,6 +85,7 @@ class LcSelector:
 
     def reset(self) -> None:
         self._constant_lc = self.nominal_lc
+        self._simulation = SimulatedLc(self.model) if self.lc_mode == "simulated" else None
 
     def _nominal(self, tensions: np.ndarray) -> float:
         if self._constant_lc is None:
@@ -94,6 +100,10 @@ class LcSelector:
             q[2] = self._nominal(m.tensions)
         elif self.lc_mode == "model":
             q[2] = axial_equilibrium_lc(self.model, q[:2], m.tensions)
+        elif self.lc_mode == "simulated":
+            if m.truth is None or m.truth.wrench is None:
+                raise ValueError("lc_mode = 'simulated' needs the known push (truth.wrench)")
+            q[2] = self._simulation.update(m.time, m.tensions, m.truth.wrench)[2]
         elif self.lc_mode == "oracle":
             if m.truth is None or m.truth.q is None:
                 raise ValueError("lc_mode = 'oracle' needs the true q (truth.q; simulation only)")
@@ -107,6 +117,10 @@ class LcSelector:
             q[:, 2] = self._nominal(log.tensions[0])
         elif self.lc_mode == "model":
             q[:, 2] = axial_equilibrium_lc(self.model, q[:, :2], log.tensions)
+        elif self.lc_mode == "simulated":
+            if log.true_wrench is None:
+                raise ValueError("lc_mode = 'simulated' needs the known push (true_wrench)")
+            q[:, 2] = self._simulation.batch(log.time, log.tensions, log.true_wrench)[:, 2]
         elif self.lc_mode == "oracle":
             if log.true_q is None:
                 raise ValueError("lc_mode = 'oracle' needs the true q (truth.q; simulation only)")

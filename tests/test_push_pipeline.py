@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from estimators import MeasurementLog
+from estimators.lc_modes import USES_KNOWN_PUSH
 from scenarios.cli.main import main as cli_main
 from scenarios.experiments import error_budget, push_pipeline
 from scenarios.experiments.pipeline import ForceScore, ObserverKey, estimate
@@ -47,10 +48,11 @@ def test_scores_are_typed_and_equal_the_error_they_summarise(short_push):
 
 
 def test_estimate_runs_on_a_lab_log_without_truth(short_push, robot7):
-    """The estimate stage needs only raw sensors (every Lc mode but the oracle)."""
+    """The estimate stage needs only raw sensors (every Lc mode but the oracle and those fed the known push)."""
     config, run, law, estimates, _ = short_push
     _, model = push_pipeline.estimator_model(config, robot7, run.material)
-    observers = {k: o for k, o in push_pipeline.observers(config, model).items() if k.lc_mode != "oracle"}
+    observers = {k: o for k, o in push_pipeline.observers(config, model).items()
+                 if k.lc_mode not in ("oracle", *USES_KNOWN_PUSH)}
     lab = estimate(_lab_only(run.log), observers)
     for key, out in lab.items():
         assert np.array_equal(out.wrench, estimates[key].wrench), key

@@ -22,7 +22,7 @@ import numpy as np
 from estimators.calibration import Calibration, HangingWeightData, calibrate_hanging_weights
 from estimators.kinematics import q_from_tip_pose
 from scenarios.cli.common import entry_points, script_main
-from scenarios.experiments.push_pipeline import _twin_material
+from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import ScenarioResult, format_text_table
 from twin import Twin

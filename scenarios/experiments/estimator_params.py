@@ -20,6 +20,7 @@ import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
 from estimators.calibration import Calibration, load_calibration
+from scenarios.experiments import calibrate
 
 __all__ = ["PARAMS", "CALIBRATION_SEED_OFFSET", "EstimatorParams", "resolve", "separate_calibration",
            "corrected_log"]
@@ -63,8 +64,6 @@ class EstimatorParams:
 
 def separate_calibration(robot, *, seed: int, material: str, friction: bool, routing: str) -> Calibration:
     """The ``calibrate`` protocol (default weights) on a separate twin, seed ``offset + seed``; cached."""
-    from scenarios.experiments import calibrate  # calibrate imports push_pipeline
-
     cal_seed = CALIBRATION_SEED_OFFSET + seed
     key = (repr(robot), cal_seed, material, friction, routing)
     if key not in _CACHE:
@@ -87,9 +86,10 @@ def resolve(params: str, calibration_file: str, *, robot, seed: int, material: s
     if params == "nominal":
         law, model = nominal()
         return EstimatorParams("nominal", law, model)
-    if params == "true":
-        return EstimatorParams("true", material, AnalyticModel(robot, modulus=material, friction=friction,
-                                                                 routing=routing, **model_kwargs))
+    if params == "true":  # the twin's law; a linear twin is the constant modulus
+        law = "constant" if material == "linear" else material
+        return EstimatorParams("true", law, AnalyticModel(robot, modulus=law, friction=friction, routing=routing,
+                                                            **model_kwargs))
     if calibration_file:
         cal, origin = load_calibration(calibration_file), str(calibration_file)
     else:

@@ -14,9 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
+from estimators.lc_modes import LC_MODES, USES_KNOWN_PUSH
 from estimators.projection import PAPER_PRIOR, Prior
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
 from scenarios.experiments.lab import to_log
+from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
@@ -32,7 +34,6 @@ __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model
 PRIORS = {"paper": PAPER_PRIOR, "force": Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))}
 PRIOR_NAMES = tuple(PRIORS)
 
-_AUTO_LAW = {3: "eq45", 7: "eq46"}  # the paper's with-external-force corrections
 
 
 def _m(default, help_text, *, unit=None, range_=None, choices=None):
@@ -68,8 +69,8 @@ class PushConfig:
     tension_noise: float = _m(0.01, "tension gauge noise sigma", unit="N", range_=(0.0, 10.0))
     estimators: tuple[str, ...] = _m(("IFS", "EIFS", "EFOGM"), "observers to run",
                                      choices=("IFS", "EIFS", "EFOGM"))
-    lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "oracle"), "Lc modes to run",
-                                   choices=("constant", "measured", "model", "oracle"))
+    lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "simulated", "oracle"), "Lc modes to run "
+                                   "(simulated: the paper's real-time Lc, fed the known push)", choices=LC_MODES)
     modulus: str = _m("auto", "estimators' modulus law (auto: the twin's material; constant if linear)",
                       choices=("constant", "eq44", "eq45", "eq46", "auto"))
     estimator_params: str = _m("nominal", "estimators' parameters: nominal preset, calibrated (the file "
@@ -130,10 +131,6 @@ def _weights(config: PushConfig) -> np.ndarray:
     masses[config.cable - 1] = config.hanging_mass_kg
     return masses
 
-
-
-def _twin_material(value: str, robot) -> str:
-    return _AUTO_LAW.get(robot.n_discs, "eq46") if value == "auto" else value
 
 
 @dataclass
@@ -270,7 +267,7 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
                "prior": config.prior, "n_samples": len(t), "n_samples_mae": int(window.sum()),
                "mae_window_s": [float(t[window][0]), float(t[window][-1])],
                "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
-               "mae_N": mae}
+               "mae_N": mae, "lc_modes_using_known_push": [m for m in config.lc_modes if m in USES_KNOWN_PUSH]}
     if params is not None:
         summary["estimator_params"] = params
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]

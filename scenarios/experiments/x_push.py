@@ -24,7 +24,7 @@ COMMAND = "x-push"  # the ctwin sub-command (scenarios.cli.registry)
 
 DEFAULT_ROBOTS = ("paper-7disc",)
 # §4.2: MAE of the force estimate, N; the paper's "real-time Lc" came from its dynamic
-# model fed with the measured forces — closest here to the `oracle` mode (docs/estimators.md)
+# model fed with the measured tensions and the known push: the `simulated` mode here
 PAPER_MAE_N = {"EIFS": {"constant": 0.1903, "real-time": 0.0866},
                "EFOGM": {"constant": 0.1908, "real-time": 0.0293}}
 
@@ -50,12 +50,17 @@ def format_table(result: ScenarioResult) -> str:
     for est, modes in s["mae_N"].items():
         for mode, v in modes.items():
             paper = s.get("paper_mae_N", {}).get(est, {})
-            ref = paper.get("constant" if mode == "constant" else "real-time") if mode in ("constant", "oracle") else None
-            rows.append([est, mode, v["x"], ref, v["y"], v["z"], v["norm"]])
+            ref = {"constant": paper.get("constant"), "simulated": paper.get("real-time")}.get(mode)
+            label = mode + " *" if mode in s.get("lc_modes_using_known_push", ()) else mode
+            rows.append([est, label, v["x"], ref, v["y"], v["z"], v["norm"]])
+    params = s.get("estimator_params", {})
     title = (f"{result.name} — {s['robot']}, push {s['peak_force_N']:.2f} N along {s['direction']}, "
-             f"twin {s['twin_material']}, estimators' E law {s['estimator_modulus']} (MAE in N)")
+             f"twin {s['twin_material']}, estimators' E law {s['estimator_modulus']}, "
+             f"{params.get('source', 'nominal')} parameters, q from {s['q_source']} (MAE in N)")
     notes = ["paper: §4.2 MAE of the force estimate (the push is along X only, so read it against MAE Fx);",
-             "       its constant Lc ↔ 'constant', its real-time Lc (dynamic model fed the measured forces) ↔ 'oracle'",
+             "       its constant Lc ↔ 'constant', its real-time Lc (dynamic model fed the measured tensions",
+             "       and the known push) ↔ 'simulated'; 'oracle' (the twin's true Lc) is for attribution only",
+             "* Lc mode fed the known push: not a sensorless estimate",
              "|ΔF|: mean Euclidean norm of the force-error vector"]
     return format_text_table(header, rows, title=title, notes=notes)
 

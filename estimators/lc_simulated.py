@@ -1,0 +1,81 @@
+"""The paper's real-time Lc (§4.2): the analytic dynamic model simulated online from the
+gauge tensions and the known push.
+
+The state [q, q̇] of eq 29, M(q) q̈ + C q̇ + K(q) = D(q) F + Jᵀ Fe (+ Q_f), starts at rest in
+the static equilibrium under the first sample's tensions and push, and is integrated by the
+model's fixed-step RK4 from one sample to the next with the inputs interpolated linearly
+between the two samples (causal: both are known when the later arrives). Gauge readings
+below 0 (noise on a slack cable) are taken as 0. It uses the *known* push Fe: the
+applied force the estimators are meant to find, so the mode is for comparison with the
+paper's real-time numbers, flagged as such in every output.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["SimulatedLc", "DEFAULT_STEP"]
+
+DEFAULT_STEP = 1e-4  # s, RK4 step (the x-push analytic simulation's)
+
+
+def _interp(t0: float, t1: float, a: np.ndarray, b: np.ndarray):
+    """Vectorised input t (S,) → (S, n), linear between a at t0 and b at t1."""
+    def fn(times):
+        s = ((np.asarray(times, dtype=float) - t0) / (t1 - t0))[:, None]
+        return a[None, :] + s * (b - a)[None, :]
+    return fn
+
+
+class SimulatedLc:
+    """Online simulation of the analytic model; q per sample, (3,) [β rad, γ rad, Lc m].
+
+    Args:
+        model: the estimators' :class:`~estimators.analytic_model.AnalyticModel`.
+        step: s, RK4 step (> 0).
+    """
+
+    def __init__(self, model, *, step: float = DEFAULT_STEP) -> None:
+        if not (isinstance(step, (int, float)) and 0 < step < np.inf):
+            raise ValueError(f"step = {step!r} is out of range: must be a finite time > 0 s")
+        self.model, self.step = model, float(step)
+        self.reset()
+
+    def reset(self) -> None:
+        self._t = None
+        self._q = self._qd = self._f = self._w = None
+
+    def update(self, time: float, tensions, wrench) -> np.ndarray:
+        """q (3,) at ``time`` s given the gauge tensions (3,) N and the known push wrench (6,)."""
+        f = np.clip(np.asarray(tensions, dtype=float), 0.0, None)
+        w = np.asarray(wrench, dtype=float)
+        if f.shape != (3,) or w.shape != (6,):
+            raise ValueError(f"tensions (3,) and wrench (6,) expected, got {f.shape} and {w.shape}")
+        if self._t is None:
+            self._q, self._qd = self.model.solve_static(f, w), np.zeros(3)
+        else:
+            if not time > self._t:
+                raise ValueError(f"time = {time!r} must be after the previous sample's {self._t!r}")
+            traj = self.model.simulate(np.array([self._t, time]), self._q, self._qd,
+                                       _interp(self._t, time, self._f, f), _interp(self._t, time, self._w, w),
+                                       method="RK4", step=self.step, vectorized=True)
+            self._q, self._qd = traj.q[-1], traj.qd[-1]
+        self._t, self._f, self._w = float(time), f, w
+        return self._q.copy()
+
+    def batch(self, time, tensions, wrench) -> np.ndarray:
+        """q (N, 3) for a whole log: time (N,) s, tensions (N, 3) N, wrench (N, 6); as :meth:`update`."""
+        t = np.asarray(time, dtype=float)
+        f = np.clip(np.asarray(tensions, dtype=float), 0.0, None)
+        w = np.asarray(wrench, dtype=float)
+        self.reset()
+        q0 = self.update(t[0], f[0], w[0])
+        if len(t) == 1:
+            return q0[None, :]
+
+        def of(x):
+            return lambda times: np.stack([np.interp(times, t, x[:, k]) for k in range(x.shape[1])], axis=1)
+
+        traj = self.model.simulate(t, q0, np.zeros(3), of(f), of(w), method="RK4", step=self.step, vectorized=True)
+        self._t, self._q, self._qd, self._f, self._w = float(t[-1]), traj.q[-1], traj.qd[-1], f[-1], w[-1]
+        return traj.q
