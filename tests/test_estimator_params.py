@@ -1,10 +1,13 @@
 """The push estimators' parameters: nominal, calibrated (file or separate run) or the twin's true ones."""
 
+import json
+
 import numpy as np
 import pytest
 
 from estimators.calibration import Calibration, GaugeCalibration
 from estimators.modulus import PiecewiseLinearModulus
+from scenarios.cli.main import main as cli_main
 from scenarios.experiments import calibrate, estimator_params, push_pipeline
 from scenarios.io.config import load_config
 
@@ -91,3 +94,16 @@ def test_bad_estimator_params_names_the_key():
 def test_unreadable_calibration_file_names_the_file(tmp_path, robot7):
     with pytest.raises(ValueError, match="missing.toml"):
         _resolve("calibrated", robot7, tmp_path / "missing.toml")
+
+
+def test_cli_calibration_flag_selects_the_calibrated_parameters(tmp_path, robot7):
+    path = _calibration(robot7).save(tmp_path / "cal.toml")
+    out = tmp_path / "out"
+    sets = ["preroll_s=0.1", "ramp_s=0.2", "hold_s=0.0", "simulate_model=false", 'estimators=["IFS"]',
+            'lc_modes=["constant"]']
+    argv = ["x-push", "--quiet", "--calibration", str(path), "--out", str(out)]
+    for s in sets:
+        argv += ["--set", s]
+    assert cli_main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["estimator_params"]["source"] == "calibrated"

@@ -20,6 +20,7 @@ it prints a line to stderr at most every few seconds (nothing with ``--quiet``).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import time
@@ -83,6 +84,10 @@ def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
     parser.add_argument("--seed", type=int, default=0, metavar="N",
                         help="seed of every random generator (sensor noise ...); default 0")
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    if config_cls is not None and "calibration" in {f.name for f in dataclasses.fields(config_cls)}:
+        parser.add_argument("--calibration", metavar="FILE",
+                            help="calibration TOML (ctwin calibrate): sets the config key calibration and, "
+                                 "where it defaults to nominal, estimator_params = calibrated")
     if config_cls is not None:
         parser.formatter_class = argparse.RawDescriptionHelpFormatter
         parser.epilog = "config keys (TOML file or --set KEY=VALUE):\n" + "\n".join(
@@ -97,6 +102,11 @@ def execute(module, args) -> list[ScenarioResult]:
     """Load config and robots, run the scenario per robot, write outputs, log to rerun,
     print tables. Returns the results (one per robot)."""
     overrides = dict(parse_override(s) for s in args.set)
+    if getattr(args, "calibration", None):
+        overrides.setdefault("calibration", args.calibration)
+        params = {f.name: f.default for f in dataclasses.fields(module.CONFIG)}.get("estimator_params")
+        if params == "nominal":
+            overrides.setdefault("estimator_params", "calibrated")
     config = load_config(module.CONFIG, args.config, overrides)
     robots = [load_robot(r) for r in args.robot]
     names = [r.name for r in robots]
