@@ -98,3 +98,26 @@ def test_ctwin_list_imports_no_scenario_code():
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env).stdout
     assert "x-push" in out and out.strip().splitlines()[-1] == "[]"
+
+
+def test_error_statistics_split_loading_and_unloading(robot7):
+    """MAE, RMS, max per phase against a direct computation; RMS ≥ MAE, max ≥ RMS; phases
+    partition the window (ramp up + hold | ramp back)."""
+    config = push_pipeline.PushConfig(preroll_s=0.1, ramp_s=0.2, hold_s=0.05, unload=True, simulate_model=False,
+                                      estimators=("EIFS",), lc_modes=("constant",))
+    run = push_pipeline.simulate(config, robot=robot7, seed=0)
+    _, model = push_pipeline.estimator_model(config, robot7, run.material)
+    sc = push_pipeline.score(run, estimate(run.log, push_pipeline.observers(config, model)))[ObserverKey("EIFS", "constant")]
+    ph = run.phases
+    assert not np.any(ph["loading"] & ph["unloading"]) and np.array_equal(ph["loading"] | ph["unloading"], run.window)
+    t_rel = run.t - config.preroll_s
+    assert np.all(t_rel[ph["unloading"]] > config.ramp_s + config.hold_s - 1.0 / config.mocap_rate)
+    for phase in ("all", "loading", "unloading"):
+        mask = run.window if phase == "all" else ph[phase]
+        e = sc.error[mask, 0]
+        st = sc.statistics[phase]
+        assert st["mae"]["x"] == pytest.approx(np.mean(np.abs(e)), rel=1e-12)
+        assert st["rms"]["x"] == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-12)
+        assert st["max"]["x"] == pytest.approx(np.max(np.abs(e)), rel=1e-12)
+        assert st["mae"]["norm"] <= st["rms"]["norm"] <= st["max"]["norm"]
+    assert sc.statistics["all"]["mae"]["norm"] == pytest.approx(sc.mae_norm, rel=1e-12)

@@ -18,7 +18,7 @@ from estimators.observers import ESTIMATORS, EstimateLog
 from estimators.projection import Prior
 from scenarios.io import names
 
-__all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "AXES"]
+__all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "error_statistics", "AXES"]
 
 AXES = ("x", "y", "z")
 
@@ -49,10 +49,24 @@ class ForceScore:
     error: np.ndarray
     mae: np.ndarray
     mae_norm: float
+    statistics: dict | None = None
 
     def as_dict(self) -> dict[str, float]:
         """{"x", "y", "z", "norm"}: N."""
         return {**{ax: float(self.mae[a]) for a, ax in enumerate(AXES)}, "norm": self.mae_norm}
+
+
+def error_statistics(error: np.ndarray, mask: np.ndarray) -> dict[str, dict[str, float]] | None:
+    """MAE, RMS and max |error| per axis and of |ΔF| over ``mask`` (N,) bool; error (N, 3) N.
+
+    Returns {"mae" | "rms" | "max": {"x", "y", "z", "norm"}} in N, or None for an empty mask."""
+    if not np.any(mask):
+        return None
+    e = error[mask]
+    cols = {**{ax: np.abs(e[:, a]) for a, ax in enumerate(AXES)}, "norm": np.linalg.norm(e, axis=1)}
+    return {"mae": {k: float(np.mean(v)) for k, v in cols.items()},
+            "rms": {k: float(np.sqrt(np.mean(v ** 2))) for k, v in cols.items()},
+            "max": {k: float(np.max(v)) for k, v in cols.items()}}
 
 
 def build_observers(model: AnalyticModel, *, estimators, lc_modes, q_source: str, prior: Prior,
@@ -81,11 +95,18 @@ def estimate(log: MeasurementLog, observers: dict) -> dict:
 
 
 def score_forces(estimates: dict[ObserverKey, EstimateLog], true_force: np.ndarray,
-                 window: np.ndarray) -> dict[ObserverKey, ForceScore]:
-    """Force error of each estimate against ``true_force`` (N, 3) N, MAE over ``window`` (N,) bool."""
+                 window: np.ndarray, phases: dict[str, np.ndarray] | None = None) -> dict[ObserverKey, ForceScore]:
+    """Force error of each estimate against ``true_force`` (N, 3) N, MAE over ``window`` (N,) bool.
+
+    ``phases``: {name: (N,) bool}, e.g. loading / unloading; ForceScore.statistics then holds
+    :func:`error_statistics` for "all" (the window) and each phase."""
     out = {}
     for key, est in estimates.items():
         err = est.wrench[:, :3] - true_force
+        stats = None
+        if phases is not None:
+            stats = {"all": error_statistics(err, window),
+                     **{name: error_statistics(err, window & m) for name, m in phases.items()}}
         out[key] = ForceScore(error=err, mae=np.array([np.mean(np.abs(err[window, a])) for a in range(3)]),
-                              mae_norm=float(np.mean(np.linalg.norm(err[window], axis=1))))
+                              mae_norm=float(np.mean(np.linalg.norm(err[window], axis=1))), statistics=stats)
     return out

@@ -155,6 +155,14 @@ class PushRun:
     direction: np.ndarray
     window: np.ndarray
 
+    @property
+    def phases(self) -> dict[str, np.ndarray]:
+        """{"loading", "unloading"}: (N,) bool; unloading = after the peak push (the ramp back)."""
+        f = np.linalg.norm(self.log.true_wrench[:, :3], axis=1)
+        peak = int(np.argmax(f))
+        down = (np.arange(len(f)) > peak) & (f < f[peak])
+        return {"loading": self.window & ~down, "unloading": self.window & down}
+
 
 def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
     """Settle the twin with the weight, then push: the lab log, 3D frames and time base."""
@@ -211,8 +219,9 @@ def observers(config: PushConfig, model: AnalyticModel) -> dict:
 
 
 def score(run: PushRun, estimates: dict) -> dict[ObserverKey, ForceScore]:
-    """Force error of every estimate against the true push, MAE over the push window."""
-    return score_forces(estimates, run.log.true_wrench[:, :3], run.window)
+    """Force error of every estimate against the true push, MAE over the push window; MAE, RMS
+    and max error over the window, its loading part (ramp up and hold) and its unloading ramp."""
+    return score_forces(estimates, run.log.true_wrench[:, :3], run.window, phases=run.phases)
 
 
 def simulate_model(config: PushConfig, robot, law, direction: np.ndarray, t_rel: np.ndarray) -> np.ndarray:
@@ -267,7 +276,9 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
                "prior": config.prior, "n_samples": len(t), "n_samples_mae": int(window.sum()),
                "mae_window_s": [float(t[window][0]), float(t[window][-1])],
                "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
-               "mae_N": mae, "lc_modes_using_known_push": [m for m in config.lc_modes if m in USES_KNOWN_PUSH]}
+               "mae_N": mae, "error_statistics_N": {e: {m: scores[ObserverKey(e, m)].statistics for m in modes}
+                                                    for e, modes in mae.items()},
+               "lc_modes_using_known_push": [m for m in config.lc_modes if m in USES_KNOWN_PUSH]}
     if params is not None:
         summary["estimator_params"] = params
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
