@@ -48,3 +48,18 @@ def test_noise_runs_over_seeds_deterministic_runs_once(result):
     assert stats["ideal"]["EIFS"]["n"] == 1 and stats["ideal"]["EIFS"]["std"] == 0.0
     assert stats["gauge_noise"]["EIFS"]["n"] == 2 and stats["gauge_noise"]["EIFS"]["std"] > 0.0
     assert np.all(np.isfinite(result.series["error/norm/EIFS/all"]))
+
+
+def test_confidence_interval_is_students_t():
+    """n = 2: half-width t(0.975, 1)·s/√2 with t = 12.7062 (table value), s = √2 for [1, 3]."""
+    ci = error_budget._mean_ci([1.0, 3.0])
+    assert ci["mean"] == 2.0 and ci["n"] == 2
+    assert ci["ci95"] == pytest.approx(12.7062, rel=1e-5)
+    assert error_budget._mean_ci([0.5])["ci95"] == 0.0
+
+
+def test_calibration_is_a_seeded_source():
+    """The calibration source gives the estimators calibrated parameters and runs over seeds."""
+    overrides, mode, baseline = error_budget.SOURCES["calibration"]
+    assert overrides == {"estimator_params": "calibrated"} and baseline == "ideal"
+    assert error_budget._is_noisy(overrides) and not error_budget._is_noisy({})

@@ -36,6 +36,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.stats import t as student_t
 
 from scenarios.experiments import push_pipeline as push
 from scenarios.experiments.pipeline import ObserverKey
@@ -110,6 +111,14 @@ def _variants(config: ErrorBudgetConfig) -> dict[str, tuple[dict, str]]:
     return out
 
 
+def _mean_ci(values) -> dict:
+    """mean, std (population), n and the 95 % confidence half-width of the mean, t·s/√n (s with
+    n − 1; 0 for one value)."""
+    v = np.asarray(values, dtype=float)
+    half = float(student_t.ppf(0.975, len(v) - 1) * np.std(v, ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0
+    return {"mean": float(np.mean(v)), "std": float(np.std(v)), "n": len(v), "ci95": half}
+
+
 def _is_noisy(overrides: dict) -> bool:
     merged = {**IDEAL, **overrides}
     return any(merged[k] > 0 for k in _NO_NOISE) or merged.get("estimator_params") == "calibrated"
@@ -155,8 +164,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
         mode = variants[name][1]
         for e in estimators:
             mae.setdefault(name, {}).setdefault(e, []).append(m[e][mode])
-    stats = {name: {e: {"mean": float(np.mean(v)), "std": float(np.std(v)), "n": len(v)}
-                    for e, v in per.items()} for name, per in mae.items()}
+    stats = {name: {e: _mean_ci(v) for e, v in per.items()} for name, per in mae.items()}
     contribution = {}
     for name in stats:
         if name != "ideal":
@@ -175,7 +183,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
     rows = []
     for name in stats:
         row = [name, variants[name][1]]
-        row += [f"{stats[name][e]['mean']:.4f} ± {stats[name][e]['std']:.4f}" for e in estimators]
+        row += [f"{stats[name][e]['mean']:.4f} ± {stats[name][e]['ci95']:.4f}" for e in estimators]
         row += [None if name == "ideal" else contribution[name][e] for e in estimators]
         rows.append(row)
     summary = {"robot": robot.name, "ideal": IDEAL, "sources": {n: SOURCES[n][0] for n in config.sources},
@@ -188,7 +196,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
 
 def format_table(result: ScenarioResult) -> str:
     header, rows = result.tables["budget"]
-    title = (f"error budget — {result.summary['robot']}: |ΔF| MAE (N), mean ± std over seeds; "
+    title = (f"error budget — {result.summary['robot']}: |ΔF| MAE (N), mean ± 95 % CI over seeds; "
              "contribution = MAE − MAE(baseline)")
     notes = ["baseline is 'ideal', except hysteresis (counted against niti_modulus)",
              "ideal = linear twin, no friction/noise/gravity, q from orientation, true Lc, disc masses and "
