@@ -282,14 +282,31 @@ def momentum_and_rate(par, q, qd, trig, ws):
 
 
 @njit(cache=True, error_model="numpy")
+def _shrink(v, deadband):
+    """sign(v) max(|v| − deadband, 0)."""
+    if v > deadband:
+        return v - deadband
+    if v < -deadband:
+        return v + deadband
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
 def friction(par, b, qd, f_tot, dmat):
     """Q_f = Σ_j F_tot,j (e^{μη} − 1) tanh(ΔL̇_j / v_s) D_j, η = |β| (1 − 1/(2n)), ΔL̇_j = D_jᵀ q̇;
     dmat: D row-major (9). → 3-tuple."""
+    return friction_deadband(par, b, qd, f_tot, dmat, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def friction_deadband(par, b, qd, f_tot, dmat, deadband):
+    """:func:`friction` with each sliding speed shrunk by ``deadband`` m/s towards 0,
+    ΔL̇_j → sign(ΔL̇_j) max(|ΔL̇_j| − deadband, 0) (0: :func:`friction`). → 3-tuple."""
     scale = math.expm1(par[MU] * (abs(b) * (1 - 0.5 / par[NSEC])))
     vs = par[VS]
-    w0 = f_tot[0] * scale * math.tanh((dmat[0] * qd[0] + dmat[3] * qd[1] + dmat[6] * qd[2]) / vs)
-    w1 = f_tot[1] * scale * math.tanh((dmat[1] * qd[0] + dmat[4] * qd[1] + dmat[7] * qd[2]) / vs)
-    w2 = f_tot[2] * scale * math.tanh((dmat[2] * qd[0] + dmat[5] * qd[1] + dmat[8] * qd[2]) / vs)
+    w0 = f_tot[0] * scale * math.tanh(_shrink(dmat[0] * qd[0] + dmat[3] * qd[1] + dmat[6] * qd[2], deadband) / vs)
+    w1 = f_tot[1] * scale * math.tanh(_shrink(dmat[1] * qd[0] + dmat[4] * qd[1] + dmat[7] * qd[2], deadband) / vs)
+    w2 = f_tot[2] * scale * math.tanh(_shrink(dmat[2] * qd[0] + dmat[5] * qd[1] + dmat[8] * qd[2], deadband) / vs)
     return (dmat[0] * w0 + dmat[1] * w1 + dmat[2] * w2, dmat[3] * w0 + dmat[4] * w1 + dmat[5] * w2,
             dmat[6] * w0 + dmat[7] * w1 + dmat[8] * w2)
 

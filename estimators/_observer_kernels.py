@@ -16,19 +16,21 @@ import math
 import numpy as np
 from numba import njit
 
-from ._kernels import (L0, MU, WEIGHT1, WS_KKT, WS_RHS, actuation, cable_trig, friction, jacobian,
+from ._kernels import (L0, MU, WEIGHT1, WS_KKT, WS_RHS, actuation, cable_trig, friction_deadband, jacobian,
                        momentum_and_rate, stiffness)
 
 IFS, EIFS, EFOGM = 0, 1, 2
 OK, TIME_NOT_INCREASING, SINGULAR = 0, 1, 2
 #: settings: kind, Kp 1/s, f_c Hz, friction (0/1), δ, ρ, closed form applies (0/1; diagonal
-#: Se, estimators._projection_closed), Se (36, row-major), Se·Wse (6), Wse (6)
+#: Se, estimators._projection_closed), Se (36, row-major), Se·Wse (6), Wse (6), EFOGM friction:
+#: sliding-trend cut-off Hz (0: q̇ itself), deadband m/s
 KIND, GAIN, CUTOFF, FRICTION, DELTA, RHO, CLOSED, SE, SW, WSE = 0, 1, 2, 3, 4, 5, 6, 7, 43, 49
-SETTINGS_SIZE = 55
+FRICTION_CUTOFF, DEADBAND = 55, 56
+SETTINGS_SIZE = 57
 _EPS = 1e-10  # as estimators._projection_closed._EPS
-#: state: started, t_prev s, q_prev (3), q̇ (3) | EFOGM: p_prev (3), u_prev (3), r (3)
-STARTED, T_PREV, Q_PREV, QD, P_PREV, U_PREV, R = 0, 1, 2, 5, 8, 11, 14
-VELOCITY_STATE_SIZE, STATE_SIZE = 8, 17
+#: state: started, t_prev s, q_prev (3), q̇ (3) | EFOGM: p_prev (3), u_prev (3), r (3), q̇ trend (3)
+STARTED, T_PREV, Q_PREV, QD, P_PREV, U_PREV, R, QS = 0, 1, 2, 5, 8, 11, 14, 17
+VELOCITY_STATE_SIZE, STATE_SIZE = 8, 20
 ROW_FLOOR = 1e-13  # as estimators.projection.ROW_FLOOR
 WS_SIZE = 112  # as estimators._kernels.WS_SIZE
 
@@ -88,8 +90,16 @@ def efogm_step(par, cfg, state, t, q, f, trig, ws, out):
     tau_s, dmat = static_tau(par, q, f, trig)
     u0, u1, u2 = rate[0] - tau_s[0], rate[1] - tau_s[1], rate[2] - tau_s[2]
     if cfg[FRICTION] != 0.0 and par[MU] != 0.0:
+        # sliding from the slow trend of q̇: q̇s_k = b q̇s_{k−1} + (1 − b) q̇_k, b = e^{−2π f_s Δt}
+        if cfg[FRICTION_CUTOFF] > 0.0 and started:
+            b = math.exp(-2 * math.pi * cfg[FRICTION_CUTOFF] * (t - t_prev))
+            for i in range(3):
+                state[QS + i] = b * state[QS + i] + (1 - b) * qd[i]
+        else:
+            for i in range(3):
+                state[QS + i] = qd[i]
         f_tot = (f[0] + par[WEIGHT1], f[1] + par[WEIGHT1 + 1], f[2] + par[WEIGHT1 + 2])
-        qf = friction(par, q[0], qd, f_tot, dmat)
+        qf = friction_deadband(par, q[0], (state[QS], state[QS + 1], state[QS + 2]), f_tot, dmat, cfg[DEADBAND])
         u0, u1, u2 = u0 - qf[0], u1 - qf[1], u2 - qf[2]
     u = (u0, u1, u2)
     if started:

@@ -28,6 +28,9 @@ from .velocity import VelocityFilter
 __all__ = ["Estimate", "EstimateLog", "IFS", "EIFS", "EFOGM", "estimate_batch", "ESTIMATORS"]
 
 # IFS (Xu & Simaan): planar tip force only, Fz = 0 and no moments.
+# EFOGM's Q_f sliding signal: trend cut-off f_s Hz and deadband m/s (docs/estimators.md)
+FRICTION_CUTOFF_HZ = 0.2  # lag 1/(2π f_s) ≈ 0.8 s; noise of the cable sliding speed 7 → 0.08 mm/s
+FRICTION_DEADBAND = 0.08e-3  # 1 σ of that trend at rest (default lab noise; 3 σ costs +0.009 N Fx)
 _IFS_PRIOR = Prior(selection=np.diag([0.0, 0, 1, 1, 1, 1]), target=np.zeros(6))
 
 
@@ -64,10 +67,11 @@ def _check_tensions(tensions: np.ndarray, tolerance: float) -> None:
 
 
 def _settings(kind: int, prior: Prior, *, gain=0.0, cutoff_hz=0.0, friction=False,
-              delta=1e-12, rho=1e-12) -> np.ndarray:
+              delta=1e-12, rho=1e-12, friction_cutoff_hz=0.0, deadband=0.0) -> np.ndarray:
     """An observer's packed settings (layout: :mod:`estimators._observer_kernels`)."""
     cfg = np.zeros(ok.SETTINGS_SIZE)
     cfg[[ok.KIND, ok.GAIN, ok.CUTOFF, ok.FRICTION, ok.DELTA, ok.RHO]] = kind, gain, cutoff_hz, friction, delta, rho
+    cfg[[ok.FRICTION_CUTOFF, ok.DEADBAND]] = friction_cutoff_hz, deadband
     cfg[ok.CLOSED] = prior.closed_form(2 if kind == ok.IFS else 3)
     cfg[ok.SE:ok.SE + 36] = prior.selection.ravel()
     cfg[ok.SW:ok.SW + 6] = prior.selection @ prior.target
@@ -185,14 +189,23 @@ class EFOGM(_Observer):
         gain: Kp > 0, 1/s (paper: 12).
         velocity_cutoff_hz: f_c of the causal q̇ filter (:mod:`estimators.velocity`).
         friction: include Q_f (model.friction_force) in u.
+        friction_cutoff_hz: f_s of the slow trend of q̇ that gives Q_f its sliding direction
+            and speed (first-order low-pass on the filtered q̇; 0: q̇ itself).
+        friction_deadband: m/s, each cable's sliding speed shrunk towards 0 by this much
+            (sized to the trend's noise at rest; docs/estimators.md).
     """
 
     name = "EFOGM"
 
     def __init__(self, model, *, gain: float = 12.0, velocity_cutoff_hz: float = 10.0,
-                 friction: bool = True, **kwargs) -> None:
+                 friction: bool = True, friction_cutoff_hz: float = FRICTION_CUTOFF_HZ,
+                 friction_deadband: float = FRICTION_DEADBAND, **kwargs) -> None:
         if not (isinstance(gain, (int, float)) and math.isfinite(gain) and gain > 0):
             raise ValueError(f"gain = {gain!r} is out of range: Kp must be finite, > 0")
+        for name, v, top in (("friction_cutoff_hz", friction_cutoff_hz, 1e4), ("friction_deadband", friction_deadband, 1.0)):
+            if not (isinstance(v, (int, float)) and 0 <= v <= top):
+                raise ValueError(f"{name} = {v!r} is out of range: must be in [0, {top:g}]")
+        self.friction_cutoff_hz, self.friction_deadband = float(friction_cutoff_hz), float(friction_deadband)
         self.gain = float(gain)
         self.friction = bool(friction)
         self.velocity_cutoff_hz = VelocityFilter(velocity_cutoff_hz).cutoff_hz  # validated
@@ -200,7 +213,8 @@ class EFOGM(_Observer):
 
     def _settings(self) -> np.ndarray:
         return _settings(ok.EFOGM, self.prior, gain=self.gain, cutoff_hz=self.velocity_cutoff_hz,
-                         friction=self.friction)
+                         friction=self.friction, friction_cutoff_hz=self.friction_cutoff_hz,
+                         deadband=self.friction_deadband)
 
 
 ESTIMATORS = {"IFS": IFS, "EIFS": EIFS, "EFOGM": EFOGM}

@@ -15,6 +15,8 @@ import pytest
 
 from estimators import AnalyticModel, MeasurementLog
 from estimators.observers import EFOGM, EIFS, IFS
+from estimators.observers import FRICTION_CUTOFF_HZ as EFOGM_FRICTION_CUTOFF_HZ
+from estimators.observers import FRICTION_DEADBAND as EFOGM_FRICTION_DEADBAND
 from estimators.projection import PAPER_PRIOR, Prior, project_reference
 from models import load_robot
 from scenarios.bench.estimators import synthetic_log
@@ -40,8 +42,33 @@ def _velocity(t, q, fc):
     return out
 
 
-def _reference(model, name, t, q, f, prior, gain=12.0, fc=10.0, friction=True):
-    """τ̂e (N, 3) and F̂e (N, 6) of the observer ``name`` from the equations."""
+def _trend(t, qd, fs):
+    """q̇s_k = b q̇s_{k−1} + (1 − b) q̇_k, b = e^{−2π f_s Δt}, q̇s_0 = q̇_0 (f_s = 0: q̇ itself)."""
+    if fs == 0.0:
+        return qd
+    out = qd.copy()
+    for k in range(1, len(t)):
+        b = math.exp(-2 * math.pi * fs * (t[k] - t[k - 1]))
+        out[k] = b * out[k - 1] + (1 - b) * qd[k]
+    return out
+
+
+def _friction_deadband(model, q, qs, f, deadband):
+    """Q_f = Σ_j F_tot,j (e^{μη} − 1) tanh(shrink(D_jᵀ q̇s)/v_s) D_j, shrink(v) = sign(v) max(|v| − δ, 0)."""
+    dmat = model.actuation_matrix(q)                      # (N, 3 coordinates, 3 cables)
+    v = np.einsum("nij,ni->nj", dmat, qs)
+    v = np.sign(v) * np.maximum(np.abs(v) - deadband, 0.0)
+    eta = np.abs(q[:, 0]) * (1 - 0.5 / model.record.n_sections)
+    w = model.total_tensions(f) * np.expm1(model.friction_coefficient * eta)[:, None] \
+        * np.tanh(v / model.friction_velocity)
+    return np.einsum("nij,nj->ni", dmat, w)
+
+
+def _reference(model, name, t, q, f, prior, gain=12.0, fc=10.0, friction=True, fs=None, deadband=None):
+    """τ̂e (N, 3) and F̂e (N, 6) of the observer ``name`` from the equations (EFOGM's Q_f with
+    the sliding trend f_s and deadband δ; default: the observer's)."""
+    fs = EFOGM_FRICTION_CUTOFF_HZ if fs is None else fs
+    deadband = EFOGM_FRICTION_DEADBAND if deadband is None else deadband
     dmat = model.actuation_matrix(q)
     static = model.stiffness_force(q) - np.einsum("nij,nj->ni", dmat, f)  # eq 33
     if name == "EFOGM":
@@ -49,7 +76,7 @@ def _reference(model, name, t, q, f, prior, gain=12.0, fc=10.0, friction=True):
         p = model.generalized_momentum(q, qd)
         u = model.momentum_rate_terms(q, qd) - static  # u = Cᵀq̇ − K − Q_f + D F
         if friction:
-            u = u - model.friction_force(q, qd, f)
+            u = u - _friction_deadband(model, q, _trend(t, qd, fs), f, deadband)
         tau, r = np.zeros_like(q), np.zeros(3)
         for k in range(1, len(t)):
             dt = t[k] - t[k - 1]
@@ -88,6 +115,20 @@ def test_kernels_equal_the_numpy_reference(config, name, prior_name):
     loop = [est.update(log[i]) for i in range(len(log.time))]
     np.testing.assert_array_equal(np.array([e.tau for e in loop]), out.tau)
     np.testing.assert_array_equal(np.array([e.wrench for e in loop]), out.wrench)
+
+
+def test_efogm_friction_from_the_raw_velocity_equals_the_models_friction_force():
+    """f_s = 0, δ = 0: Q_f from q̇ itself, as AnalyticModel.friction_force (the as-built EFOGM)."""
+    model = AnalyticModel(load_robot("paper-7disc"), hanging_masses=(0.5, 0.0, 0.2))
+    log = synthetic_log(model, 240, seed=3)
+    est = EFOGM(model, lc_mode="measured", friction_cutoff_hz=0.0, friction_deadband=0.0)
+    out = est.batch(log)
+    qd = _velocity(log.time, out.q, 10.0)
+    np.testing.assert_allclose(_friction_deadband(model, out.q, qd, log.tensions, 0.0),
+                               model.friction_force(out.q, qd, log.tensions), rtol=1e-12, atol=1e-15)
+    tau, wrench = _reference(model, "EFOGM", log.time, out.q, log.tensions, PAPER_PRIOR, fs=0.0, deadband=0.0)
+    _close(out.tau, tau)
+    _close(out.wrench, wrench)
 
 
 def test_efogm_without_friction_and_irregular_sampling():

@@ -182,3 +182,11 @@ def test_model_lc_mode_is_the_axial_equilibrium(routing):
         lc = axial_equilibrium_lc(m, q[:2], np.array(f))
         assert lc == pytest.approx(q[2], rel=1e-12, abs=1e-13)
         assert abs(q[2] - m.params.length) > 1e-7  # the tensions do compress it
+
+
+def test_efogm_friction_settings_are_checked(model7):
+    from estimators.observers import EFOGM
+    with pytest.raises(ValueError, match="friction_deadband"):
+        EFOGM(model7, friction_deadband=-1e-3)
+    with pytest.raises(ValueError, match="friction_cutoff_hz"):
+        EFOGM(model7, friction_cutoff_hz=float("nan"))

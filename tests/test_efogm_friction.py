@@ -1,0 +1,37 @@
+"""EFOGM's friction term under the default lab noise: the sliding direction from a slow trend."""
+
+import numpy as np
+import pytest
+
+from estimators.observers import EFOGM
+from estimators.projection import PAPER_PRIOR
+from scenarios.experiments import push_pipeline
+
+pytestmark = pytest.mark.slow  # the default 20 s x-push (no analytic simulation)
+
+
+@pytest.fixture(scope="module")
+def xpush(robot7):
+    config = push_pipeline.PushConfig(simulate_model=False, estimators=("EFOGM",), lc_modes=("oracle",))
+    run = push_pipeline.simulate(config, robot=robot7, seed=0)
+    _, model = push_pipeline.estimator_model(config, robot7, run.material)
+    return run, model
+
+
+def _mae_x(xpush, **kwargs):
+    run, model = xpush
+    out = EFOGM(model, lc_mode="oracle", q_source="orientation", prior=PAPER_PRIOR, **kwargs).batch(run.log)
+    return float(np.mean(np.abs(out.wrench[run.window, 0] - run.log.true_wrench[run.window, 0])))
+
+
+def test_friction_term_beats_no_friction_under_noise(xpush):
+    with_friction, without = _mae_x(xpush), _mae_x(xpush, friction=False)
+    print(f"EFOGM oracle Fx MAE: friction {with_friction:.4f} N, no friction {without:.4f} N")
+    assert with_friction < 0.7 * without
+
+
+def test_trend_beats_the_noisy_velocity(xpush):
+    """Q_f's sign from the 10 Hz-filtered q̇ itself (7 mm/s noise on a ~0.7 mm/s sliding speed)."""
+    trend, raw = _mae_x(xpush), _mae_x(xpush, friction_cutoff_hz=0.0, friction_deadband=0.0)
+    print(f"EFOGM oracle Fx MAE: trend {trend:.4f} N, raw q-dot {raw:.4f} N")
+    assert trend < raw
