@@ -121,3 +121,21 @@ def test_error_statistics_split_loading_and_unloading(robot7):
         assert st["max"]["x"] == pytest.approx(np.max(np.abs(e)), rel=1e-12)
         assert st["mae"]["norm"] <= st["rms"]["norm"] <= st["max"]["norm"]
     assert sc.statistics["all"]["mae"]["norm"] == pytest.approx(sc.mae_norm, rel=1e-12)
+
+
+@pytest.mark.parametrize("profile", ["step", "sine", "impact"])
+def test_dynamic_push_profiles(profile):
+    config = push_pipeline.PushConfig(preroll_s=0.5, ramp_s=2.0, hold_s=0.0, push_profile=profile,
+                                      push_frequency_hz=2.0, impact_s=0.1)
+    t = np.linspace(0.0, 2.5, 2501)
+    f = push_pipeline.push_profile(config, t)
+    assert np.all(f[t < 0.5] == 0.0) and np.all((f >= 0) & (f <= config.force_max_N + 1e-12))
+    s = t - 0.5
+    if profile == "step":
+        assert np.all(f[s >= 0] == config.force_max_N)
+    elif profile == "sine":   # peaks F_max at s = 0.25 s, 0.75 s, ... (half periods of 2 Hz)
+        assert f[np.argmin(np.abs(s - 0.25))] == pytest.approx(config.force_max_N, rel=1e-9)
+        assert f[np.argmin(np.abs(s - 0.5))] == pytest.approx(0.0, abs=1e-9)
+    else:   # impulse ∫F dt = 2 F_max τ/π
+        assert np.trapezoid(f, t) == pytest.approx(2 * config.force_max_N * 0.1 / np.pi, rel=1e-3)
+        assert np.all(f[s > 0.1] == 0.0)

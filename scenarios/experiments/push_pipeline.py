@@ -36,6 +36,9 @@ PRIOR_NAMES = tuple(PRIORS)
 
 
 
+PUSH_PROFILES = ("ramp", "step", "sine", "impact")
+
+
 def _m(default, help_text, *, unit=None, range_=None, choices=None):
     meta = {"help": help_text}
     if unit:
@@ -53,7 +56,12 @@ class PushConfig:
                                       range_=(-1e3, 1e3))
     force_max_N: float = _m(1.5, "peak push force", unit="N", range_=(0.0, 20.0))
     preroll_s: float = _m(1.0, "samples before the push starts", unit="s", range_=(0.0, 60.0))
-    ramp_s: float = _m(20.0, "ramp 0 -> force_max", unit="s", range_=(0.05, 3600.0))
+    ramp_s: float = _m(20.0, "ramp 0 -> force_max (other profiles: their duration before the hold)", unit="s",
+                       range_=(0.05, 3600.0))
+    push_profile: str = _m("ramp", "push magnitude in time: ramp, step, sine (F_max/2 (1 - cos 2 pi f t)) or "
+                           "impact (half-sine pulse of impact_s)", choices=PUSH_PROFILES)
+    push_frequency_hz: float = _m(1.0, "sine profile frequency", unit="Hz", range_=(0.01, 50.0))
+    impact_s: float = _m(0.05, "impact profile pulse duration", unit="s", range_=(0.005, 10.0))
     hold_s: float = _m(1.0, "hold at force_max", unit="s", range_=(0.0, 3600.0))
     unload: bool = _m(False, "ramp back to 0 over ramp_s after the hold")
     hanging_mass_kg: float = _m(0.5, "weight on `cable`", unit="kg", range_=(0.0, 5.0))
@@ -104,8 +112,17 @@ class PushConfig:
 
 
 def push_profile(config: PushConfig, t: np.ndarray) -> np.ndarray:
-    """Push magnitude (N,) N at times t (N,) s after the pre-roll start."""
+    """Push magnitude (N,) N at times t (N,) s after the pre-roll start (``push_profile``)."""
     t = np.asarray(t, dtype=float) - config.preroll_s
+    on = t >= 0.0
+    if config.push_profile == "step":   # F_max from the push start, 0 again after ramp + hold if unload
+        f = np.where(on, config.force_max_N, 0.0)
+        return np.where(t >= config.ramp_s + config.hold_s, 0.0, f) if config.unload else f
+    if config.push_profile == "sine":   # F_max/2 (1 − cos 2π f t): 0 → F_max → 0 at the frequency f
+        return np.where(on, 0.5 * config.force_max_N * (1 - np.cos(2 * np.pi * config.push_frequency_hz * t)), 0.0)
+    if config.push_profile == "impact":  # half-sine pulse F_max sin(π t/τ), 0 ≤ t ≤ τ
+        pulse = on & (t <= config.impact_s)
+        return np.where(pulse, config.force_max_N * np.sin(np.pi * np.clip(t, 0.0, None) / config.impact_s), 0.0)
     up = np.clip(t / config.ramp_s, 0.0, 1.0)
     f = config.force_max_N * up
     if config.unload:
