@@ -28,9 +28,12 @@ from .velocity import VelocityFilter
 __all__ = ["Estimate", "EstimateLog", "IFS", "EIFS", "EFOGM", "estimate_batch", "ESTIMATORS"]
 
 # IFS (Xu & Simaan): planar tip force only, Fz = 0 and no moments.
-# EFOGM's Q_f sliding signal: trend cut-off f_s Hz and deadband m/s (docs/estimators.md)
-FRICTION_CUTOFF_HZ = 0.2  # lag 1/(2π f_s) ≈ 0.8 s; noise of the cable sliding speed 7 → 0.08 mm/s
-FRICTION_DEADBAND = 0.08e-3  # 1 σ of that trend at rest (default lab noise; 3 σ costs +0.009 N Fx)
+# EFOGM's Q_f sliding signal: trend cut-off f_s Hz and deadband m/s (docs/estimators.md); the
+# default (0, 0) is the plain q̇. For the default lab noise: f_s = 0.2 Hz (lag 1/(2π f_s) ≈ 0.8 s,
+# sliding-speed noise 7 → 0.08 mm/s) and δ = 0.08 mm/s (1 σ of that trend at rest)
+FRICTION_CUTOFF_HZ = 0.0
+FRICTION_DEADBAND = 0.0
+NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND = 0.2, 0.08e-3
 _IFS_PRIOR = Prior(selection=np.diag([0.0, 0, 1, 1, 1, 1]), target=np.zeros(6))
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from estimators.observers import EFOGM
+from estimators.observers import EFOGM, NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND
 from estimators.projection import PAPER_PRIOR
 from scenarios.experiments import push_pipeline
 
@@ -18,6 +18,9 @@ def xpush(robot7):
     return run, model
 
 
+TREND = {"friction_cutoff_hz": NOISE_TREND_CUTOFF_HZ, "friction_deadband": NOISE_TREND_DEADBAND}
+
+
 def _mae_x(xpush, **kwargs):
     run, model = xpush
     out = EFOGM(model, lc_mode="oracle", q_source="orientation", prior=PAPER_PRIOR, **kwargs).batch(run.log)
@@ -25,13 +28,13 @@ def _mae_x(xpush, **kwargs):
 
 
 def test_friction_term_beats_no_friction_under_noise(xpush):
-    with_friction, without = _mae_x(xpush), _mae_x(xpush, friction=False)
+    with_friction, without = _mae_x(xpush, **TREND), _mae_x(xpush, friction=False)
     print(f"EFOGM oracle Fx MAE: friction {with_friction:.4f} N, no friction {without:.4f} N")
     assert with_friction < 0.7 * without
 
 
 def test_trend_beats_the_noisy_velocity(xpush):
     """Q_f's sign from the 10 Hz-filtered q̇ itself (7 mm/s noise on a ~0.7 mm/s sliding speed)."""
-    trend, raw = _mae_x(xpush), _mae_x(xpush, friction_cutoff_hz=0.0, friction_deadband=0.0)
+    trend, raw = _mae_x(xpush, **TREND), _mae_x(xpush)
     print(f"EFOGM oracle Fx MAE: trend {trend:.4f} N, raw q-dot {raw:.4f} N")
     assert trend < raw

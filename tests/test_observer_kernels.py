@@ -131,6 +131,19 @@ def test_efogm_friction_from_the_raw_velocity_equals_the_models_friction_force()
     _close(out.wrench, wrench)
 
 
+@pytest.mark.parametrize("fs, deadband", [(0.2, 0.08e-3), (2.0, 1e-3)])
+def test_efogm_friction_trend_and_deadband_equal_the_reference(fs, deadband):
+    model = AnalyticModel(load_robot("paper-7disc"), hanging_masses=(0.5, 0.0, 0.2))
+    log = synthetic_log(model, 240, seed=4)
+    est = EFOGM(model, lc_mode="measured", friction_cutoff_hz=fs, friction_deadband=deadband)
+    out = est.batch(log)
+    tau, wrench = _reference(model, "EFOGM", log.time, out.q, log.tensions, PAPER_PRIOR, fs=fs, deadband=deadband)
+    plain, _ = _reference(model, "EFOGM", log.time, out.q, log.tensions, PAPER_PRIOR, fs=0.0, deadband=0.0)
+    assert np.abs(plain - tau).max() > 1e3 * RTOL * np.abs(tau).max()   # the settings change the result
+    _close(out.tau, tau)
+    _close(out.wrench, wrench)
+
+
 def test_efogm_without_friction_and_irregular_sampling():
     model = AnalyticModel(load_robot("paper-3disc"), hanging_masses=(0.2, 0.1, 0.0))
     log = synthetic_log(model, 200, seed=2)

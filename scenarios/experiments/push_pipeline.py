@@ -15,6 +15,7 @@ import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
 from estimators.lc_modes import LC_MODES, USES_KNOWN_PUSH
+from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND
 from estimators.projection import PAPER_PRIOR, Prior
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
 from scenarios.experiments.lab import to_log
@@ -94,6 +95,8 @@ class PushConfig:
     kp: float = _m(12.0, "EFOGM gain Kp", unit="1/s", range_=(1e-3, 1e4))
     velocity_cutoff_hz: float = _m(10.0, "EFOGM q-dot filter cut-off", unit="Hz", range_=(0.01, 1000.0))
     estimator_friction: bool = _m(True, "EFOGM includes the friction term Q_f")
+    friction_trend: bool = _m(False, "EFOGM's Q_f slides with a 0.2 Hz trend of q-dot and a 0.08 mm/s deadband "
+                              "instead of q-dot itself (docs/estimators.md)")
     simulate_model: bool = _m(True, "run the analytic model's dynamic simulation alongside")
     model_disc_mass: bool = _m(False, "analytic simulation includes the disc masses")
     estimator_disc_mass: bool = _m(False, "estimators' model includes the disc masses (the paper's does not)")
@@ -232,7 +235,9 @@ def observers(config: PushConfig, model: AnalyticModel) -> dict:
     return build_observers(model, estimators=config.estimators, lc_modes=config.lc_modes,
                            q_source=config.q_source, prior=PRIORS[config.prior],
                            efogm={"gain": config.kp, "velocity_cutoff_hz": config.velocity_cutoff_hz,
-                                  "friction": config.estimator_friction})
+                                  "friction": config.estimator_friction,
+                                  "friction_cutoff_hz": NOISE_TREND_CUTOFF_HZ if config.friction_trend else 0.0,
+                                  "friction_deadband": NOISE_TREND_DEADBAND if config.friction_trend else 0.0})
 
 
 def score(run: PushRun, estimates: dict) -> dict[ObserverKey, ForceScore]:
