@@ -14,7 +14,7 @@ pytestmark = pytest.mark.slow  # the default 20 s x-push (no analytic simulation
 def xpush(robot7):
     config = push_pipeline.PushConfig(simulate_model=False, estimators=("EFOGM",), lc_modes=("oracle",))
     run = push_pipeline.simulate(config, robot=robot7, seed=0)
-    _, model = push_pipeline.estimator_model(config, robot7, run.material)
+    _, model = push_pipeline.estimator_model(config, robot7)
     return run, model
 
 

@@ -20,11 +20,11 @@ def test_hysteresis_is_counted_against_the_niti_law_it_needs(result):
     """hysteresis runs on top of the eq 46 law: its baseline variant is added even when not
     selected, so its contribution is the loading/unloading part alone."""
     s = result.summary
-    assert set(s["mae_norm_N"]) == {"ideal", "axial_compression", "niti_modulus", "hysteresis", "gauge_noise",
+    assert set(s["mae_norm_N"]) == {"ideal", "axial_compression", "eq46_modulus", "hysteresis", "gauge_noise",
                                     "disc_mass_ignored", "all"}
     stats = s["mae_norm_N"]
     for est, c in s["contribution_N"]["hysteresis"].items():
-        assert c == pytest.approx(stats["hysteresis"][est]["mean"] - stats["niti_modulus"][est]["mean"])
+        assert c == pytest.approx(stats["hysteresis"][est]["mean"] - stats["eq46_modulus"][est]["mean"])
     # with an unloading ramp the residual strain makes hysteresis cost something
     assert s["contribution_N"]["hysteresis"]["EIFS"] > 0.0
 
@@ -41,6 +41,16 @@ def test_ifs_has_no_axial_row(result):
     c = result.summary["contribution_N"]["axial_compression"]
     assert abs(c["IFS"]) < 1e-3
     assert c["EIFS"] > 0.05 and c["EFOGM"] > 0.05
+
+
+def test_shape_aware_estimators_use_no_lc_and_no_mass_matrix(result):
+    """SAFE's rod model takes only the robot's geometry, modulus law and friction coefficient:
+    the constant-vs-true Lc and the disc masses of the CC model cannot change its estimate."""
+    c = result.summary["contribution_N"]
+    for est in ("SAFE", "SAFE-Fz0"):
+        assert c["axial_compression"][est] == 0.0 and c["disc_mass_ignored"][est] == 0.0
+    stats = result.summary["mae_norm_N"]
+    assert stats["gauge_noise"]["SAFE"]["n"] == 2 and stats["gauge_noise"]["SAFE"]["std"] > 0.0
 
 
 def test_noise_runs_over_seeds_deterministic_runs_once(result):

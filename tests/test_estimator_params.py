@@ -30,7 +30,7 @@ def _resolve(params, robot, path="", **kw):
 
 def test_nominal_is_the_nominal_preset_model(robot7):
     p = _resolve("nominal", robot7)
-    law, model = push_pipeline.estimator_model(push_pipeline.PushConfig(), robot7, "eq46")
+    law, model = push_pipeline.estimator_model(push_pipeline.PushConfig(), robot7)
     q = np.array([0.4, 0.2, robot7.length])
     assert p.source == "nominal" and p.law == law and p.calibration is None
     assert np.allclose(p.model.stiffness_force(q), model.stiffness_force(q), rtol=1e-14)

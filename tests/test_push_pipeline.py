@@ -38,7 +38,8 @@ def test_simulate_gives_a_log_with_truth_and_the_push_profile(short_push):
 def test_scores_are_typed_and_equal_the_error_they_summarise(short_push):
     config, run, _, estimates, scores = short_push
     assert set(scores) == set(estimates) and all(isinstance(k, ObserverKey) for k in scores)
-    assert list(scores) == [ObserverKey(e, m) for e in config.estimators for m in config.lc_modes]
+    modes = {e: ("shape",) if e.startswith("SAFE") else config.lc_modes for e in config.estimators}
+    assert list(scores) == [ObserverKey(e, m) for e in config.estimators for m in modes[e]]
     for key, sc in scores.items():
         assert isinstance(sc, ForceScore)
         err = estimates[key].wrench[:, :3] - run.log.true_wrench[:, :3]
@@ -50,7 +51,7 @@ def test_scores_are_typed_and_equal_the_error_they_summarise(short_push):
 def test_estimate_runs_on_a_lab_log_without_truth(short_push, robot7):
     """The estimate stage needs only raw sensors (every Lc mode but the oracle and those fed the known push)."""
     config, run, law, estimates, _ = short_push
-    _, model = push_pipeline.estimator_model(config, robot7, run.material)
+    _, model = push_pipeline.estimator_model(config, robot7)
     observers = {k: o for k, o in push_pipeline.observers(config, model).items()
                  if k.lc_mode not in ("oracle", *USES_KNOWN_PUSH)}
     lab = estimate(_lab_only(run.log), observers)
@@ -64,7 +65,15 @@ def test_to_result_names_series_at_the_output_boundary(short_push, robot7):
                                      estimates=estimates, scores=scores, q_model=None)
     key = ObserverKey("EFOGM", "constant")
     assert np.array_equal(result.series[names.force("x", key.label)], estimates[key].wrench[:, 0])
-    assert np.array_equal(result.series[names.error("z", key.label)], scores[key].error[:, 2])
+    # the per-axis error is not kept as a series (it is force − truth, exactly the score's);
+    # only its norm |ΔF| is, for the recording's views
+    assert not [k for k in result.series if k.startswith(("error/x", "error/y", "error/z"))]
+    for k in scores:
+        assert np.array_equal(result.series[names.error_norm(k.estimator, k.lc_mode)],
+                              np.linalg.norm(scores[k].error, axis=1))
+    assert np.array_equal(result.series[names.force("z", key.label)] - result.series[names.force("z", "true")],
+                          scores[key].error[:, 2])
+    assert np.array_equal(result.time, np.rint(result.time / 0.002) / 500)  # exact step times n / (1/h)
     assert result.summary["mae_N"]["EFOGM"]["constant"] == scores[key].as_dict()
     assert names.q("beta", "analytic") not in result.series
 
@@ -86,9 +95,18 @@ def test_push_commands_end_to_end_short(command, tmp_path, capsys):
                      "--set", "simulate_model=false", "--quiet", "--out", str(out)])
     assert code == 0
     doc = json.loads((out / "summary.json").read_text())
-    assert doc["scenario"] == command and set(doc["mae_N"]) == {"IFS", "EIFS", "EFOGM"}
+    # SAFE-Fz0 (prior Fz = 0) runs by default only on the x-push (no z component)
+    safe = {"SAFE", "SAFE-Fz0"} if command == "x-push" else {"SAFE"}
+    assert doc["scenario"] == command and set(doc["mae_N"]) == {"IFS", "EIFS", "EFOGM"} | safe
+    assert set(doc["covariance"]) == safe and doc["covariance"]["SAFE"]["shape"]["nees_dof"] == 3
     assert ("paper_mae_N" in doc) == (command == "x-push")
     assert "MAE |ΔF|" in capsys.readouterr().out
+
+
+def test_safe_fz0_is_refused_for_a_push_with_a_z_component():
+    with pytest.raises(ValueError, match="SAFE-Fz0"):
+        push_pipeline.PushConfig(direction=(1.0, 0.0, 0.5), estimators=("SAFE-Fz0",))
+    push_pipeline.PushConfig(direction=(1.0, 1.0, 0.0), estimators=("SAFE-Fz0",))
 
 
 def test_ctwin_list_imports_no_scenario_code():
@@ -106,7 +124,7 @@ def test_error_statistics_split_loading_and_unloading(robot7):
     config = push_pipeline.PushConfig(preroll_s=0.1, ramp_s=0.2, hold_s=0.05, unload=True, simulate_model=False,
                                       estimators=("EIFS",), lc_modes=("constant",))
     run = push_pipeline.simulate(config, robot=robot7, seed=0)
-    _, model = push_pipeline.estimator_model(config, robot7, run.material)
+    _, model = push_pipeline.estimator_model(config, robot7)
     sc = push_pipeline.score(run, estimate(run.log, push_pipeline.observers(config, model)))[ObserverKey("EIFS", "constant")]
     ph = run.phases
     assert not np.any(ph["loading"] & ph["unloading"]) and np.array_equal(ph["loading"] | ph["unloading"], run.window)

@@ -44,15 +44,16 @@ def test_write_outputs_round_trip(tmp_path):
     assert doc["mae_N"]["EIFS"]["constant"]["x"] == 0.19 and doc["n"] == 3
     assert doc["tables"]["t"]["header"] == ["w_g", "beta_rad"]
     assert doc["files"] == {"series/q": "q.csv", "series/force": "force.csv",
-                            "series/static": "static.csv", "table/t": "table_t.csv"}
+                            "series/static": "static.csv", "series/long": "series.parquet",
+                            "table/t": "table_t.csv"}
     header, data = _read_csv(out / "q.csv")
-    assert header == ["time_s", "q/beta/true", "q/beta/measured"]
+    assert header == ["time_s", "beta_rad.true", "beta_rad.measured"]  # units in the names
     # full precision: bit-exact round trip
     assert np.array_equal(data[:, 0], res.time)
     assert np.array_equal(data[:, 1], res.series["q/beta/true"])
     assert np.array_equal(data[:, 2], res.series["q/beta/measured"])
     header, data = _read_csv(out / "static.csv")
-    assert header == ["time_s", "static/beta"] and np.array_equal(data[:, 0], [0.0, 1.0, 2.0])
+    assert header == ["time_s", "static.beta"] and np.array_equal(data[:, 0], [0.0, 1.0, 2.0])
     header, data = _read_csv(out / "table_t.csv")
     assert data[0, 1] == 0.1 / 3
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
@@ -76,7 +77,7 @@ def test_write_outputs_is_atomic(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert (tmp_path / "summary.json").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
-        ["summary.json", "q.csv", "force.csv", "static.csv", "table_t.csv"])
+        ["summary.json", "q.csv", "force.csv", "static.csv", "series.parquet", "table_t.csv"])
 
 
 def test_write_outputs_bad_dir_and_reserved_keys(tmp_path):
@@ -142,13 +143,15 @@ def _fake_module():
     mod.DEFAULT_ROBOTS = ("paper-3disc",)
 
     def run(config, *, robot, seed, progress=None):
-        from scenarios.io.recording import synthetic_result
+        from scenarios.io.recording import stream_frame, synthetic_result
 
         res = synthetic_result(n=50, n_frames=3, seed=seed)
         t = np.linspace(0, config.duration, 50)
         res.time = t
         res.series = {**res.series, "osc/x/true": np.cos(config.omega * t)}
         res.name, res.config = "fake", {"omega": config.omega, "robot": robot.name}
+        for frame in res.frames:  # live 3D, as a run loop does
+            stream_frame(frame)
         progress(1.0, "done")
         return res
 
@@ -174,9 +177,9 @@ def test_cli_end_to_end(tmp_path, capsys):
         assert np.allclose(data[:, 1], np.cos(3.0 * data[:, 0]), rtol=0, atol=1e-15)
         from rerun.chunk import RrdReader
 
-        rows = sum(c.num_rows for c in RrdReader(tmp_path / f"run-{robot}.rrd").stream()
-                   if c.entity_path == "/osc/x/true" and not c.is_static)
-        assert rows == 50
+        chunks = [c for c in RrdReader(tmp_path / f"run-{robot}.rrd").stream() if not c.is_static]
+        assert sum(c.num_rows for c in chunks if c.entity_path == "/osc/x") == 50
+        assert sum(c.num_rows for c in chunks if c.entity_path == "/world/backbone") == 3  # streamed once
 
 
 def test_cli_bad_input_one_line(tmp_path, capsys):
@@ -204,7 +207,7 @@ def test_help_lists_config_keys(capsys):
 # every scenario command with a config key its --help must list
 _SCENARIO_HELP = {"x-push": "ramp_s", "push": "direction", "hanging-weights": "weights_g",
                   "step-response": "duration_s", "error-budget": "sources", "model": "--modulus",
-                  "sweep": "--param", "bench": "--quick"}
+                  "sweep": "--param", "bench": "--quick", "niti-fit": "--material"}
 
 
 @pytest.mark.slow
@@ -240,6 +243,6 @@ def test_every_experiment_declares_its_registered_command():
             declared[module.COMMAND] = module.__name__
             assert command_name(module) == module.COMMAND
     assert set(declared) == {"x-push", "push", "error-budget", "hanging-weights", "step-response", "model",
-                             "calibrate"}
+                             "calibrate", "estimate", "niti-fit"}
     for command, module in declared.items():
         assert COMMANDS[command][0] == module

@@ -1,4 +1,4 @@
-"""``ctwin bench {twin,estimators,sweep,recording}``: benchmarks that print JSON (medians over repeats)."""
+"""``ctwin bench {twin,twin-ratio,estimators,sweep,recording}``: benchmarks that print JSON (medians over repeats)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from scenarios.cli.common import script_main
 
 __all__ = ["add_arguments", "main"]
 
-TARGETS = {"twin": "scenarios.bench.twin", "estimators": "scenarios.bench.estimators",
+TARGETS = {"twin": "scenarios.bench.twin", "twin-ratio": "scenarios.bench.twin_ratio",
+           "estimators": "scenarios.bench.estimators",
            "sweep": "scenarios.bench.sweep", "recording": "scenarios.bench.recording"}
 
 

@@ -28,9 +28,9 @@ from pathlib import Path
 
 from models import load_robot
 from scenarios.cli.registry import command_of_module
-from scenarios.io.config import describe_config, load_config, parse_override
-from scenarios.io.recording import (DEFAULT_CONNECT_URL, close_recording, default_blueprint, log_result,
-                                    open_recording)
+from scenarios.io.config import config_to_toml, describe_config, load_run_config, parse_override
+from scenarios.io.recording import (DEFAULT_CONNECT_URL, LiveStream, close_recording, default_blueprint,
+                                    log_result, open_recording, serve_url)
 from scenarios.io.results import ScenarioResult, write_outputs
 
 __all__ = ["add_common_arguments", "run_scenario", "execute", "script_main", "run_guarded",
@@ -64,13 +64,18 @@ class Progress:
 
 
 def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
-                         default_robots: tuple[str, ...] = ("paper-7disc",)) -> None:
-    """--robot, --config, --set, --out, --rrd, --spawn, --connect, --seed, --quiet; the
-    config keys (with defaults, units and ranges) are listed in the epilog."""
-    parser.add_argument("--robot", nargs="+", default=list(default_robots), metavar="R",
+                         default_robots: tuple[str, ...] = ("paper-7disc",), lab_log: bool = False) -> None:
+    """--robot, --config, --set, --out, --rrd, --spawn, --serve, --connect, --seed, --quiet (and
+    --save-log if the scenario has a lab log); the config keys (with defaults, units and
+    ranges) are listed in the epilog."""
+    parser.add_argument("--robot", nargs="+", default=None, metavar="R",
                         help="robot preset name(s) or .toml path(s); each is run in turn "
-                             f"(default: {' '.join(default_robots)})")
-    parser.add_argument("--config", metavar="FILE", help="scenario config TOML (keys below)")
+                             f"(default: the config file's `robot`, else {' '.join(default_robots)})")
+    parser.add_argument("--config", metavar="FILE",
+                        help="config TOML (keys below, plus `robot` and `seed`), or a run's summary.json to "
+                             "replay it")
+    parser.add_argument("--show-config", action="store_true",
+                        help="print the resolved config (with robot and seed) as TOML and exit")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override one config key (TOML value), after --config; repeatable")
     parser.add_argument("--out", metavar="DIR",
@@ -78,16 +83,24 @@ def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
                              "(one sub-directory per robot when several are run)")
     parser.add_argument("--rrd", metavar="PATH",
                         help="save a rerun recording (PATH-<robot>.rrd when several robots)")
-    parser.add_argument("--spawn", action="store_true", help="spawn a rerun viewer and stream to it")
+    parser.add_argument("--spawn", action="store_true", help="spawn a rerun viewer and stream to it live")
+    parser.add_argument("--serve", action="store_true",
+                        help=f"serve rerun's web viewer on 127.0.0.1 and stream to it live "
+                             f"({serve_url().replace('%', '%%')})")
     parser.add_argument("--connect", nargs="?", const=DEFAULT_CONNECT_URL, metavar="URL",
                         help=f"stream to a running rerun viewer (default URL {DEFAULT_CONNECT_URL})")
-    parser.add_argument("--seed", type=int, default=0, metavar="N",
-                        help="seed of every random generator (sensor noise ...); default 0")
+    parser.add_argument("--seed", type=int, default=None, metavar="N",
+                        help="seed of every random generator (sensor noise ...); default: the config "
+                             "file's `seed`, else 0")
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     if config_cls is not None and "calibration" in {f.name for f in dataclasses.fields(config_cls)}:
         parser.add_argument("--calibration", metavar="FILE",
                             help="calibration TOML (ctwin calibrate): sets the config key calibration and, "
                                  "where it defaults to nominal, estimator_params = calibrated")
+    if lab_log:
+        parser.add_argument("--save-log", metavar="FILE",
+                            help="write the lab log (.csv or .parquet, the `ctwin estimate` schema; "
+                                 "FILE-<robot>.csv when several robots)")
     if config_cls is not None:
         parser.formatter_class = argparse.RawDescriptionHelpFormatter
         parser.epilog = "config keys (TOML file or --set KEY=VALUE):\n" + "\n".join(
@@ -102,21 +115,32 @@ def execute(module, args) -> list[ScenarioResult]:
     """Load config and robots, run the scenario per robot, write outputs, log to rerun,
     print tables. Returns the results (one per robot)."""
     overrides = dict(parse_override(s) for s in args.set)
-    if getattr(args, "calibration", None):
+    defaults = {f.name: f.default for f in dataclasses.fields(module.CONFIG)} if module.CONFIG is not None else {}
+    if getattr(args, "calibration", None) and "calibration" in defaults:  # ctwin estimate reads its own
         overrides.setdefault("calibration", args.calibration)
-        params = {f.name: f.default for f in dataclasses.fields(module.CONFIG)}.get("estimator_params")
-        if params == "nominal":
+        if defaults.get("estimator_params") == "nominal":
             overrides.setdefault("estimator_params", "calibrated")
-    config = load_config(module.CONFIG, args.config, overrides)
-    robots = [load_robot(r) for r in args.robot]
+    config, run_keys = load_run_config(module.CONFIG, args.config, overrides)
+    robot_specs = args.robot or run_keys.get("robot") or list(getattr(module, "DEFAULT_ROBOTS", ("paper-7disc",)))
+    seed = args.seed if args.seed is not None else run_keys.get("seed", 0)
+    if getattr(args, "show_config", False):
+        print(config_to_toml(config, robot=robot_specs, seed=seed, header=f"ctwin {command_name(module)}: resolved config (robot, seed and scenario keys); replay with --config FILE"),
+              end="", flush=True)
+        return []
+    robots = [load_robot(r) for r in robot_specs]
     names = [r.name for r in robots]
     if len(set(names)) != len(names):
-        raise ValueError(f"--robot {args.robot}: each robot may be given once (names {names})")
+        raise ValueError(f"--robot {robot_specs}: each robot may be given once (names {names})")
     multi = len(robots) > 1
     if args.rrd is not None:
         rrd = Path(args.rrd)
         if not rrd.parent.is_dir():
             raise ValueError(f"--rrd {args.rrd!r}: directory {str(rrd.parent)!r} does not exist")
+    save_log = getattr(args, "save_log", None)
+    if save_log is not None:
+        log_path = Path(save_log)
+        if log_path.suffix.lower() not in (".csv", ".parquet") or not log_path.parent.is_dir():
+            raise ValueError(f"--save-log {save_log!r}: must end in .csv or .parquet, in an existing directory")
     if args.out is not None:  # fail before a long run, not after it
         out_root = Path(args.out)
         try:
@@ -126,29 +150,37 @@ def execute(module, args) -> list[ScenarioResult]:
         if not out_root.is_dir() or not os.access(out_root, os.W_OK):
             raise ValueError(f"--out {args.out!r} is not a writable directory")
     label = command_name(module)
+    serve = bool(getattr(args, "serve", False))
+    viewer = args.spawn or bool(args.connect) or serve
     results = []
     for robot in robots:
         progress = Progress(f"{label} {robot.name}", quiet=args.quiet)
-        t0 = time.perf_counter()
-        result = module.run(config, robot=robot, seed=args.seed, progress=progress)
-        t_run = time.perf_counter() - t0
-        if args.out is not None:
-            out = Path(args.out) / robot.name if multi else Path(args.out)
-            write_outputs(result, out)
-            progress.write(f"wrote {out}")
-        t_log = 0.0
-        if args.rrd is not None or args.spawn or args.connect:
-            t1 = time.perf_counter()
+        rec = None
+        if args.rrd is not None or viewer:
             rec = open_recording(
                 rrd=_per_robot_path(Path(args.rrd), robot.name, multi) if args.rrd else None,
-                spawn=args.spawn, connect=args.connect, name=f"{result.name} {robot.name}",
-                blueprint=default_blueprint(result.series))
-            try:
-                log_result(result, rec, disc_radius=robot.disc_radius,
-                           disc_thickness=robot.disc_thickness)
-            finally:
-                close_recording(rec)
+                spawn=args.spawn, connect=args.connect, serve=serve, name=f"{label} {robot.name}",
+                blueprint=default_blueprint(robot_length=robot.length) if viewer else None)
+        live = LiveStream(rec, disc_radius=robot.disc_radius, disc_thickness=robot.disc_thickness)
+        done = False
+        try:
+            t0 = time.perf_counter()
+            with live.active():
+                result = module.run(config, robot=robot, seed=seed, progress=progress)
+            t_run = time.perf_counter() - t0
+            if args.out is not None:
+                out = Path(args.out) / robot.name if multi else Path(args.out)
+                write_outputs(result, out)
+                progress.write(f"wrote {out}")
+            if save_log is not None:
+                module.save_lab_log(result, _per_robot_path(log_path, robot.name, multi))
+            t1 = time.perf_counter()
+            log_result(result, rec, disc_radius=robot.disc_radius, disc_thickness=robot.disc_thickness,
+                       robot_length=robot.length, live=live)
             t_log = time.perf_counter() - t1
+            done = True
+        finally:  # --serve: the web viewer stays up after the last robot until Ctrl-C
+            close_recording(rec, keep_serving=done and serve and robot is robots[-1])
         progress.write(f"run {t_run:.2f} s, rerun logging {t_log:.2f} s")
         print(module.format_table(result), flush=True)
         results.append(result)
@@ -195,7 +227,8 @@ def entry_points(module_name: str):
     DEFAULT_ROBOTS are looked up when called, so define them anywhere in the module)."""
     def add_arguments(parser: argparse.ArgumentParser) -> None:
         mod = sys.modules[module_name]
-        add_common_arguments(parser, config_cls=mod.CONFIG, default_robots=mod.DEFAULT_ROBOTS)
+        add_common_arguments(parser, config_cls=mod.CONFIG, default_robots=mod.DEFAULT_ROBOTS,
+                             lab_log=hasattr(mod, "save_lab_log"))
 
     def main(args) -> int:
         return run_scenario(sys.modules[module_name], args)

@@ -35,7 +35,7 @@ def run_case(overrides: dict, *, robot, seed: int, kps=KP) -> dict:
     config = pp.PushConfig(preroll_s=0.5, hold_s=0.5, simulate_model=False, estimators=("EIFS",),
                            lc_modes=("oracle",), frame_interval_s=100.0, **overrides)
     run = pp.simulate(config, robot=robot, seed=seed)
-    _, model = pp.estimator_model(config, robot, run.material)
+    _, model = pp.estimator_model(config, robot)
     out = {}
     for kp in (None, *kps):
         cfg = config if kp is None else dataclasses.replace(config, estimators=("EFOGM",), kp=kp)

@@ -5,13 +5,17 @@ with each error source switched on alone, and with all of them together, over se
 seeds. Ideal = linear NiTi twin, no friction, no lab noise, no gravity on the robot,
 estimators on orientation-based q with the true Lc and a model that includes the disc
 masses and routes the cables along chords (eq 5) as the twin does; what is left there is the inherent non-constant-curvature error. A source's
-contribution = MAE(ideal + source) − MAE(ideal), per estimator, |ΔF| MAE in N.
+contribution = MAE(ideal + source) − MAE(ideal), per estimator, |ΔF| MAE in N. The
+estimators are the push's defaults (IFS, EIFS, EFOGM, SAFE, SAFE-Fz0); the shape-aware
+ones have no Lc mode and read their own ("shape") in every variant.
 
 Sources (twin side or estimator side):
   axial_compression   estimators use constant Lc (nominal under the weight)
-  niti_modulus        twin NiTi bending law (eq 46 per joint), estimators eq 46
-  hysteresis          loading/unloading hysteresis on top of the NiTi law (its
-                      contribution is counted against niti_modulus alone)
+  niti_modulus        twin's superelastic NiTi fibre law (twin/niti.py) instead of the
+                      linear twin; estimators keep the constant nominal Ea
+  eq46_modulus        twin on the paper's fitted secant law eq 46 per joint instead
+  hysteresis          the paper's loading/unloading hysteresis on top of eq 46 (its
+                      contribution is counted against eq46_modulus alone)
   friction            capstan cable–disc friction (twin and EFOGM's Q_f)
   mocap_noise         σ 0.2 mm position, 5 mrad orientation
   gauge_noise         σ 0.01 N per tension gauge
@@ -56,13 +60,14 @@ DEFAULT_ROBOTS = ("paper-7disc",)
 
 _NO_NOISE = {"mocap_position_noise": 0.0, "mocap_orientation_noise": 0.0, "tension_noise": 0.0}
 IDEAL = {"material": "linear", "hysteresis": False, "friction": False, "gravity_on_robot": False,
-         "q_source": "orientation", "estimator_disc_mass": True, "modulus": "auto", "routing": "chord",
+         "q_source": "orientation", "estimator_disc_mass": True, "modulus": "constant", "routing": "chord",
          **_NO_NOISE}
 # source -> (overrides on the ideal push, Lc mode read, baseline variant of its contribution)
 SOURCES = {
     "axial_compression": ({}, "constant", "ideal"),
-    "niti_modulus": ({"material": "eq46"}, "oracle", "ideal"),
-    "hysteresis": ({"material": "eq46", "hysteresis": True}, "oracle", "niti_modulus"),
+    "niti_modulus": ({"material": "niti"}, "oracle", "ideal"),
+    "eq46_modulus": ({"material": "eq46"}, "oracle", "ideal"),
+    "hysteresis": ({"material": "eq46", "hysteresis": True}, "oracle", "eq46_modulus"),
     "friction": ({"friction": True}, "oracle", "ideal"),
     "mocap_noise": ({"mocap_position_noise": 0.2e-3, "mocap_orientation_noise": 5e-3}, "oracle", "ideal"),
     "gauge_noise": ({"tension_noise": 0.01}, "oracle", "ideal"),
@@ -100,12 +105,14 @@ def _variants(config: ErrorBudgetConfig) -> dict[str, tuple[dict, str]]:
     out = {"ideal": ({}, "oracle")}
     for name in config.sources:
         overrides, mode, baseline = SOURCES[name]
-        if baseline != "ideal" and baseline not in out:  # e.g. hysteresis needs niti_modulus
+        if baseline != "ideal" and baseline not in out:  # e.g. hysteresis needs eq46_modulus
             out[baseline] = SOURCES[baseline][:2]
         out[name] = (overrides, mode)
     together = {}
     for name in config.sources:
         together.update(SOURCES[name][0])
+    if "niti_modulus" in config.sources:   # all together = the real robot: the fibre law (own hysteresis)
+        together.update(material="niti", hysteresis=False)
     modes = {SOURCES[n][1] for n in config.sources}
     out["all"] = (together, "constant" if "constant" in modes else "oracle")
     return out
@@ -134,8 +141,14 @@ def _one(args):
     mae: dict = {}
     for key, sc in scores.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = sc.mae_norm
-    err = {e: np.linalg.norm(np.ascontiguousarray(scores[ObserverKey(e, mode)].error.T), axis=0) for e in mae}
+    err = {e: np.linalg.norm(np.ascontiguousarray(scores[ObserverKey(e, _mode(m, mode))].error.T), axis=0)
+           for e, m in mae.items()}
     return mae, err, run.t
+
+
+def _mode(modes: dict, mode: str) -> str:
+    """The Lc mode read for one estimator: ``mode``, or its only one (SAFE's "shape": no Lc)."""
+    return mode if mode in modes else next(iter(modes))
 
 
 def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
@@ -163,7 +176,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
     for (name, _), (m, _, _) in zip(keys, results):
         mode = variants[name][1]
         for e in estimators:
-            mae.setdefault(name, {}).setdefault(e, []).append(m[e][mode])
+            mae.setdefault(name, {}).setdefault(e, []).append(m[e][_mode(m[e], mode)])
     stats = {name: {e: _mean_ci(v) for e, v in per.items()} for name, per in mae.items()}
     contribution = {}
     for name in stats:
@@ -198,9 +211,11 @@ def format_table(result: ScenarioResult) -> str:
     header, rows = result.tables["budget"]
     title = (f"error budget — {result.summary['robot']}: |ΔF| MAE (N), mean ± 95 % CI over seeds; "
              "contribution = MAE − MAE(baseline)")
-    notes = ["baseline is 'ideal', except hysteresis (counted against niti_modulus)",
+    notes = ["baseline is 'ideal', except hysteresis (counted against eq46_modulus)",
              "ideal = linear twin, no friction/noise/gravity, q from orientation, true Lc, disc masses and "
-             "chord routing modelled"]
+             "chord routing modelled",
+             "SAFE, SAFE-Fz0 (shape-aware) read their own mode 'shape' in every variant: they use no Lc, "
+             "no q, no mass matrix and no cable routing of the CC model"]
     return format_text_table(header, rows, title=title, notes=notes)
 
 

@@ -8,7 +8,9 @@
   the file in the config key ``calibration``, or, when that is "", identified by the
   ``calibrate`` protocol on a separate twin of the same robot with another noise seed
   (:data:`CALIBRATION_SEED_OFFSET` + seed), cached per robot/seed within the process;
-* ``true``: the twin's own preset, material law and μ (attribution only).
+* ``true``: the twin's own preset, material law and μ (attribution only); a linear or
+  superelastic ("niti") twin has no fitted law of the estimators' and gives the constant
+  modulus (the preset's Ea).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ __all__ = ["PARAMS", "CALIBRATION_SEED_OFFSET", "EstimatorParams", "resolve", "s
 PARAMS = ("nominal", "calibrated", "true")
 CALIBRATION_SEED_OFFSET = 1000  # the separate calibration twin's seed = offset + the push seed
 
+_ESTIMATOR_LAWS = ("eq44", "eq45", "eq46")  # twin laws the estimators' model also has
 _CACHE: dict = {}
 
 
@@ -86,8 +89,8 @@ def resolve(params: str, calibration_file: str, *, robot, seed: int, material: s
     if params == "nominal":
         law, model = nominal()
         return EstimatorParams("nominal", law, model)
-    if params == "true":  # the twin's law; a linear twin is the constant modulus
-        law = "constant" if material == "linear" else material
+    if params == "true":  # the twin's law; linear / niti twins: the constant modulus (no estimator law)
+        law = material if material in _ESTIMATOR_LAWS else "constant"
         return EstimatorParams("true", law, AnalyticModel(robot, modulus=law, friction=friction, routing=routing,
                                                             **model_kwargs))
     if calibration_file:

@@ -19,9 +19,10 @@ import numpy as np
 from estimators import MeasurementLog
 from estimators.analytic_model import AnalyticModel
 from scenarios.cli.common import entry_points, script_main
-from scenarios.experiments.lab import to_log
+from scenarios.experiments.lab import step_times, to_log
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
+from scenarios.io.recording import stream_frame
 from scenarios.io.results import Frame, ScenarioResult, format_text_table
 from twin import Twin
 
@@ -47,8 +48,8 @@ class HangingWeightsConfig:
     cable: int = field(default=1, metadata={"range": (1, 3), "help": "cable carrying the weights"})
     unload: bool = field(default=False, metadata={"help": "also take the weights off again, in reverse"})
     material: str = field(default="linear", metadata={
-        "choices": ("linear", "eq44", "eq45", "eq46", "auto"),
-        "help": "twin NiTi bending law (auto: eq44 for 3 discs, eq46 for 7)"})
+        "choices": ("linear", "niti", "eq44", "eq45", "eq46", "auto"),
+        "help": "twin NiTi bending law (auto: niti, the superelastic fibre law)"})
     hysteresis: bool = field(default=False, metadata={"help": "twin loading/unloading hysteresis"})
     friction: bool = field(default=False, metadata={"help": "twin cable-disc friction"})
     correction: str = field(default="auto", metadata={
@@ -91,6 +92,7 @@ class WeightStep:
     Attributes:
         weight_g: g.  phase: "loading" or "unloading".  force_N: N, the weight's pull m·g.
         log: the lab's samples over ``measure_s`` at rest.  frame: 3D snapshot at the end.
+        timestep: s, the twin's step (the written times lie on its grid).
     """
 
     weight_g: float
@@ -98,6 +100,7 @@ class WeightStep:
     force_N: float
     log: MeasurementLog
     frame: Frame
+    timestep: float
 
 
 def load_sequence(config: HangingWeightsConfig) -> list[tuple[float, str]]:
@@ -126,8 +129,10 @@ def simulate(config: HangingWeightsConfig, *, robot, seed: int, material: str,
         twin.set_hanging_masses(masses)
         twin.settle(tol=config.settle_tol, max_time=config.settle_max_s)
         log = to_log(twin.run(config.measure_s))
+        frame = Frame.from_twin(twin)
+        stream_frame(frame)
         steps.append(WeightStep(weight_g=w_g, phase=phase, force_N=masses[j] * g, log=log,
-                                frame=Frame.from_twin(twin)))
+                                frame=frame, timestep=float(twin.model.opt.timestep)))
         progress((k + 1) / len(sequence),
                  f"{w_g:g} g ({phase}): beta true {float(np.mean(log.true_q[:, 0])):.4f} rad")
     return steps, g
@@ -218,14 +223,14 @@ def to_result(config: HangingWeightsConfig, *, robot, seed: int, material: str, 
     return ScenarioResult(
         name="hanging-weights",
         config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
-        time=np.concatenate([step.log.time for step in steps]),
+        time=np.concatenate([step_times(step.log.time, step.timestep) for step in steps]),
         series={k: np.concatenate(v) for k, v in cols.items()}, frames=[step.frame for step in steps],
         summary=summary, tables={"beta_vs_weight": (header, rows)})
 
 
 def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
     """Run the calibration-weight experiment on one robot: simulate → model β → score → result."""
-    material = _auto(config.material, robot, _AUTO_CORRECTION)
+    material = "niti" if config.material == "auto" else config.material
     law = _auto(config.correction, robot, _AUTO_CORRECTION)
     steps, g = simulate(config, robot=robot, seed=seed, material=material, progress=progress)
     betas = model_betas(config, robot, law, g, steps)

@@ -15,29 +15,28 @@ import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
 from estimators.lc_modes import LC_MODES, USES_KNOWN_PUSH
-from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND
-from estimators.projection import PAPER_PRIOR, Prior
+from estimators.log_file import save_log
+from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OBSERVERS
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
-from scenarios.experiments.lab import to_log
+from scenarios.experiments.lab import step_times, to_log
 from scenarios.experiments.materials import twin_material as _twin_material
-from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces
+from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
+                                            estimate, score_covariance, score_forces)
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
+from scenarios.io.recording import stream_frame
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult
 from twin import Twin
 
 __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers",
-           "estimator_parameters", "estimate", "score", "simulate_model", "to_result", "run_push", "PRIOR_NAMES", "PRIORS",
+           "estimator_parameters", "estimate", "score", "simulate_model", "to_result", "run_push", "save_lab_log",
+           "PRIOR_NAMES", "PRIORS",
            "AXES"]
-
-# eq 31 priors: "paper" = Se diag(0,1,0,1,1,1), Wse [1,0,1,0,0,0] (Fy = 0, no moments);
-# "force" = no moments only (a pure tip force of any direction)
-PRIORS = {"paper": PAPER_PRIOR, "force": Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))}
-PRIOR_NAMES = tuple(PRIORS)
-
 
 
 PUSH_PROFILES = ("ramp", "step", "sine", "impact")
+ESTIMATOR_NAMES = tuple(OBSERVERS)
+_SAFE_MODEL_NOISE_M = 0.1e-3  # m, SAFE's default model_noise
 
 
 def _m(default, help_text, *, unit=None, range_=None, choices=None):
@@ -67,8 +66,8 @@ class PushConfig:
     unload: bool = _m(False, "ramp back to 0 over ramp_s after the hold")
     hanging_mass_kg: float = _m(0.5, "weight on `cable`", unit="kg", range_=(0.0, 5.0))
     cable: int = _m(1, "cable carrying the weight", range_=(1, 3))
-    material: str = _m("auto", "twin NiTi bending law (auto: eq45 for 3 discs, eq46 for 7)",
-                       choices=("linear", "eq44", "eq45", "eq46", "auto"))
+    material: str = _m("auto", "twin NiTi bending law (auto: niti, the superelastic fibre law)",
+                       choices=("linear", "niti", "eq44", "eq45", "eq46", "auto"))
     hysteresis: bool = _m(False, "twin loading/unloading hysteresis")
     friction: bool = _m(True, "twin cable-disc friction (capstan)")
     gravity_on_robot: bool = _m(False, "gravity on the robot's own bodies")
@@ -76,12 +75,15 @@ class PushConfig:
     mocap_position_noise: float = _m(0.2e-3, "mocap position noise sigma", unit="m", range_=(0.0, 0.01))
     mocap_orientation_noise: float = _m(5e-3, "mocap orientation noise sigma", unit="rad", range_=(0.0, 0.5))
     tension_noise: float = _m(0.01, "tension gauge noise sigma", unit="N", range_=(0.0, 10.0))
-    estimators: tuple[str, ...] = _m(("IFS", "EIFS", "EFOGM"), "observers to run",
-                                     choices=("IFS", "EIFS", "EFOGM"))
+    estimators: tuple[str, ...] = _m(("IFS", "EIFS", "EFOGM", "SAFE", "SAFE-Fz0"),
+                                     "observers to run (SAFE: shape-aware, Fz free; SAFE-Fz0: SAFE with IFS's "
+                                     "prior Fz = 0, only for a push without z component)",
+                                     choices=ESTIMATOR_NAMES)
     lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "simulated", "oracle"), "Lc modes to run "
                                    "(simulated: the paper's real-time Lc, fed the known push)", choices=LC_MODES)
-    modulus: str = _m("auto", "estimators' modulus law (auto: the twin's material; constant if linear)",
-                      choices=("constant", "eq44", "eq45", "eq46", "auto"))
+    modulus: str = _m("constant", "estimators' modulus law: constant (the nominal preset's Ea) or one of "
+                      "the paper's fitted corrections; never taken from the twin",
+                      choices=("constant", "eq44", "eq45", "eq46"))
     estimator_params: str = _m("nominal", "estimators' parameters: nominal preset, calibrated (the file "
                                "`calibration`, or identified on a separate twin run if \"\") or the twin's true "
                                "ones (attribution only); docs/calibration.md", choices=PARAMS)
@@ -100,12 +102,16 @@ class PushConfig:
     simulate_model: bool = _m(True, "run the analytic model's dynamic simulation alongside")
     model_disc_mass: bool = _m(False, "analytic simulation includes the disc masses")
     estimator_disc_mass: bool = _m(False, "estimators' model includes the disc masses (the paper's does not)")
-    frame_interval_s: float = _m(0.25, "3D snapshot interval", unit="s", range_=(0.001, 100.0))
+    frame_interval_s: float = _m(1 / 30, "3D snapshot interval (1/30 s: 30 frames per simulated second)",
+                                 unit="s", range_=(0.001, 100.0))
 
     def __post_init__(self) -> None:
         _unit(self.direction)
         if not self.estimators:
             raise ValueError("config key 'estimators' must name at least one estimator")
+        if "SAFE-Fz0" in self.estimators and _unit(self.direction)[2] != 0.0:
+            raise ValueError(f"config key 'estimators' lists SAFE-Fz0, whose prior Fz = 0 contradicts "
+                             f"direction = {tuple(self.direction)!r} (z component != 0): use SAFE")
         if not self.lc_modes:
             raise ValueError("config key 'lc_modes' must name at least one Lc mode")
         n = (_duration(self) - self.preroll_s) * self.mocap_rate
@@ -160,7 +166,7 @@ class PushRun:
     Attributes:
         log: the lab's measurements (raw sensors + truth), time in twin time.
         frames: 3D snapshots, time relative to the push start ``t0``.
-        t: (N,) s, sample times relative to ``t0`` (the settled twin).
+        t: (N,) s, sample times relative to ``t0`` (the settled twin), exact on the twin's step grid.
         t0: s, twin time when the pre-roll starts.
         material: the twin's NiTi law actually used ("auto" resolved).
         direction: (3,) unit push direction, base frame.
@@ -202,22 +208,26 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
         t = sample.time - t0
         progress(t / total, f"t = {t:.1f} s")
         if sampler.due(t):
-            frames.append(Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])}))
+            frame = Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])})
+            frame.time -= t0
+            frames.append(frame)
+            stream_frame(frame)
         # the push for the next interval, evaluated at its midpoint
         f = push_profile(config, np.array([t + 0.5 / config.mocap_rate]))[0]
         tw.set_tip_wrench(np.concatenate([f * direction, np.zeros(3)]))
 
     log = to_log(twin.run(total, callback=on_sample))
+    h = float(twin.model.opt.timestep)
     for fr in frames:
-        fr.time -= t0
-    t = log.time - t0
+        fr.time = float(step_times(fr.time, h, t0))
+    t = step_times(log.time, h, t0)
     return PushRun(log=log, frames=frames, t=t, t0=t0, material=material, direction=direction,
                    window=t >= config.preroll_s - 1e-9)
 
 
-def estimator_model(config: PushConfig, robot, material: str) -> tuple[str, AnalyticModel]:
-    """The estimators' modulus law ("auto": the twin's; constant for a linear twin) and model."""
-    law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
+def estimator_model(config: PushConfig, robot) -> tuple[str, AnalyticModel]:
+    """The estimators' modulus law (``config.modulus``, independent of the twin's) and model."""
+    law = config.modulus
     return law, AnalyticModel(robot, modulus=law, friction=config.friction,
                               include_disc_mass=config.estimator_disc_mass, routing=config.routing)
 
@@ -227,7 +237,19 @@ def estimator_parameters(config: PushConfig, robot, material: str, seed: int) ->
     return resolve(config.estimator_params, config.calibration, robot=robot, seed=seed, material=material,
                    friction=config.friction, routing=config.routing,
                    include_disc_mass=config.estimator_disc_mass,
-                   nominal=lambda: estimator_model(config, robot, material))
+                   nominal=lambda: estimator_model(config, robot))
+
+
+def safe_noise(config: PushConfig, model: AnalyticModel) -> dict:
+    """SAFE's measurement noise from the lab's: mocap position / orientation σ, gauge σ.
+
+    The orientation σ is floored at the rod's model error (0.1 mm, SAFE's ``model_noise``)
+    as a tilt over the robot length, so a noise-free lab keeps R positive definite.
+    """
+    floor = _SAFE_MODEL_NOISE_M / model.params.length
+    return {"position_noise": config.mocap_position_noise,
+            "orientation_noise": max(config.mocap_orientation_noise, floor),
+            "tension_noise": config.tension_noise}
 
 
 def observers(config: PushConfig, model: AnalyticModel) -> dict:
@@ -237,7 +259,8 @@ def observers(config: PushConfig, model: AnalyticModel) -> dict:
                            efogm={"gain": config.kp, "velocity_cutoff_hz": config.velocity_cutoff_hz,
                                   "friction": config.estimator_friction,
                                   "friction_cutoff_hz": NOISE_TREND_CUTOFF_HZ if config.friction_trend else 0.0,
-                                  "friction_deadband": NOISE_TREND_DEADBAND if config.friction_trend else 0.0})
+                                  "friction_deadband": NOISE_TREND_DEADBAND if config.friction_trend else 0.0},
+                           safe=safe_noise(config, model))
 
 
 def score(run: PushRun, estimates: dict) -> dict[ObserverKey, ForceScore]:
@@ -277,11 +300,18 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
     for a, ax in enumerate(AXES):
         series[names.force(ax, "true")] = true_f[:, a]
     mae: dict = {}
+    covariance: dict = {}
     for key, out in estimates.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = scores[key].as_dict()
+        consistency = score_covariance(out, scores[key], run.window)
+        if consistency is not None:
+            covariance.setdefault(key.estimator, {})[key.lc_mode] = consistency
         for a, ax in enumerate(AXES):
-            series[names.force(ax, key.label)] = out.wrench[:, a]
-            series[names.error(ax, key.label)] = scores[key].error[:, a]
+            series[names.force(ax, key.label)] = out.wrench[:, a]  # error = this − force/<ax>/true
+        series[names.error_norm(key.estimator, key.lc_mode)] = np.linalg.norm(scores[key].error, axis=1)
+        if consistency is not None:  # an observer reporting its covariance (SAFE)
+            for a, ax in enumerate(AXES):
+                series[names.force_sigma(ax, key.label)] = np.sqrt(np.maximum(out.covariance[:, a, a], 0.0))
         if key.estimator == "EIFS" or (key.estimator == "EFOGM" and "EIFS" not in config.estimators):
             series[names.q("Lc", key.lc_mode)] = out.q[:, 2]
     for fr in run.frames:
@@ -300,13 +330,21 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
                "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
                "mae_N": mae, "error_statistics_N": {e: {m: scores[ObserverKey(e, m)].statistics for m in modes}
                                                     for e, modes in mae.items()},
-               "lc_modes_using_known_push": [m for m in config.lc_modes if m in USES_KNOWN_PUSH]}
+               "lc_modes_using_known_push": [m for m in config.lc_modes if m in USES_KNOWN_PUSH],
+               "covariance": covariance}
     if params is not None:
         summary["estimator_params"] = params
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
-                          time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)})
+                          time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)},
+                          lab_log=log)
+
+
+def save_lab_log(result: ScenarioResult, path) -> None:
+    """Write the run's lab log (raw sensors, reference = true wrench, true q) in the
+    ``estimators.log_file`` schema; ``ctwin estimate`` reads it back."""
+    save_log(result.lab_log, path)
 
 
 def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) -> ScenarioResult:

@@ -3,7 +3,8 @@
 The twin settles under the weight; a horizontal force along +X at the end-disc centre is
 ramped slowly 0 → 1.5 N (profile configurable, optional unloading). IFS, EIFS and EFOGM
 (Kp = 12, the paper's prior Fy = 0 and no moments) run at the mocap rate with every Lc
-mode; the analytic model's dynamic simulation runs alongside. Printed: the mean absolute
+mode, and the shape-aware SAFE (Fz free) and SAFE-Fz0 (IFS's prior Fz = 0) beside them;
+the analytic model's dynamic simulation runs alongside. Printed: the mean absolute
 error per estimator × Lc mode (Fx, Fy, Fz, |ΔF|) beside the paper's (EIFS 0.1903 /
 0.0866 N, EFOGM 0.1908 / 0.0293 N with constant / real-time Lc).
 """
@@ -13,11 +14,11 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass
 
-from scenarios.experiments.push_pipeline import PushConfig, run_push
+from scenarios.experiments.push_pipeline import PushConfig, run_push, save_lab_log
 from scenarios.cli.common import entry_points, script_main
 from scenarios.io.results import ScenarioResult, format_text_table
 
-__all__ = ["COMMAND", "CONFIG", "XPushConfig", "DEFAULT_ROBOTS", "PAPER_MAE_N", "run",
+__all__ = ["COMMAND", "CONFIG", "XPushConfig", "DEFAULT_ROBOTS", "PAPER_MAE_N", "run", "save_lab_log",
            "format_table", "add_arguments", "main"]
 
 COMMAND = "x-push"  # the ctwin sub-command (scenarios.cli.registry)
@@ -61,7 +62,13 @@ def format_table(result: ScenarioResult) -> str:
              "       its constant Lc ↔ 'constant', its real-time Lc (dynamic model fed the measured tensions",
              "       and the known push) ↔ 'simulated'; 'oracle' (the twin's true Lc) is for attribution only",
              "* Lc mode fed the known push: not a sensorless estimate",
-             "|ΔF|: mean Euclidean norm of the force-error vector"]
+             "|ΔF|: mean Euclidean norm of the force-error vector",
+             "SAFE: shape-aware (discretised rod, no Lc: mode 'shape'), Fz free; SAFE-Fz0: with IFS's prior Fz = 0"]
+    for est, modes in s.get("covariance", {}).items():
+        for mode, c in modes.items():
+            sig = " ".join(f"{ax} {c['sigma_mean_N'][ax]:.4f}/{c['error_std_N'][ax]:.4f}" for ax in c["sigma_mean_N"])
+            notes.append(f"{est}/{mode}: mean predicted σ / measured error std (N): {sig}; "
+                         f"NEES mean {c['nees_mean']:.1f} ({c['nees_dof']} dof)")
     return format_text_table(header, rows, title=title, notes=notes)
 
 
