@@ -54,5 +54,5 @@ def test_covariance_summary_matches_the_series(result):
         assert c["nees_dof"] == dof and np.isfinite(c["nees_mean"]) and c["nees_mean"] > 0
         for ax, sigma in c["sigma_mean_N"].items():
             assert sigma == pytest.approx(np.mean(s[f"sigma/{ax}/{est}/shape"][window]), rel=1e-12)
-            err = s[f"error/{ax}/{est}/shape"][window]
+            err = (s[f"force/{ax}/{est}/shape"] - s[f"force/{ax}/true"])[window]  # only |ΔF| is kept as a series
             assert c["error_std_N"][ax] == pytest.approx(np.std(err), rel=1e-12)
