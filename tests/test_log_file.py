@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 from estimators import MeasurementLog
 from estimators.calibration import Calibration, GaugeCalibration
 from estimators.log_file import load_log, log_columns, quaternion_to_matrix, save_log
+from estimators.lc_modes import USES_KNOWN_PUSH
 from estimators.modulus import PiecewiseLinearModulus
 from scenarios.cli.main import main as ctwin
 from scenarios.experiments import estimate_log
@@ -119,7 +120,8 @@ def test_twin_log_file_replays_the_in_process_estimates_bit_for_bit(tmp_path, sh
     path = save_log(run.log, tmp_path / f"lab{suffix}")
     assert ctwin(["estimate", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
     force = _read_csv(tmp_path / "out" / "force.csv")
-    estimates = {k: v for k, v in estimates.items() if k.estimator in ("IFS", "EIFS", "EFOGM")}  # estimate's default
+    estimates = {k: v for k, v in estimates.items()   # estimate's default: sensorless Lc modes only
+                 if k.estimator in ("IFS", "EIFS", "EFOGM") and k.lc_mode not in USES_KNOWN_PUSH}
     assert len(estimates) == 12
     for key, est in estimates.items():
         for a, ax in enumerate("xyz"):

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from estimators import MeasurementLog
+from estimators.lc_modes import USES_KNOWN_PUSH
 from scenarios.cli.main import main as cli_main
 from scenarios.experiments import error_budget, push_pipeline
 from scenarios.experiments.pipeline import ForceScore, ObserverKey, estimate
@@ -48,10 +49,11 @@ def test_scores_are_typed_and_equal_the_error_they_summarise(short_push):
 
 
 def test_estimate_runs_on_a_lab_log_without_truth(short_push, robot7):
-    """The estimate stage needs only raw sensors (every Lc mode but the oracle)."""
+    """The estimate stage needs only raw sensors (every Lc mode but the oracle and those fed the known push)."""
     config, run, law, estimates, _ = short_push
     _, model = push_pipeline.estimator_model(config, robot7)
-    observers = {k: o for k, o in push_pipeline.observers(config, model).items() if k.lc_mode != "oracle"}
+    observers = {k: o for k, o in push_pipeline.observers(config, model).items()
+                 if k.lc_mode not in ("oracle", *USES_KNOWN_PUSH)}
     lab = estimate(_lab_only(run.log), observers)
     for key, out in lab.items():
         assert np.array_equal(out.wrench, estimates[key].wrench), key
@@ -115,3 +117,44 @@ def test_ctwin_list_imports_no_scenario_code():
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env).stdout
     assert "x-push" in out and out.strip().splitlines()[-1] == "[]"
+
+
+def test_error_statistics_split_loading_and_unloading(robot7):
+    """MAE, RMS, max per phase against a direct computation; RMS ≥ MAE, max ≥ RMS; phases
+    partition the window (ramp up + hold | ramp back)."""
+    config = push_pipeline.PushConfig(preroll_s=0.1, ramp_s=0.2, hold_s=0.05, unload=True, simulate_model=False,
+                                      estimators=("EIFS",), lc_modes=("constant",))
+    run = push_pipeline.simulate(config, robot=robot7, seed=0)
+    _, model = push_pipeline.estimator_model(config, robot7)
+    sc = push_pipeline.score(run, estimate(run.log, push_pipeline.observers(config, model)))[ObserverKey("EIFS", "constant")]
+    ph = run.phases
+    assert not np.any(ph["loading"] & ph["unloading"]) and np.array_equal(ph["loading"] | ph["unloading"], run.window)
+    t_rel = run.t - config.preroll_s
+    assert np.all(t_rel[ph["unloading"]] > config.ramp_s + config.hold_s - 1.0 / config.mocap_rate)
+    for phase in ("all", "loading", "unloading"):
+        mask = run.window if phase == "all" else ph[phase]
+        e = sc.error[mask, 0]
+        st = sc.statistics[phase]
+        assert st["mae"]["x"] == pytest.approx(np.mean(np.abs(e)), rel=1e-12)
+        assert st["rms"]["x"] == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-12)
+        assert st["max"]["x"] == pytest.approx(np.max(np.abs(e)), rel=1e-12)
+        assert st["mae"]["norm"] <= st["rms"]["norm"] <= st["max"]["norm"]
+    assert sc.statistics["all"]["mae"]["norm"] == pytest.approx(sc.mae_norm, rel=1e-12)
+
+
+@pytest.mark.parametrize("profile", ["step", "sine", "impact"])
+def test_dynamic_push_profiles(profile):
+    config = push_pipeline.PushConfig(preroll_s=0.5, ramp_s=2.0, hold_s=0.0, push_profile=profile,
+                                      push_frequency_hz=2.0, impact_s=0.1)
+    t = np.linspace(0.0, 2.5, 2501)
+    f = push_pipeline.push_profile(config, t)
+    assert np.all(f[t < 0.5] == 0.0) and np.all((f >= 0) & (f <= config.force_max_N + 1e-12))
+    s = t - 0.5
+    if profile == "step":
+        assert np.all(f[s >= 0] == config.force_max_N)
+    elif profile == "sine":   # peaks F_max at s = 0.25 s, 0.75 s, ... (half periods of 2 Hz)
+        assert f[np.argmin(np.abs(s - 0.25))] == pytest.approx(config.force_max_N, rel=1e-9)
+        assert f[np.argmin(np.abs(s - 0.5))] == pytest.approx(0.0, abs=1e-9)
+    else:   # impulse ∫F dt = 2 F_max τ/π
+        assert np.trapezoid(f, t) == pytest.approx(2 * config.force_max_N * 0.1 / np.pi, rel=1e-3)
+        assert np.all(f[s > 0.1] == 0.0)

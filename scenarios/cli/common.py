@@ -20,6 +20,7 @@ it prints a line to stderr at most every few seconds (nothing with ``--quiet``).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import time
@@ -92,6 +93,10 @@ def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
                         help="seed of every random generator (sensor noise ...); default: the config "
                              "file's `seed`, else 0")
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    if config_cls is not None and "calibration" in {f.name for f in dataclasses.fields(config_cls)}:
+        parser.add_argument("--calibration", metavar="FILE",
+                            help="calibration TOML (ctwin calibrate): sets the config key calibration and, "
+                                 "where it defaults to nominal, estimator_params = calibrated")
     if lab_log:
         parser.add_argument("--save-log", metavar="FILE",
                             help="write the lab log (.csv or .parquet, the `ctwin estimate` schema; "
@@ -110,6 +115,11 @@ def execute(module, args) -> list[ScenarioResult]:
     """Load config and robots, run the scenario per robot, write outputs, log to rerun,
     print tables. Returns the results (one per robot)."""
     overrides = dict(parse_override(s) for s in args.set)
+    defaults = {f.name: f.default for f in dataclasses.fields(module.CONFIG)} if module.CONFIG is not None else {}
+    if getattr(args, "calibration", None) and "calibration" in defaults:  # ctwin estimate reads its own
+        overrides.setdefault("calibration", args.calibration)
+        if defaults.get("estimator_params") == "nominal":
+            overrides.setdefault("estimator_params", "calibrated")
     config, run_keys = load_run_config(module.CONFIG, args.config, overrides)
     robot_specs = args.robot or run_keys.get("robot") or list(getattr(module, "DEFAULT_ROBOTS", ("paper-7disc",)))
     seed = args.seed if args.seed is not None else run_keys.get("seed", 0)

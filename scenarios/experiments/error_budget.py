@@ -26,8 +26,13 @@ Sources (twin side or estimator side):
                       paper's eq 6–7) instead of the chords between discs (eq 5)
   as_built            the twin is an as-built robot and lab (models.as_built; one robot per
                       seed, drawn with that seed), the estimators keep the nominal preset
+  calibration         estimators' E(β), μ and gauge correction from a hanging-weight
+                      calibration (the file `calibration`, or identified on a separate twin
+                      run) instead of the twin's true parameters
 
 Every run's as-built truth is in the summary under "as_built" (variant -> seed -> to_dict()).
+Every other variant gives the estimators the parameters `estimator_params` (default
+"true": the budget attributes the error to the sources above).
 """
 
 from __future__ import annotations
@@ -38,9 +43,11 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.stats import t as student_t
 
 from scenarios.experiments import push_pipeline as push
 from scenarios.experiments.pipeline import ObserverKey
+from scenarios.experiments.estimator_params import PARAMS, corrected_log
 from scenarios.experiments.push_pipeline import PushConfig
 from scenarios.cli.common import entry_points, script_main
 from scenarios.io import names
@@ -73,6 +80,7 @@ SOURCES = {
     "disc_mass_ignored": ({"estimator_disc_mass": False}, "oracle", "ideal"),
     "arc_routing": ({"routing": "arc"}, "oracle", "ideal"),
     "as_built": ({"as_built": 0}, "oracle", "ideal"),
+    "calibration": ({"estimator_params": "calibrated"}, "oracle", "ideal"),
 }
 
 
@@ -87,6 +95,10 @@ class ErrorBudgetConfig:
     hold_s: float = field(default=1.0, metadata={"range": (0.0, 3600.0), "unit": "s"})
     unload: bool = field(default=True, metadata={"help": "ramp back to 0 (hysteresis shows only then)"})
     kp: float = field(default=12.0, metadata={"range": (1e-3, 1e4), "unit": "1/s"})
+    estimator_params: str = field(default="true", metadata={
+        "choices": PARAMS, "help": "estimators' parameters of every variant but 'calibration'"})
+    calibration: str = field(default="", metadata={
+        "help": "calibration TOML of the 'calibration' source (\"\": identified on a separate twin run)"})
     workers: int = field(default=0, metadata={"range": (0, 256), "help": "processes (0: all cores)"})
 
 
@@ -111,10 +123,19 @@ def _variants(config: ErrorBudgetConfig) -> dict[str, tuple[dict, str]]:
     return out
 
 
+def _mean_ci(values) -> dict:
+    """mean, std (population), n and the 95 % confidence half-width of the mean, t·s/√n (s with
+    n − 1; 0 for one value)."""
+    v = np.asarray(values, dtype=float)
+    half = float(student_t.ppf(0.975, len(v) - 1) * np.std(v, ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0
+    return {"mean": float(np.mean(v)), "std": float(np.std(v)), "n": len(v), "ci95": half}
+
+
 def _is_noisy(overrides: dict) -> bool:
     """Several seeds: lab noise, or an as-built robot (one drawn per seed)."""
     merged = {**IDEAL, **overrides}
-    return any(merged[k] > 0 for k in _NO_NOISE) or merged["as_built"] >= 0
+    return (any(merged[k] > 0 for k in _NO_NOISE) or merged["as_built"] >= 0
+            or merged.get("estimator_params") == "calibrated")
 
 
 def _one(args):
@@ -122,8 +143,8 @@ def _one(args):
     push_kwargs, robot, seed, mode = args
     config = PushConfig(**push_kwargs)
     run = push.simulate(config, robot=robot, seed=seed)
-    _, model = push.estimator_model(config, robot)
-    scores = push.score(run, push.estimate(run.log, push.observers(config, model)))
+    params = push.estimator_parameters(config, robot, run.material, seed)
+    scores = push.score(run, push.estimate(corrected_log(run.log, params), push.observers(config, params.model)))
     mae: dict = {}
     for key, sc in scores.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = sc.mae_norm
@@ -141,7 +162,8 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
     progress = progress or (lambda *_: None)
     base = {**IDEAL, "force_max_N": config.force_max_N, "ramp_s": config.ramp_s, "hold_s": config.hold_s,
             "unload": config.unload, "kp": config.kp, "simulate_model": False,
-            "lc_modes": ("constant", "oracle"), "frame_interval_s": 100.0}
+            "lc_modes": ("constant", "oracle"), "frame_interval_s": 100.0,
+            "estimator_params": config.estimator_params, "calibration": config.calibration}
     variants = _variants(config)
     jobs, keys = [], []
     for name, (overrides, mode) in variants.items():
@@ -165,8 +187,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
         mode = variants[name][1]
         for e in estimators:
             mae.setdefault(name, {}).setdefault(e, []).append(m[e][_mode(m[e], mode)])
-    stats = {name: {e: {"mean": float(np.mean(v)), "std": float(np.std(v)), "n": len(v)}
-                    for e, v in per.items()} for name, per in mae.items()}
+    stats = {name: {e: _mean_ci(v) for e, v in per.items()} for name, per in mae.items()}
     contribution = {}
     for name in stats:
         if name != "ideal":
@@ -185,7 +206,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
     rows = []
     for name in stats:
         row = [name, variants[name][1]]
-        row += [f"{stats[name][e]['mean']:.4f} ± {stats[name][e]['std']:.4f}" for e in estimators]
+        row += [f"{stats[name][e]['mean']:.4f} ± {stats[name][e]['ci95']:.4f}" for e in estimators]
         row += [None if name == "ideal" else contribution[name][e] for e in estimators]
         rows.append(row)
     truth: dict = {}   # variant -> seed -> the as-built robot's truth (as-built variants only)
@@ -194,7 +215,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
             truth.setdefault(name, {})[str(s)] = out[3]
     summary = {"robot": robot.name, "ideal": IDEAL, "sources": {n: SOURCES[n][0] for n in config.sources},
                "mae_norm_N": stats, "contribution_N": contribution, "seeds": config.seeds,
-               "as_built": truth}
+               "as_built": truth, "estimator_params": config.estimator_params, "calibration": config.calibration}
     return ScenarioResult(name="error-budget", config={"scenario": config_to_dict(config), "robot": robot.name,
                                                        "seed": seed},
                           time=t, series=series, summary=summary, tables={"budget": (header, rows)})
@@ -202,7 +223,7 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
 
 def format_table(result: ScenarioResult) -> str:
     header, rows = result.tables["budget"]
-    title = (f"error budget — {result.summary['robot']}: |ΔF| MAE (N), mean ± std over seeds; "
+    title = (f"error budget — {result.summary['robot']}: |ΔF| MAE (N), mean ± 95 % CI over seeds; "
              "contribution = MAE − MAE(baseline)")
     notes = ["baseline is 'ideal', except hysteresis (counted against eq46_modulus)",
              "ideal = robot as drawn, linear twin, no friction/noise/gravity, q from orientation, true Lc, disc masses and "

@@ -18,9 +18,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
+from estimators.lc_modes import LC_MODES, USES_KNOWN_PUSH
 from estimators.log_file import save_log
-from estimators.observers import OBSERVERS
+from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OBSERVERS
+from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
 from scenarios.experiments.lab import step_times, to_log
+from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
                                             estimate, score_covariance, score_forces)
 from scenarios.io import names
@@ -30,10 +33,12 @@ from scenarios.io.results import Frame, FrameSampler, ScenarioResult
 from twin import Twin
 
 __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers",
-           "estimate", "score", "simulate_model", "to_result", "run_push", "save_lab_log", "PRIOR_NAMES", "PRIORS",
+           "estimator_parameters", "estimate", "score", "simulate_model", "to_result", "run_push", "save_lab_log",
+           "PRIOR_NAMES", "PRIORS",
            "AXES"]
 
 
+PUSH_PROFILES = ("ramp", "step", "sine", "impact")
 ESTIMATOR_NAMES = tuple(OBSERVERS)
 _SAFE_MODEL_NOISE_M = 0.1e-3  # m, SAFE's default model_noise
 
@@ -55,7 +60,12 @@ class PushConfig:
                                       range_=(-1e3, 1e3))
     force_max_N: float = _m(1.5, "peak push force", unit="N", range_=(0.0, 20.0))
     preroll_s: float = _m(1.0, "samples before the push starts", unit="s", range_=(0.0, 60.0))
-    ramp_s: float = _m(20.0, "ramp 0 -> force_max", unit="s", range_=(0.05, 3600.0))
+    ramp_s: float = _m(20.0, "ramp 0 -> force_max (other profiles: their duration before the hold)", unit="s",
+                       range_=(0.05, 3600.0))
+    push_profile: str = _m("ramp", "push magnitude in time: ramp, step, sine (F_max/2 (1 - cos 2 pi f t)) or "
+                           "impact (half-sine pulse of impact_s)", choices=PUSH_PROFILES)
+    push_frequency_hz: float = _m(1.0, "sine profile frequency", unit="Hz", range_=(0.01, 50.0))
+    impact_s: float = _m(0.05, "impact profile pulse duration", unit="s", range_=(0.005, 10.0))
     hold_s: float = _m(1.0, "hold at force_max", unit="s", range_=(0.0, 3600.0))
     unload: bool = _m(False, "ramp back to 0 over ramp_s after the hold")
     hanging_mass_kg: float = _m(0.5, "weight on `cable`", unit="kg", range_=(0.0, 5.0))
@@ -74,11 +84,15 @@ class PushConfig:
                                      "observers to run (SAFE: shape-aware, Fz free; SAFE-Fz0: SAFE with IFS's "
                                      "prior Fz = 0, only for a push without z component)",
                                      choices=ESTIMATOR_NAMES)
-    lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "oracle"), "Lc modes to run",
-                                   choices=("constant", "measured", "model", "oracle"))
+    lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "simulated", "oracle"), "Lc modes to run "
+                                   "(simulated: the paper's real-time Lc, fed the known push)", choices=LC_MODES)
     modulus: str = _m("constant", "estimators' modulus law: constant (the nominal preset's Ea) or one of "
                       "the paper's fitted corrections; never taken from the twin",
                       choices=("constant", "eq44", "eq45", "eq46"))
+    estimator_params: str = _m("nominal", "estimators' parameters: nominal preset, calibrated (the file "
+                               "`calibration`, or identified on a separate twin run if \"\") or the twin's true "
+                               "ones (attribution only); docs/calibration.md", choices=PARAMS)
+    calibration: str = _m("", "calibration TOML for estimator_params = calibrated (\"\": a separate run)")
     routing: str = _m("arc", "estimators' and simulation's cable routing: arc (the paper's eq 6-7) or chord "
                       "(eq 5, straight between discs, as the twin)", choices=("arc", "chord"))
     q_source: str = _m("orientation", "beta, gamma from the end-disc orientation or (as the paper) from "
@@ -88,6 +102,8 @@ class PushConfig:
     kp: float = _m(12.0, "EFOGM gain Kp", unit="1/s", range_=(1e-3, 1e4))
     velocity_cutoff_hz: float = _m(10.0, "EFOGM q-dot filter cut-off", unit="Hz", range_=(0.01, 1000.0))
     estimator_friction: bool = _m(True, "EFOGM includes the friction term Q_f")
+    friction_trend: bool = _m(False, "EFOGM's Q_f slides with a 0.2 Hz trend of q-dot and a 0.08 mm/s deadband "
+                              "instead of q-dot itself (docs/estimators.md)")
     simulate_model: bool = _m(True, "run the analytic model's dynamic simulation alongside")
     model_disc_mass: bool = _m(False, "analytic simulation includes the disc masses")
     estimator_disc_mass: bool = _m(False, "estimators' model includes the disc masses (the paper's does not)")
@@ -110,8 +126,17 @@ class PushConfig:
 
 
 def push_profile(config: PushConfig, t: np.ndarray) -> np.ndarray:
-    """Push magnitude (N,) N at times t (N,) s after the pre-roll start."""
+    """Push magnitude (N,) N at times t (N,) s after the pre-roll start (``push_profile``)."""
     t = np.asarray(t, dtype=float) - config.preroll_s
+    on = t >= 0.0
+    if config.push_profile == "step":   # F_max from the push start, 0 again after ramp + hold if unload
+        f = np.where(on, config.force_max_N, 0.0)
+        return np.where(t >= config.ramp_s + config.hold_s, 0.0, f) if config.unload else f
+    if config.push_profile == "sine":   # F_max/2 (1 − cos 2π f t): 0 → F_max → 0 at the frequency f
+        return np.where(on, 0.5 * config.force_max_N * (1 - np.cos(2 * np.pi * config.push_frequency_hz * t)), 0.0)
+    if config.push_profile == "impact":  # half-sine pulse F_max sin(π t/τ), 0 ≤ t ≤ τ
+        pulse = on & (t <= config.impact_s)
+        return np.where(pulse, config.force_max_N * np.sin(np.pi * np.clip(t, 0.0, None) / config.impact_s), 0.0)
     up = np.clip(t / config.ramp_s, 0.0, 1.0)
     f = config.force_max_N * up
     if config.unload:
@@ -139,11 +164,6 @@ def _weights(config: PushConfig) -> np.ndarray:
 
 
 
-def _twin_material(value: str, robot) -> str:
-    """The twin's law: "auto" is the superelastic fibre law (the real robot's backbone)."""
-    return "niti" if value == "auto" else value
-
-
 @dataclass
 class PushRun:
     """The simulate stage's output.
@@ -167,6 +187,14 @@ class PushRun:
     direction: np.ndarray
     window: np.ndarray
     as_built: dict = field(default_factory=dict)
+
+    @property
+    def phases(self) -> dict[str, np.ndarray]:
+        """{"loading", "unloading"}: (N,) bool; unloading = after the peak push (the ramp back)."""
+        f = np.linalg.norm(self.log.true_wrench[:, :3], axis=1)
+        peak = int(np.argmax(f))
+        down = (np.arange(len(f)) > peak) & (f < f[peak])
+        return {"loading": self.window & ~down, "unloading": self.window & down}
 
 
 def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
@@ -213,6 +241,14 @@ def estimator_model(config: PushConfig, robot) -> tuple[str, AnalyticModel]:
                               include_disc_mass=config.estimator_disc_mass, routing=config.routing)
 
 
+def estimator_parameters(config: PushConfig, robot, material: str, seed: int) -> EstimatorParams:
+    """The estimators' model per ``config.estimator_params`` (scenarios.experiments.estimator_params)."""
+    return resolve(config.estimator_params, config.calibration, robot=robot, seed=seed, material=material,
+                   friction=config.friction, routing=config.routing,
+                   include_disc_mass=config.estimator_disc_mass,
+                   nominal=lambda: estimator_model(config, robot))
+
+
 def safe_noise(config: PushConfig, model: AnalyticModel) -> dict:
     """SAFE's measurement noise from the lab's: mocap position / orientation σ, gauge σ.
 
@@ -230,17 +266,22 @@ def observers(config: PushConfig, model: AnalyticModel) -> dict:
     return build_observers(model, estimators=config.estimators, lc_modes=config.lc_modes,
                            q_source=config.q_source, prior=PRIORS[config.prior],
                            efogm={"gain": config.kp, "velocity_cutoff_hz": config.velocity_cutoff_hz,
-                                  "friction": config.estimator_friction},
+                                  "friction": config.estimator_friction,
+                                  "friction_cutoff_hz": NOISE_TREND_CUTOFF_HZ if config.friction_trend else 0.0,
+                                  "friction_deadband": NOISE_TREND_DEADBAND if config.friction_trend else 0.0},
                            safe=safe_noise(config, model))
 
 
 def score(run: PushRun, estimates: dict) -> dict[ObserverKey, ForceScore]:
-    """Force error of every estimate against the true push, MAE over the push window."""
-    return score_forces(estimates, run.log.true_wrench[:, :3], run.window)
+    """Force error of every estimate against the true push, MAE over the push window; MAE, RMS
+    and max error over the window, its loading part (ramp up and hold) and its unloading ramp."""
+    return score_forces(estimates, run.log.true_wrench[:, :3], run.window, phases=run.phases)
 
 
-def simulate_model(config: PushConfig, robot, law: str, direction: np.ndarray, t_rel: np.ndarray) -> np.ndarray:
-    """The analytic model's dynamics with the same weight and push: q (N, 3) at ``t_rel`` s."""
+def simulate_model(config: PushConfig, robot, law, direction: np.ndarray, t_rel: np.ndarray) -> np.ndarray:
+    """The analytic model's dynamics with the same weight and push: q (N, 3) at ``t_rel`` s.
+
+    ``robot``: RobotParams of the model; ``law``: modulus name or ModulusLaw."""
     model = AnalyticModel(robot, modulus=law, hanging_masses=_weights(config), include_disc_mass=config.model_disc_mass,
                           friction=config.friction, routing=config.routing)
     q0 = model.solve_static(np.zeros(3))
@@ -253,7 +294,7 @@ def simulate_model(config: PushConfig, robot, law: str, direction: np.ndarray, t
 
 
 def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, law: str, estimates: dict,
-              scores: dict, q_model: np.ndarray | None) -> ScenarioResult:
+              scores: dict, q_model: np.ndarray | None, params: dict | None = None) -> ScenarioResult:
     """Series (named by ``scenarios.io.names``), frames with the estimated forces, summary, MAE table."""
     log, t = run.log, run.t
     q_measured = log.q_position if config.q_source == "position" else log.q_orientation  # what the estimators use
@@ -296,7 +337,12 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
                "prior": config.prior, "n_samples": len(t), "n_samples_mae": int(window.sum()),
                "mae_window_s": [float(t[window][0]), float(t[window][-1])],
                "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
-               "mae_N": mae, "covariance": covariance, "as_built": run.as_built}
+               "mae_N": mae, "error_statistics_N": {e: {m: scores[ObserverKey(e, m)].statistics for m in modes}
+                                                    for e, modes in mae.items()},
+               "lc_modes_using_known_push": [m for m in config.lc_modes if m in USES_KNOWN_PUSH],
+               "covariance": covariance, "as_built": run.as_built}
+    if params is not None:
+        summary["estimator_params"] = params
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
@@ -314,12 +360,15 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     """Run one push experiment on ``robot`` (RobotParams): simulate → estimate → score → result."""
     progress = progress or (lambda *_: None)
     run = simulate(config, robot=robot, seed=seed, progress=progress)
-    law, model = estimator_model(config, robot)
-    estimates = estimate(run.log, observers(config, model))
+    progress(1.0, f"estimator parameters: {config.estimator_params}")
+    params = estimator_parameters(config, robot, run.material, seed)
+    law, model = params.law, params.model
+    estimates = estimate(corrected_log(run.log, params), observers(config, model))
     scores = score(run, estimates)
     q_model = None
     if config.simulate_model:
         progress(1.0, "analytic dynamic simulation")
-        q_model = simulate_model(config, robot, law, run.direction, run.t)
+        sim_law = law if params.source == "nominal" else params.model.modulus
+        q_model = simulate_model(config, params.model.params, sim_law, run.direction, run.t)
     return to_result(config, robot=robot, seed=seed, name=name, run=run, law=law, estimates=estimates,
-                     scores=scores, q_model=q_model)
+                     scores=scores, q_model=q_model, params=params.summary())
