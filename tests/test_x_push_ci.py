@@ -1,16 +1,20 @@
 """CI comparison: x-push on the twin, estimated vs true tip force.
 
-The default pipeline: twin with the superelastic NiTi fibre law (``material = "auto"`` →
-"niti", docs/twin.md §3), hole-by-hole capstan friction and slack ropes (§4), lab noise;
-estimators on the nominal constant modulus (``modulus = "constant"``, the preset's Ea),
-orientation-based q, arc routing as the paper; 5 s ramp, MAE over the push window (pre-roll
-excluded), |ΔF| in N, measured on seeds 0/1/2:
-    IFS (every Lc mode)  0.0313 / 0.0299 / 0.0299
-    EIFS   constant 0.260 / 0.243 / 0.245   model 0.2075 / 0.2076 / 0.2078   oracle 0.0958 / 0.0955 / 0.0965
-    EFOGM  constant 0.292 / 0.273 / 0.275   model 0.2401 / 0.2392 / 0.2392   oracle 0.0626 / 0.0629 / 0.0636
-Seed-to-seed spread is ≤ 7 %; each threshold is the largest measurement × 1.25, rounded
+The default pipeline: an as-built robot (``as_built = 0``, models/as_built.py) with the
+superelastic NiTi fibre law (``material = "auto"`` → "niti", docs/twin.md §3), hole-by-hole
+capstan friction and slack ropes (§4), lab noise; estimators on the nominal preset
+(``estimator_params = "nominal"``, constant modulus, the preset's Ea), orientation-based q, arc
+routing as the paper; 5 s ramp, MAE over the push window (pre-roll excluded), |ΔF| in N,
+measured on seeds 0/1/2:
+    IFS (every Lc mode)  0.0316 / 0.0310 / 0.0311
+    EIFS   constant 0.2585 / 0.2471 / 0.2488   model 0.2104 / 0.2106 / 0.2105
+           oracle 0.0469 / 0.0462 / 0.0473     simulated 0.1374 / 0.1376 / 0.1376
+    EFOGM  constant 0.2885 / 0.2736 / 0.2751   model 0.2405 / 0.2385 / 0.2375
+           oracle 0.0603 / 0.0596 / 0.0657     simulated 0.0961 / 0.0985 / 0.0977
+Seed-to-seed spread is ≤ 10 %; each threshold is the largest measurement × 1.25, rounded
 up, so a regression of more than ~20 % fails while noise and float-level platform
-changes do not.
+changes do not. The paper's real-time Lc (its dynamic model fed the measured forces and
+the known push) is the ``simulated`` mode; ``oracle`` is the twin's own Lc (attribution).
 """
 
 import numpy as np
@@ -24,8 +28,10 @@ pytestmark = pytest.mark.slow  # a 27 s simulated push with the analytic simulat
 
 # (estimator, lc mode) -> |ΔF| MAE threshold, N
 THRESHOLD_NORM = {("IFS", "constant"): 0.040, ("IFS", "oracle"): 0.040,
-                  ("EIFS", "constant"): 0.33, ("EIFS", "model"): 0.26, ("EIFS", "oracle"): 0.121,
-                  ("EFOGM", "constant"): 0.37, ("EFOGM", "model"): 0.31, ("EFOGM", "oracle"): 0.080}
+                  ("EIFS", "constant"): 0.33, ("EIFS", "model"): 0.27, ("EIFS", "oracle"): 0.060,
+                  ("EIFS", "simulated"): 0.18,
+                  ("EFOGM", "constant"): 0.37, ("EFOGM", "model"): 0.31, ("EFOGM", "oracle"): 0.083,
+                  ("EFOGM", "simulated"): 0.13}
 
 
 @pytest.fixture(scope="module")
@@ -43,17 +49,21 @@ def test_mae_below_threshold(result, key):
 
 
 def test_ignoring_axial_compression_hurts(result):
-    """Paper §4.2: constant Lc is a main error source (EIFS 0.1903 vs 0.0866 N, EFOGM 0.1908 vs 0.0293 N)."""
+    """Paper §4.2: constant Lc is a main error source (EIFS 0.1903 vs 0.0866 N, EFOGM 0.1908 vs 0.0293 N),
+    against the paper's real-time Lc (``simulated``) and against the twin's own Lc."""
     mae = result.summary["mae_N"]
     for est in ("EIFS", "EFOGM"):
-        assert mae[est]["constant"]["norm"] > 1.3 * mae[est]["oracle"]["norm"]
+        for tracked in ("simulated", "oracle"):
+            assert mae[est]["constant"]["norm"] > 1.3 * mae[est][tracked]["norm"]
 
 
-def test_efogm_no_worse_than_eifs_with_true_lc(result):
-    """Paper: EFOGM beats EIFS with real-time Lc. With constant Lc the twin does NOT reproduce
-    the paper's tie (docs/estimators.md): only the real-time (oracle) case is asserted."""
+def test_efogm_beats_eifs_with_real_time_lc(result):
+    """Paper: EFOGM beats EIFS with real-time Lc (0.0293 vs 0.0866 N). Reproduced with the paper's
+    real-time Lc (``simulated``) on every seed. NOT reproduced, and not asserted: the paper's tie
+    with constant Lc (EFOGM ~12 % worse here), and the ordering with the twin's own Lc on the
+    as-built robot (EFOGM 0.060–0.066 vs EIFS 0.046–0.047 N)."""
     mae = result.summary["mae_N"]
-    assert mae["EFOGM"]["oracle"]["norm"] <= mae["EIFS"]["oracle"]["norm"]
+    assert mae["EFOGM"]["simulated"]["norm"] < mae["EIFS"]["simulated"]["norm"]
 
 
 def test_mocap_lc_is_unusable(result):
@@ -67,6 +77,7 @@ def test_mocap_lc_is_unusable(result):
 
 def test_truth_and_series_are_consistent(result):
     assert result.summary["twin_material"] == "niti" and result.summary["estimator_modulus"] == "constant"
+    assert result.summary["as_built"]["seed"] == 0
     s = result.series
     f = s["force/x/true"]
     assert f[0] == 0.0 and np.isclose(f.max(), 1.5, atol=1e-2)
