@@ -16,6 +16,8 @@ import math
 import numpy as np
 from scipy.optimize import root
 
+from .errors import BETA_LIMIT, NoEquilibrium
+
 __all__ = ["BETA_EFF", "reduced_residual", "solve_equilibrium"]
 
 BETA_EFF = 1e-150
@@ -47,8 +49,9 @@ def solve_equilibrium(model, tensions_total, wrench, q0) -> np.ndarray:
     """q (3,) with r̃(q) = 0, by MINPACK hybrid Powell in x = [β cγ, β sγ, Lc − L0].
 
     The residual is scaled by the linear stiffnesses (k_b for bending, k_a axially) so x and
-    the residual are O(rad, m) and the Jacobian is ~identity. Raises RuntimeError if no root
-    is found to 1e-10 of the scaled residual (e.g. a load inside a jump of E(β)).
+    the residual are O(rad, m) and the Jacobian is ~identity. Raises :class:`NoEquilibrium`
+    (a RuntimeError) if no root is found to 1e-10 of the scaled residual (e.g. a load inside a
+    jump of E(β)), or if the root lies outside the physical domain Lc > 0, β ≤ π (BETA_LIMIT).
     """
     p = model.params
     l0, d = p.length, p.pitch_radius
@@ -81,10 +84,15 @@ def solve_equilibrium(model, tensions_total, wrench, q0) -> np.ndarray:
             best = (sol.x, res)
         if res <= 1e-10:
             break
+    load = f"total tensions {np.array2string(f, precision=4)} N" + (
+        "" if wrench is None else f", wrench {np.array2string(np.asarray(wrench), precision=4)}")
     if best[1] > 1e-10:
-        raise RuntimeError(f"no static equilibrium found (scaled residual {best[1]:.3g}); the load may "
-                           "fall inside a jump of the modulus law or beyond a softening limit")
+        raise NoEquilibrium(f"no static equilibrium found (scaled residual {best[1]:.3g}); the load may "
+                            "fall inside a jump of the modulus law or beyond a softening limit", load)
     q = q_of(best[0])
+    if not q[2] > 0.0 or q[0] > BETA_LIMIT:
+        raise NoEquilibrium(f"the static solution beta = {q[0]:.4g} rad, Lc = {q[2]:.4g} m is outside the "
+                            f"physical domain Lc > 0, beta <= {BETA_LIMIT:.4g} rad", load)
     if q[0] == 0.0:
         q[1] = 0.0
     return q

@@ -216,7 +216,8 @@ class AnalyticModel:
         """q (3,) in equilibrium under actuator tensions (3,) N ≥ 0 and wrench Fe (6,), at rest.
 
         q0: start of the search (continuation along a load path); default: the linear
-        solution. Returns β ≥ 0, γ ∈ (−π, π] (γ = 0 if β = 0). RuntimeError if none is found.
+        solution. Returns β ≥ 0, γ ∈ (−π, π] (γ = 0 if β = 0). :class:`estimators.errors.NoEquilibrium`
+        (a RuntimeError) if none is found or it lies outside Lc > 0, β ≤ π.
         """
         f = _array("tensions", tensions, 3, nonneg=True)
         if f.shape != (3,):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-__all__ = ["SimulationDiverged", "warning_counts", "diagnose"]
+__all__ = ["SimulationDiverged", "SettleTimeout", "warning_counts", "diagnose"]
 
 
 class SimulationDiverged(RuntimeError):
@@ -21,6 +21,20 @@ class SimulationDiverged(RuntimeError):
         self.time, self.joint, self.warning = float(time), joint, warning
         where = f"joint {joint!r}" if joint else "no joint named"
         super().__init__(f"simulation diverged at t = {self.time:.6f} s: {warning} ({where})")
+
+
+class SettleTimeout(RuntimeError):
+    """:meth:`twin.twin.Twin.settle` did not come to rest in time.
+
+    Attributes:
+        time: s, simulated time when it gave up.  max_time: s, the settle budget.
+        speed: m/s, the largest backbone / weight speed then.
+    """
+
+    def __init__(self, time: float, max_time: float, speed: float) -> None:
+        self.time, self.max_time, self.speed = float(time), float(max_time), float(speed)
+        super().__init__(f"settle: not at rest after {self.max_time:g} s of simulated time "
+                         f"(t = {self.time:.3f} s, speed {self.speed:.3g} m/s)")
 
 
 def warning_counts(data: mujoco.MjData) -> np.ndarray:

@@ -19,7 +19,7 @@ from models.mjcf_layout import ChainLayout
 from models.validation import integer, vector
 
 from .elastic import ball_torques, rotation_vectors, torsion_torques
-from .errors import SimulationDiverged, diagnose, warning_counts
+from .errors import SettleTimeout, SimulationDiverged, diagnose, warning_counts
 from .friction import CableFriction, capstan_friction, wrap_angles
 from .material import BendingMaterial
 from .options import TwinOptions
@@ -258,7 +258,8 @@ class Twin:
 
         Rotation damping is raised to ``damping_time``·bending stiffness meanwhile (damping
         does not move an equilibrium); at rest every backbone point and hanging weight moves
-        slower than ``tol`` m/s. RuntimeError if that takes longer than ``max_time`` s.
+        slower than ``tol`` m/s. :class:`SettleTimeout` (a RuntimeError) if that takes longer than
+        ``max_time`` s.
         """
         m, d = self.model, self.data
         for name, v, lo, hi in (("tol", tol, 1e-15, 1.0), ("max_time", max_time, 0.0, 1e4),
@@ -273,7 +274,7 @@ class Twin:
                 if self._speed() < tol:
                     return self.time - start
                 if self.time - start > max_time:
-                    raise RuntimeError(f"settle: not at rest after {max_time} s (speed {self._speed():.3g} m/s)")
+                    raise SettleTimeout(self.time, max_time, self._speed())
         finally:
             m.dof_damping[self._rot_v] = saved
 

@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from models import load_robot
+from scenarios.cli.errors import guarded
 from scenarios.cli.registry import command_of_module
 from scenarios.io.config import describe_config, load_config, parse_override
 from scenarios.io.recording import (DEFAULT_CONNECT_URL, close_recording, default_blueprint, log_result,
@@ -160,24 +161,25 @@ def command_name(module) -> str:
 
 
 def script_main(module, argv: list[str] | None = None) -> int:
-    """``python -m scenarios.<package>.X``: the same parser as ``ctwin X``; bad input -> one line
-    on stderr and exit code 2."""
+    """``python -m scenarios.<package>.X``: the same parser as ``ctwin X``, the same error
+    boundary (one line on stderr, the exit codes of :mod:`scenarios.cli.errors`)."""
+    from scenarios.cli.main import add_debug_argument
+
     name = command_name(module)
-    parser = argparse.ArgumentParser(prog=f"ctwin {name}", description=(module.__doc__ or name).strip())
-    module.add_arguments(parser)
-    return run_guarded(name, module.main, parser.parse_args(argv))
+    argv = sys.argv[1:] if argv is None else list(argv)
+
+    def parse_and_run() -> int:
+        parser = argparse.ArgumentParser(prog=f"ctwin {name}", description=(module.__doc__ or name).strip())
+        module.add_arguments(parser)
+        add_debug_argument(parser)
+        return int(module.main(parser.parse_args(argv)) or 0)
+
+    return guarded(name, parse_and_run, debug="--debug" in argv)
 
 
 def run_guarded(name: str, main, args) -> int:
-    """``main(args)`` with bad input (ValueError) as one stderr line and exit code 2."""
-    try:
-        return int(main(args) or 0)
-    except ValueError as err:
-        print(f"ctwin {name}: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"ctwin {name}: interrupted", file=sys.stderr)
-        return 130
+    """``main(args)`` behind the error boundary: its exit code, or the failure's (one stderr line)."""
+    return guarded(name, main, args, debug=bool(getattr(args, "debug", False)))
 
 
 def entry_points(module_name: str):

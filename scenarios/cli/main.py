@@ -1,7 +1,9 @@
 """``ctwin``: one command line for every scenario, benchmark and model report.
 
-Each subcommand module exposes ``add_arguments(parser)`` and ``main(args) -> int``; bad
-input (``ValueError``) becomes one line on stderr and exit code 2.
+Each subcommand module exposes ``add_arguments(parser)`` and ``main(args) -> int``. Every
+anticipated failure becomes one line on stderr and its own exit code
+(:mod:`scenarios.cli.errors`); the command modules are imported inside that boundary, so
+even Ctrl-C during start-up is one line and exit code 130.
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ import argparse
 import importlib
 import sys
 
-from scenarios.cli.common import run_guarded
+from scenarios.cli.errors import EXIT_TABLE, guarded
 from scenarios.cli.registry import COMMANDS
 
 __all__ = ["COMMANDS", "build_parser", "main"]
@@ -20,7 +22,9 @@ def build_parser(commands=None) -> argparse.ArgumentParser:
     """The ``ctwin`` parser. ``commands``: the sub-commands whose modules are imported to get
     their full arguments (None: all); the others get a one-line stub, so ``ctwin --help``
     and ``ctwin list`` import no scenario, twin or estimator code (start-up time)."""
-    parser = argparse.ArgumentParser(prog="ctwin", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="ctwin", description=__doc__.splitlines()[0], epilog=EXIT_TABLE,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_debug_argument(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.add_parser("list", help="list the commands")
     for name, (module, help_text) in COMMANDS.items():
@@ -30,19 +34,33 @@ def build_parser(commands=None) -> argparse.ArgumentParser:
         mod = importlib.import_module(module)
         p = sub.add_parser(name, help=help_text, description=(mod.__doc__ or help_text).strip())
         mod.add_arguments(p)
+        add_debug_argument(p)
         p.set_defaults(_module=mod)
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+def add_debug_argument(parser: argparse.ArgumentParser) -> None:
+    """``--debug``: show the traceback of every failure, not only of unexpected ones."""
+    if not any("--debug" in a.option_strings for a in parser._actions):
+        parser.add_argument("--debug", action="store_true",
+                            help="show the traceback of every failure (not only of unexpected ones)")
+
+
+def _run(argv: list[str]) -> int:
     chosen = next((a for a in argv if not a.startswith("-")), None)  # the sub-command, if any
     args = build_parser({chosen} if chosen in COMMANDS else set()).parse_args(argv)
     if args.command in (None, "list"):
         for name, (_, help_text) in COMMANDS.items():
             print(f"{name:16s} {help_text}")
         return 0
-    return run_guarded(args.command, args._module.main, args)
+    return int(args._module.main(args) or 0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    chosen = next((a for a in argv if not a.startswith("-")), None)
+    label = chosen if chosen in COMMANDS else "ctwin"
+    return guarded(label, _run, argv, debug="--debug" in argv)
 
 
 if __name__ == "__main__":
