@@ -15,7 +15,10 @@ from dataclasses import dataclass
 
 from .params import RobotParams
 
-__all__ = ["ChainLayout", "cable_angle", "TARGET_ELEMENTS", "MAX_TIMESTEP", "default_elements_per_section"]
+__all__ = ["ChainLayout", "cable_angle", "TARGET_ELEMENTS", "MAX_TIMESTEP", "MAX_ELEMENTS",
+           "default_elements_per_section"]
+
+MAX_ELEMENTS = 128  # N = n·k rigid elements of a twin (its cost per step grows with N; default ~12)
 
 #: Largest allowed timestep, s: the default armature and axial damping times (2 ms) keep the
 #: element modes stable up to about 3 ms (docs/twin.md, stability).
@@ -56,6 +59,11 @@ class ChainLayout:
         k = self.elements_per_section
         if not isinstance(k, int) or isinstance(k, bool) or not 1 <= k <= 64:
             raise ValueError(f"elements_per_section = {k!r} is out of range: must be an integer in [1, 64]")
+        n = self.robot.n_sections * k
+        if n > MAX_ELEMENTS:
+            raise ValueError(f"the twin of robot {self.robot.name!r} would have n_sections x elements_per_section = "
+                             f"{self.robot.n_sections} x {k} = {n} elements: allowed at most {MAX_ELEMENTS} "
+                             f"(n_discs <= {MAX_ELEMENTS + 1} with one element per section)")
 
     @property
     def n_elements(self) -> int:

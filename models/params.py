@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass
 
 from .validation import integer, number, out_of_range
 
-__all__ = ["RobotParams"]
+__all__ = ["RobotParams", "NAME_PATTERN", "MAX_DISCS"]
+
+NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}"  # a robot name is used as a file / directory name
+MAX_DISCS = 1001  # the analytic model; the twin bounds its elements (models.mjcf_layout.MAX_ELEMENTS)
 
 
 @dataclass(frozen=True)
@@ -19,8 +23,9 @@ class RobotParams:
     ``n_sections = n_discs - 1`` equal sections.
 
     Attributes:
-        name: preset name (free text).
-        n_discs: number of discs incl. base and end disc, >= 2.
+        name: preset name, used in output paths: 1-64 characters of letters, digits, ``.``, ``_``,
+            ``-``, starting with a letter or digit (:data:`NAME_PATTERN`).
+        n_discs: number of discs incl. base and end disc, in [2, MAX_DISCS].
         length: L0, undeformed primary-backbone length, m.
         backbone_diameter: primary NiTi backbone diameter, m.
         backbone_youngs_modulus: austenite modulus Ea, Pa.
@@ -55,7 +60,10 @@ class RobotParams:
     friction_coefficient: float = 0.0
 
     def __post_init__(self) -> None:
-        integer("n_discs", self.n_discs, 2)
+        if not isinstance(self.name, str) or re.fullmatch(NAME_PATTERN, self.name) is None:
+            raise ValueError(f"name = {self.name!r} is not a valid robot name: allowed 1-64 letters, digits, "
+                             "'.', '_', '-', starting with a letter or digit (it names output files)")
+        integer("n_discs", self.n_discs, 2, MAX_DISCS)
         for field in (
             "length", "backbone_diameter", "backbone_youngs_modulus",
             "backbone_martensite_modulus", "backbone_density", "cable_diameter",

@@ -154,7 +154,9 @@ def test_unknown_scenario_and_protocol():
     with pytest.raises(ValueError, match="neither a ctwin command"):
         plan_sweep("no-such-scenario")
     with pytest.raises(ValueError, match="lacks"):
-        plan_sweep("scenarios.io.results")
+        plan_sweep("module:scenarios.io.results")
+    with pytest.raises(ValueError, match="no module 'no_such_module_x'"):
+        plan_sweep("module:no_such_module_x")
 
 
 # ---------------------------------------------------------------- running

@@ -17,7 +17,7 @@ import pytest
 from scenarios.cli.main import main
 from scenarios.sweeps.sweep import POINTS_DIR
 
-FAKE = "test_sweep"  # the fake scenario module (tests/test_sweep.py)
+FAKE = "module:test_sweep"  # the fake scenario module (tests/test_sweep.py), asked for explicitly
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -52,7 +52,7 @@ def test_bad_points_fail_before_anything_runs(tmp_path, capsys, extra, match):
 def test_failed_point_sets_the_exit_code(tmp_path, capsys):
     rc, stdout, err = _cli(capsys, [FAKE, "--set", "fail_at=2.0", "--param", "a=1,2,3", "--seeds", "2",
                                     "--workers", "2", "--out", str(tmp_path), "--quiet"])
-    assert rc == 1 and "sweep: 2 of 6 points failed" in err
+    assert rc == 7 and "sweep: 2 of 6 points failed" in err
     assert "6 points, 6 run, 0 re-used, 2 failed" in stdout and "fake failure at a=2.0" in stdout
     with open(tmp_path / "sweep.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))

@@ -20,7 +20,6 @@ it prints a line to stderr at most every few seconds (nothing with ``--quiet``).
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -32,6 +31,7 @@ from scenarios.io.config import describe_config, load_config, parse_override
 from scenarios.io.recording import (DEFAULT_CONNECT_URL, close_recording, default_blueprint, log_result,
                                     open_recording)
 from scenarios.io.results import ScenarioResult, write_outputs
+from scenarios.io.sinks import check_connect_url, check_out_dir, check_rrd_path
 
 __all__ = ["add_common_arguments", "run_scenario", "execute", "script_main", "run_guarded",
            "entry_points", "Progress", "command_name"]
@@ -94,6 +94,21 @@ def _per_robot_path(path: Path, robot_name: str, multi: bool) -> Path:
     return path.with_name(f"{path.stem}-{robot_name}{path.suffix}") if multi else path
 
 
+def check_sinks(args, robot_names: list[str]) -> None:
+    """--out, --rrd (each per-robot file) and --connect, checked before any simulation."""
+    multi = len(robot_names) > 1
+    if args.rrd is not None:
+        check_rrd_path(args.rrd)
+        for name in robot_names:
+            check_rrd_path(_per_robot_path(Path(args.rrd), name, multi))
+    if args.connect is not None:
+        check_connect_url(args.connect, probe=not args.spawn)  # a spawned viewer starts later
+    if args.out is not None:
+        out = check_out_dir(args.out)
+        for name in robot_names if multi else ():
+            check_out_dir(out / name)
+
+
 def execute(module, args) -> list[ScenarioResult]:
     """Load config and robots, run the scenario per robot, write outputs, log to rerun,
     print tables. Returns the results (one per robot)."""
@@ -104,18 +119,7 @@ def execute(module, args) -> list[ScenarioResult]:
     if len(set(names)) != len(names):
         raise ValueError(f"--robot {args.robot}: each robot may be given once (names {names})")
     multi = len(robots) > 1
-    if args.rrd is not None:
-        rrd = Path(args.rrd)
-        if not rrd.parent.is_dir():
-            raise ValueError(f"--rrd {args.rrd!r}: directory {str(rrd.parent)!r} does not exist")
-    if args.out is not None:  # fail before a long run, not after it
-        out_root = Path(args.out)
-        try:
-            out_root.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
-            raise ValueError(f"--out {args.out!r}: cannot create the directory ({err.strerror})") from None
-        if not out_root.is_dir() or not os.access(out_root, os.W_OK):
-            raise ValueError(f"--out {args.out!r} is not a writable directory")
+    check_sinks(args, names)
     label = command_name(module)
     results = []
     for robot in robots:

@@ -14,6 +14,7 @@ Exit codes (also in ``ctwin --help`` and README.md):
     4    the twin did not settle in time (twin.errors.SettleTimeout)
     5    the analytic model has no static equilibrium for the load (estimators.errors.NoEquilibrium)
     6    an output or sink failed: file system (OSError) or rerun viewer connection
+    7    a sweep finished but some of its points failed (each recorded in sweep.csv)
     130  interrupted (Ctrl-C / SIGINT), at any moment, start-up included
 """
 
@@ -25,7 +26,8 @@ import traceback
 __all__ = ["EXIT_CODES", "EXIT_TABLE", "classify", "report", "guarded"]
 
 EXIT_CODES = {"ok": 0, "unexpected": 1, "input": 2, "diverged": 3, "settle": 4, "equilibrium": 5,
-              "output": 6, "interrupted": 130}
+              "output": 6, "points_failed": 7,
+              "interrupted": 130}
 
 EXIT_TABLE = """exit codes:
   0    success
@@ -35,6 +37,7 @@ EXIT_TABLE = """exit codes:
   4    the twin did not settle in time
   5    the analytic model has no static equilibrium for the load
   6    output / sink failure: file system or rerun viewer connection
+  7    sweep finished, some points failed (see its sweep.csv)
   130  interrupted (Ctrl-C)"""
 
 _ISSUES_HINT = ("this is a bug in continuum-twin: please report it with the command line and the "

@@ -30,7 +30,8 @@ from scenarios.cli.common import Progress, script_main
 from scenarios.io.config import parse_override
 from scenarios.io.results import atomic_write, format_text_table
 from scenarios.sweeps.sweep_exec import EXECUTORS, task_of
-from scenarios.sweeps.sweep_points import import_root, plan_sweep
+from scenarios.io.sinks import check_out_dir
+from scenarios.sweeps.sweep_points import MAX_POINTS, MAX_SEEDS, import_root, plan_sweep
 
 __all__ = ["SweepReport", "run_sweep", "read_point", "format_sweep_table", "POINTS_DIR",
            "add_arguments", "main"]
@@ -211,7 +212,8 @@ def format_sweep_table(report: SweepReport, *, show=(), max_metrics: int = 4) ->
 
 def add_arguments(parser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO",
-                        help="a scenario command (x-push, push, hanging-weights ...) or module path")
+                        help="a scenario command (x-push, push, hanging-weights ...), its registered module "
+                             "path, or module:NAME to import your own scenario module NAME")
     parser.add_argument("--robot", nargs="+", metavar="R",
                         help="robot preset name(s) or .toml path(s), an axis of the grid "
                              "(default: the scenario's default robots)")
@@ -221,10 +223,13 @@ def add_arguments(parser) -> None:
     parser.add_argument("--param", action="append", default=[], metavar="KEY=V1,V2|KEY=LO:HI",
                         help="sweep axis: a list of TOML values (grid = cartesian product) or, "
                              "with --random, a uniform range; KEY is a config key, robot or seed")
-    parser.add_argument("--random", type=int, metavar="N", help="N random draws of the LO:HI params")
+    parser.add_argument("--random", type=int, metavar="N",
+                        help=f"N random draws of the LO:HI params (N <= {MAX_POINTS}; LO, HI finite)")
     parser.add_argument("--sample-seed", type=int, default=0, metavar="N",
                         help="seed of the --random sampler (default 0)")
-    parser.add_argument("--seeds", type=int, metavar="N", help="seed axis 0..N-1 (default: seed 0)")
+    parser.add_argument("--seeds", type=int, metavar="N",
+                        help=f"seed axis 0..N-1, N <= {MAX_SEEDS} (default: seed 0); "
+                             f"at most {MAX_POINTS} points per sweep in all")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
                         help="parallel worker processes / Ray CPUs (default: os.cpu_count())")
     parser.add_argument("--executor", choices=("local", "ray"), default="local",
@@ -240,6 +245,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
+EXIT_POINTS_FAILED = 7  # scenarios.cli.errors: the sweep finished, some points failed
+
+
 def _raise_interrupt(signum, frame):
     raise KeyboardInterrupt
 
@@ -248,10 +256,11 @@ def main(args) -> int:
     if args.ray_address and args.executor != "ray":
         raise ValueError("--ray-address needs --executor ray")
     overrides = dict(parse_override(s) for s in args.set)
+    check_out_dir(args.out)
+    progress = Progress("sweep", quiet=args.quiet)
     module, points = plan_sweep(args.scenario, params=args.param, robots=args.robot,
                                 config_file=args.config, overrides=overrides, random=args.random,
-                                sample_seed=args.sample_seed, seeds=args.seeds)
-    progress = Progress("sweep", quiet=args.quiet)
+                                sample_seed=args.sample_seed, seeds=args.seeds, progress=progress)
     main_thread = threading.current_thread() is threading.main_thread()
     # kill (SIGTERM) -> the same clean stop as Ctrl-C: workers terminated, resumable
     previous = signal.signal(signal.SIGTERM, _raise_interrupt) if main_thread else None
@@ -270,7 +279,7 @@ def main(args) -> int:
     if report.n_failed:
         print(f"sweep: {report.n_failed} of {len(report.records)} points failed "
               f"(see {args.out}/sweep.csv)", file=sys.stderr)
-        return 1
+        return EXIT_POINTS_FAILED
     return 0
 
 

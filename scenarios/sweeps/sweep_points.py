@@ -17,6 +17,8 @@ import hashlib
 import importlib
 import itertools
 import json
+import math
+import sys
 import tomllib
 import typing
 from dataclasses import dataclass
@@ -31,7 +33,13 @@ from scenarios.cli.registry import COMMANDS
 from scenarios.io.config import config_to_dict, load_config
 
 __all__ = ["SweepPoint", "ParamAxis", "parse_param", "split_top_level", "resolve_scenario",
-           "import_root", "plan_sweep", "point_id", "SPECIAL_KEYS"]
+           "import_root", "plan_sweep", "point_id", "SPECIAL_KEYS", "MAX_POINTS", "MAX_SEEDS",
+           "MAX_BOUND"]
+
+OWN_MODULE = "module:"  # prefix of a scenario module outside the ctwin registry
+MAX_POINTS = 10_000   # points per sweep (grid size x random draws x seeds x robots)
+MAX_SEEDS = 1_000     # --seeds N
+MAX_BOUND = 1e12      # |LO|, |HI| of a --param KEY=LO:HI
 
 SPECIAL_KEYS = ("robot", "seed")
 
@@ -109,6 +117,8 @@ def parse_param(text: str) -> ParamAxis:
         lo, hi = (_toml_value(p) for p in pieces)
         ok = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (lo, hi))
         if ok:
+            if not (math.isfinite(lo) and math.isfinite(hi) and abs(lo) <= MAX_BOUND and abs(hi) <= MAX_BOUND):
+                raise ValueError(f"--param {text!r}: LO and HI must be finite numbers within +-{MAX_BOUND:g}")
             if not lo < hi:
                 raise ValueError(f"--param {text!r}: LO:HI needs LO < HI")
             return ParamAxis(key, bounds=(lo, hi))
@@ -118,27 +128,37 @@ def parse_param(text: str) -> ParamAxis:
     return ParamAxis(key, values=values)
 
 
+def _import_own(name: str) -> ModuleType:
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as err:
+        if err.name is None or not (name + ".").startswith(err.name + "."):
+            raise  # the module exists but one of its imports is missing
+        raise ValueError(f"scenario {OWN_MODULE}{name}: no module {name!r} ({err})") from None
+
+
 def resolve_scenario(scenario) -> ModuleType:
     """A scenario module from a module object, a ``ctwin`` command name (``x-push``), a
-    dotted module path (``scenarios.experiments.x_push``) or ``scenarios.<name with _>``."""
+    registered module path (``scenarios.experiments.x_push`` or ``x_push``), a module already
+    loaded, or ``module:NAME`` (an explicit request to import the caller's own module NAME).
+    Any other name is rejected before anything is imported."""
     if isinstance(scenario, ModuleType):
         module = scenario
     else:
         name = str(scenario)
-        candidates = [COMMANDS[name][0]] if name in COMMANDS else []
-        candidates += [name, f"scenarios.experiments.{name.replace('-', '_')}"]
-        module, why = None, ""
-        for cand in candidates:
-            try:
-                module = importlib.import_module(cand)
-                break
-            except ModuleNotFoundError as err:
-                if err.name is None or not (cand + ".").startswith(err.name + "."):
-                    raise  # the module exists but one of its imports is missing
-                why = why or str(err)
-        if module is None:
-            raise ValueError(f"scenario {name!r} is neither a ctwin command "
-                             f"({sorted(COMMANDS)}) nor an importable module ({why})")
+        registered = {mod for mod, _ in COMMANDS.values()}
+        dotted = f"scenarios.experiments.{name.replace('-', '_')}"
+        target = (COMMANDS[name][0] if name in COMMANDS else name if name in registered
+                  else dotted if dotted in registered else None)
+        if target is not None:
+            module = importlib.import_module(target)
+        elif name.startswith(OWN_MODULE) and name[len(OWN_MODULE):]:  # explicit: the caller's own module
+            module = _import_own(name[len(OWN_MODULE):])
+        elif name in sys.modules:  # already imported (a library caller's own scenario module)
+            module = sys.modules[name]
+        else:  # checked against the registry: an arbitrary name is never imported
+            raise ValueError(f"scenario {name!r} is neither a ctwin command ({sorted(COMMANDS)}) "
+                             f"nor a loaded scenario module (your own module: {OWN_MODULE}NAME)")
     missing = [a for a in ("CONFIG", "run") if not hasattr(module, a)]
     if missing:
         raise ValueError(f"scenario {module.__name__!r} lacks {missing} (the scenario protocol)")
@@ -197,7 +217,7 @@ def _lookup(config: dict, key: str):
 
 def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=None,
                random: int | None = None, sample_seed: int = 0,
-               seeds: int | None = None) -> tuple[ModuleType, list[SweepPoint]]:
+               seeds: int | None = None, progress=None) -> tuple[ModuleType, list[SweepPoint]]:
     """Expand and validate every point before anything runs.
 
     Args:
@@ -208,7 +228,8 @@ def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=
         config_file, overrides: base config (``--config``, ``--set`` {key: value}).
         random: N draws of the LO:HI parameters (required iff there are any).
         sample_seed: seed of the sampling Generator.
-        seeds: ``--seeds N`` = seed axis 0..N-1 (default: seed 0).
+        seeds: ``--seeds N`` = seed axis 0..N-1 (default: seed 0), N <= MAX_SEEDS.
+        progress: ``Progress``-like; told the point count before a long expansion.
 
     Returns:
         (module, points in sweep order, duplicates removed). Raises ValueError naming the
@@ -228,14 +249,14 @@ def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=
     if "seed" in keys and seeds is not None:
         raise ValueError("seed is given with both --seeds and --param seed=...")
     if seeds is not None:
-        integer("--seeds", seeds, 1)
+        integer("--seeds", seeds, 1, MAX_SEEDS)
     types_ = {a.key: (str if a.key == "robot" else int if a.key == "seed" else
                       _field_type(module.CONFIG, a.key)) for a in axes}
     randoms = [a for a in axes if a.bounds is not None]
     if randoms and random is None:
         raise ValueError(f"--param {randoms[0].key}=LO:HI needs --random N")
     if random is not None:
-        integer("--random", random, 1)
+        integer("--random", random, 1, MAX_POINTS)
     if random is not None and not randoms:
         raise ValueError("--random N needs at least one --param KEY=LO:HI")
     integer("--sample-seed", sample_seed, 0)
@@ -252,9 +273,15 @@ def plan_sweep(scenario, *, params=(), robots=None, config_file=None, overrides=
     swept = keys + (["robot"] if "robot" not in keys and len(set(robot_axis.values)) > 1 else []) \
         + (["seed"] if seeds is not None else [])
 
+    grids = [a.values for a in lists] + ([draws] if draws else [])
+    total = math.prod(len(g) for g in grids)
+    if total > MAX_POINTS:
+        raise ValueError(f"the sweep has {total} points ({' x '.join(str(len(g)) for g in grids)}); "
+                         f"allowed at most {MAX_POINTS}")
+    if progress is not None and total > 100:
+        progress.write(f"planning {total} points (each config validated) ...")
     robot_cache: dict = {}
     points, seen = [], set()
-    grids = [a.values for a in lists] + ([draws] if draws else [])
     for combo in itertools.product(*grids):
         values = dict(zip((a.key for a in lists), combo))
         if draws:
