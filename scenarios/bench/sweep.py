@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from scenarios.sweeps.sweep import run_sweep
+from models.validation import integer
 from scenarios.sweeps.sweep_points import plan_sweep
 
 __all__ = ["add_arguments", "main", "TARGET_RATIO"]
@@ -32,7 +33,7 @@ _UNCONTENDED = 0.95  # CPU share above which a run counts as not slowed by other
 def add_arguments(parser) -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timed repeats (median reported)")
     parser.add_argument("--quick", action="store_true", help="few short points (smoke test)")
-    parser.add_argument("--points", type=int, metavar="N", help="points per sweep (default 24; quick 4)")
+    parser.add_argument("--points", type=int, metavar="N", help="points per sweep, 2..1000 (default 24; quick 4)")
 
 
 def _sweep_seconds(module, points, workers: int) -> tuple[float, list, float]:
@@ -51,10 +52,9 @@ def _sweep_seconds(module, points, workers: int) -> tuple[float, list, float]:
 
 
 def main(args) -> int:
-    repeats = int(args.repeats)
-    n = getattr(args, "points", None) or (4 if args.quick else 24)
-    if repeats < 1 or n < 2:
-        raise ValueError(f"--repeats = {repeats} (>= 1), --points = {n} (>= 2): out of range")
+    repeats = integer("--repeats", args.repeats, 1, 100)
+    given = getattr(args, "points", None)
+    n = (4 if args.quick else 24) if given is None else integer("--points", given, 2, 1000)
     weights = [100.0, 200.0] if args.quick else [100.0 * k for k in range(1, 9)]
     overrides = {"weights_g": weights, "measure_s": 0.1 if args.quick else 0.5}
     module, points = plan_sweep("hanging-weights", robots=["paper-3disc"], overrides=overrides,
