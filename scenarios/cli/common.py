@@ -127,6 +127,8 @@ def execute(module, args) -> list[ScenarioResult]:
         t0 = time.perf_counter()
         result = module.run(config, robot=robot, seed=args.seed, progress=progress)
         t_run = time.perf_counter() - t0
+        for warning in result.warnings:
+            print(f"ctwin {label}: WARNING: {warning}", file=sys.stderr, flush=True)
         if args.out is not None:
             out = Path(args.out) / robot.name if multi else Path(args.out)
             write_outputs(result, out)
@@ -146,6 +148,8 @@ def execute(module, args) -> list[ScenarioResult]:
             t_log = time.perf_counter() - t1
         progress.write(f"run {t_run:.2f} s, rerun logging {t_log:.2f} s")
         print(module.format_table(result), flush=True)
+        for warning in result.warnings:
+            print(f"WARNING: {warning}", flush=True)
         results.append(result)
     return results
 

@@ -20,6 +20,7 @@ from estimators import MeasurementLog
 from estimators.analytic_model import AnalyticModel
 from scenarios.cli.common import entry_points, script_main
 from scenarios.experiments.lab import to_log
+from scenarios.experiments.pipeline import validity_warnings
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, ScenarioResult, format_text_table
@@ -220,7 +221,8 @@ def to_result(config: HangingWeightsConfig, *, robot, seed: int, material: str, 
         config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
         time=np.concatenate([step.log.time for step in steps]),
         series={k: np.concatenate(v) for k, v in cols.items()}, frames=[step.frame for step in steps],
-        summary=summary, tables={"beta_vs_weight": (header, rows)})
+        summary=summary, tables={"beta_vs_weight": (header, rows)},
+        warnings=validity_warnings(robot, np.concatenate([step.log.true_q[:, 0] for step in steps])))
 
 
 def run(config: HangingWeightsConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:

@@ -18,7 +18,7 @@ from estimators.observers import ESTIMATORS, EstimateLog
 from estimators.projection import Prior
 from scenarios.io import names
 
-__all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "AXES"]
+__all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "validity_warnings", "AXES"]
 
 AXES = ("x", "y", "z")
 
@@ -89,3 +89,16 @@ def score_forces(estimates: dict[ObserverKey, EstimateLog], true_force: np.ndarr
         out[key] = ForceScore(error=err, mae=np.array([np.mean(np.abs(err[window, a])) for a in range(3)]),
                               mae_norm=float(np.mean(np.linalg.norm(err[window], axis=1))))
     return out
+
+
+def validity_warnings(robot, true_beta, *, what: str = "the twin's beta") -> list[str]:
+    """Warnings for a run beyond the model's validity: max |β| (rad) over ``true_beta`` (N,)
+    above ``robot.validity_beta`` = 0.2 n (the paper's constant-curvature cable limit)."""
+    b = np.abs(np.asarray(true_beta, dtype=float))
+    if b.size == 0 or not np.all(np.isfinite(b)):
+        return [] if b.size == 0 else [f"{what} is not finite in every sample"]
+    peak, limit = float(np.max(b)), float(robot.validity_beta)
+    if peak <= limit:
+        return []
+    return [f"{what} reached {peak:.3g} rad, beyond the model's validity limit 0.2 n = {limit:.3g} rad "
+            f"({robot.name}, n = {robot.n_sections}): the estimators run outside their model's range"]

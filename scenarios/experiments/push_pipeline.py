@@ -16,7 +16,8 @@ import numpy as np
 from estimators import AnalyticModel, MeasurementLog
 from estimators.projection import PAPER_PRIOR, Prior
 from scenarios.experiments.lab import to_log
-from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces
+from scenarios.experiments.pipeline import (AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces,
+                                            validity_warnings)
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult
@@ -260,7 +261,8 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
-                          time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)})
+                          time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)},
+                          warnings=validity_warnings(robot, log.true_q[:, 0]))
 
 
 def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) -> ScenarioResult:

@@ -25,6 +25,7 @@ from scenarios.cli.common import entry_points, script_main
 from scenarios.experiments.identification import (SecondOrderFit, identify_second_order, linearised_omega_n,
                                                   planar_beta)
 from scenarios.experiments.lab import to_log
+from scenarios.experiments.pipeline import validity_warnings
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult, format_text_table
@@ -228,7 +229,8 @@ def to_result(config: StepResponseConfig, *, robot, seed: int, run: StepRun, twi
         name="step-response",
         config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
         time=t, series=series, frames=run.frames, summary=summary,
-        tables={"identification": (header, rows)}, group_time=group_time)
+        tables={"identification": (header, rows)}, group_time=group_time,
+        warnings=validity_warnings(robot, log.true_q[:, 0]))
 
 
 def run(config: StepResponseConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:

@@ -28,7 +28,7 @@ __all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "atomic_w
            "SUMMARY_FILE"]
 
 SUMMARY_FILE = "summary.json"
-_RESERVED = ("scenario", "config", "tables", "files")
+_RESERVED = ("scenario", "config", "tables", "files", "warnings")
 
 
 def _arr(name: str, value, shape: tuple) -> np.ndarray:
@@ -116,6 +116,9 @@ class ScenarioResult:
         summary: JSON-able headline numbers (written at the top level of summary.json).
         tables: {name: (header list[str], rows list[list])}, printed and written as CSV.
         group_time: {group: (M_g,) s}, optional per-group time bases.
+        warnings: one line per way the run left the model's validity (e.g. beta beyond
+            0.2 n); printed by the CLI and written as ``"warnings"`` in summary.json (the
+            key is present only when there are any).
     """
 
     name: str
@@ -126,8 +129,10 @@ class ScenarioResult:
     summary: dict = field(default_factory=dict)
     tables: dict = field(default_factory=dict)
     group_time: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
+        self.warnings = [str(w) for w in self.warnings]
         self.time = _arr("time", self.time, (None,))
         self.group_time = {g: _arr(f"group_time[{g}]", t, (None,)) for g, t in self.group_time.items()}
         for g, t in [("(default)", self.time), *self.group_time.items()]:
@@ -216,7 +221,7 @@ def _fmt(v) -> str | object:
 def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path]:
     """Write ``summary.json``, ``<group>.csv`` per series group and ``table_<name>.csv``.
 
-    summary.json = {"scenario", "config", **result.summary, "tables", "files"}.
+    summary.json = {"scenario", "config", **result.summary, ["warnings",] "tables", "files"}.
     CSV: first column ``time_s``, one column per series key (full precision).
     Everything is serialised before anything is written; every file is replaced atomically.
 
@@ -245,6 +250,7 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
         "scenario": result.name,
         "config": to_jsonable(result.config, path="config"),
         **to_jsonable(result.summary),
+        **({"warnings": list(result.warnings)} if result.warnings else {}),
         "tables": {n: {"header": list(h), "rows": to_jsonable(r, path=f"tables.{n}")}
                    for n, (h, r) in result.tables.items()},
         "files": files,

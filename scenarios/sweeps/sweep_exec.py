@@ -86,6 +86,8 @@ def run_point(task: dict) -> dict:
         return failed_record(task, err, wall_s=time.perf_counter() - t0, tb=traceback.format_exc())
     rec = {k: task[k] for k in _RECORD_KEYS}
     rec.update(status="ok", wall_s=time.perf_counter() - t0, metrics=metrics)
+    if getattr(result, "warnings", None):
+        rec["warnings"] = list(result.warnings)
     return rec
 
 
