@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,6 +34,7 @@ from scenarios.experiments import push_pipeline as push
 from scenarios.experiments.pipeline import ObserverKey
 from scenarios.experiments.push_pipeline import PushConfig
 from scenarios.cli.common import entry_points, script_main
+from scenarios.cli.pool import terminate, worker_pool
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import ScenarioResult, format_text_table
@@ -131,10 +131,15 @@ def run(config: ErrorBudgetConfig, *, robot, seed: int = 0, progress=None) -> Sc
             keys.append((name, s))
     workers = config.workers or os.cpu_count() or 1
     results = []
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+    pool = worker_pool(min(workers, len(jobs)))  # workers end with this process (kill -9 included)
+    try:
         for k, out in enumerate(pool.map(_one, jobs)):
             results.append(out)
             progress((k + 1) / len(jobs), f"{keys[k][0]} seed {keys[k][1]}")
+    except BaseException:
+        terminate(pool)  # Ctrl-C, a failed job: stop the others now
+        raise
+    pool.shutdown()
 
     estimators = list(results[0][0])
     mae: dict = {}

@@ -16,15 +16,14 @@ This module imports no numpy at import time (spawned workers import it first).
 from __future__ import annotations
 
 import importlib
-import multiprocessing
 import os
-import signal
 import sys
-import threading
 import time
 import traceback
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from concurrent.futures.process import BrokenProcessPool
+
+from scenarios.cli.pool import terminate, worker_pool
 
 __all__ = ["THREAD_ENV", "task_of", "run_point", "flatten_metrics", "failed_record",
            "run_serial", "run_local", "run_ray", "EXECUTORS"]
@@ -91,33 +90,10 @@ def run_point(task: dict) -> dict:
     return rec
 
 
-def _exit_with_parent(ppid: int) -> None:
-    while os.getppid() == ppid:
-        time.sleep(0.5)
-    os._exit(1)  # the driver died (kill -9): nobody would record this point
-
-
-def _init_worker() -> None:
-    os.environ.update(THREAD_ENV)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
-
-
 def run_serial(tasks: list[dict], *, on_done, workers: int = 1, address=None) -> None:
     """In this process, in order (debugging; thread counts are not changed)."""
     for task in tasks:
         on_done(run_point(task))
-
-
-def _terminate(pool: ProcessPoolExecutor) -> None:
-    pool.shutdown(wait=False, cancel_futures=True)
-    # Python < 3.14 has no public terminate_workers()
-    kill = getattr(pool, "terminate_workers", None)
-    if kill is not None:
-        kill()
-        return
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
-        proc.terminate()
 
 
 def _pool_pass(tasks: list[dict], workers: int, on_done) -> tuple[list[dict], list[dict]]:
@@ -126,8 +102,7 @@ def _pool_pass(tasks: list[dict], workers: int, on_done) -> tuple[list[dict], li
 
     Returns (suspects, rest): if a worker died, the tasks in flight then (one of them
     killed it) and those not started; both empty otherwise."""
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker)
+    pool = worker_pool(workers, env=THREAD_ENV, context="spawn")
     queue, running, suspects = list(reversed(tasks)), {}, []
     try:
         while (queue or running) and not suspects:
@@ -145,7 +120,7 @@ def _pool_pass(tasks: list[dict], workers: int, on_done) -> tuple[list[dict], li
                 on_done(rec)
         suspects += list(running.values())
     except BaseException:
-        _terminate(pool)
+        terminate(pool)
         raise
     pool.shutdown(wait=True)
     return suspects, list(reversed(queue))
