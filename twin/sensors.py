@@ -13,7 +13,7 @@ import numpy as np
 
 from models.validation import array
 
-__all__ = ["small_rotation", "bend_from_rotation", "TwinTruth", "LabSample", "Lab"]
+__all__ = ["small_rotation", "bend_from_rotation", "TwinTruth", "LabSample", "LabRecord", "Lab"]
 
 
 def small_rotation(rng: np.random.Generator, sigma: float) -> np.ndarray:
@@ -81,6 +81,71 @@ class LabSample:
     tip_rotation: np.ndarray
     tensions: np.ndarray
     truth: TwinTruth
+
+
+class LabRecord:
+    """The lab samples of one run in fixed-size numpy buffers (struct of arrays), allocated
+    once for the run's known sample count: ~40 float64 per sample, no Python object kept per
+    sample, so memory does not grow with per-sample overhead.
+
+    A sequence of :class:`LabSample` (``len``, ``record[i]``, iteration, in time order).
+
+    Attributes (N = len(record), views of the filled part):
+        time: (N,) s.  tip_position: (N, 3) m.  tip_rotation: (N, 3, 3).  tensions: (N, 3) N.
+        true_q: (N, 3) [rad, rad, m].  true_wrench: (N, 6) [N, N·m].  true_tensions: (N, 3) N.
+        true_tip_position: (N, 3) m.  true_tip_rotation: (N, 3, 3).
+    """
+
+    _SHAPES = {"time": (), "tip_position": (3,), "tip_rotation": (3, 3), "tensions": (3,),
+               "true_q": (3,), "true_wrench": (6,), "true_tensions": (3,), "true_tip_position": (3,),
+               "true_tip_rotation": (3, 3)}
+
+    def __init__(self, capacity: int) -> None:
+        if isinstance(capacity, bool) or not isinstance(capacity, (int, np.integer)) or capacity < 0:
+            raise ValueError(f"capacity = {capacity!r} is out of range: allowed an integer >= 0")
+        self._buf = {k: np.empty((int(capacity), *shape)) for k, shape in self._SHAPES.items()}
+        self._n = 0
+
+    @property
+    def capacity(self) -> int:
+        return self._buf["time"].shape[0]
+
+    def append(self, sample: LabSample) -> None:
+        """Copy one sample into the next row (ValueError when full)."""
+        i = self._n
+        if i >= self.capacity:
+            raise ValueError(f"LabRecord is full ({self.capacity} samples)")
+        b, tr = self._buf, sample.truth
+        b["time"][i] = sample.time
+        b["tip_position"][i], b["tip_rotation"][i], b["tensions"][i] = (
+            sample.tip_position, sample.tip_rotation, sample.tensions)
+        b["true_q"][i], b["true_wrench"][i], b["true_tensions"][i] = tr.q, tr.wrench, tr.tensions
+        b["true_tip_position"][i], b["true_tip_rotation"][i] = tr.tip_position, tr.tip_rotation
+        self._n = i + 1
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        buf = self.__dict__.get("_buf")
+        if buf is None or name not in buf:
+            raise AttributeError(name)
+        return buf[name][:self._n]
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, i: int) -> LabSample:
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(self._n))]
+        k = int(i) + self._n if int(i) < 0 else int(i)
+        if not 0 <= k < self._n:
+            raise IndexError(f"sample {i} of {self._n}")
+        b = self._buf
+        truth = TwinTruth(q=b["true_q"][k], wrench=b["true_wrench"][k], tensions=b["true_tensions"][k],
+                          tip_position=b["true_tip_position"][k], tip_rotation=b["true_tip_rotation"][k])
+        return LabSample(time=float(b["time"][k]), tip_position=b["tip_position"][k].copy(),
+                         tip_rotation=b["tip_rotation"][k].copy(), tensions=b["tensions"][k].copy(), truth=truth)
+
+    def __iter__(self):
+        return (self[k] for k in range(self._n))
 
 
 class Lab:

@@ -23,7 +23,7 @@ from .errors import SettleTimeout, SimulationDiverged, diagnose, warning_counts
 from .friction import CableFriction, capstan_friction, wrap_angles
 from .material import BendingMaterial
 from .options import TwinOptions
-from .sensors import Lab, LabSample, TwinTruth, bend_from_rotation
+from .sensors import Lab, LabRecord, LabSample, TwinTruth, bend_from_rotation
 
 __all__ = ["Twin"]
 
@@ -224,34 +224,40 @@ class Twin:
         d.qfrc_applied[:] += self._friction.forces(m, d, f_max)
         mujoco.mj_step2(m, d)
 
-    def run(self, duration: float, *, callback=None) -> list[LabSample]:
+    def run(self, duration: float, *, callback=None) -> LabRecord:
         """Simulate ``duration`` s, sampling the lab at the mocap rate (samples at k/rate s).
 
         ``callback(twin, measurement)``, if given, runs after every sample (it may change
-        tensions, weights or the wrench). Returns the measurements, in time order.
+        tensions, weights or the wrench). Returns the measurements, in time order, as a
+        :class:`LabRecord` (fixed-size buffers sized for the run; a sequence of LabSample).
         """
         if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 <= duration <= 1e6:
             raise ValueError(f"duration = {duration!r} is out of range: allowed [0, 1e6] s")
         h, period = self.model.opt.timestep, 1.0 / self.options.mocap_rate
         end = round((self.time + duration) / h)  # in steps
         self._next_sample = max(self._next_sample, math.ceil(self.time / period - 1e-9))
-        samples = []
-        while True:
-            due = math.ceil(self._next_sample * period / h - 1e-9)  # step index of the next sample
-            now = round(self.time / h)
-            if due > end:
-                break
+
+        def due_step(k: int) -> int:  # step index of sample k
+            return math.ceil(k * period / h - 1e-9)
+
+        last = max(self._next_sample - 1, int(end * h / period) + 2)  # the last sample due by `end`
+        while last >= self._next_sample and due_step(last) > end:
+            last -= 1
+        count = last - self._next_sample + 1
+        record = LabRecord(count)
+        for _ in range(count):
+            due, now = due_step(self._next_sample), round(self.time / h)
             if due > now:
                 self.step(due - now)
             sample = self.measure()
-            samples.append(sample)
+            record.append(sample)
             self._next_sample += 1
             if callback is not None:
                 callback(self, sample)
         now = round(self.time / h)
         if end > now:
             self.step(end - now)
-        return samples
+        return record
 
     def settle(self, *, tol: float = 1e-7, max_time: float = 20.0, damping_time: float = 0.05) -> float:
         """Run until at rest: returns the simulated time it took, s.

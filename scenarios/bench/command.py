@@ -1,4 +1,4 @@
-"""``ctwin bench {twin,estimators,sweep,recording}``: benchmarks that print JSON (medians over repeats)."""
+"""``ctwin bench {twin,estimators,sweep,recording,memory}``: benchmarks that print JSON (medians over repeats)."""
 
 from __future__ import annotations
 
@@ -11,13 +11,16 @@ from scenarios.cli.common import script_main
 __all__ = ["add_arguments", "main"]
 
 TARGETS = {"twin": "scenarios.bench.twin", "estimators": "scenarios.bench.estimators",
-           "sweep": "scenarios.bench.sweep", "recording": "scenarios.bench.recording"}
+           "sweep": "scenarios.bench.sweep", "recording": "scenarios.bench.recording",
+           "memory": "scenarios.bench.memory"}
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("target", choices=sorted(TARGETS), help="what to benchmark")
     parser.add_argument("--repeats", type=int, default=5, help="timed repeats (median reported)")
     parser.add_argument("--quick", action="store_true", help="smaller problem sizes (smoke test)")
+    parser.add_argument("--minutes", type=float, default=10.0,
+                        help="memory: simulated minutes of the long x-push (0.5..60, default 10)")
 
 
 def main(args) -> int:

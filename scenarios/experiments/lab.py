@@ -9,7 +9,7 @@ types meet.
 from __future__ import annotations
 
 from estimators.measurement import Measurement, MeasurementLog, Truth
-from twin.sensors import LabSample, TwinTruth
+from twin.sensors import LabRecord, LabSample, TwinTruth
 
 __all__ = ["to_truth", "to_measurement", "to_log"]
 
@@ -27,5 +27,11 @@ def to_measurement(sample: LabSample) -> Measurement:
 
 
 def to_log(samples) -> MeasurementLog:
-    """A sequence of :class:`LabSample` as a :class:`MeasurementLog` with full truth."""
+    """A :class:`LabRecord` (column by column, no per-sample objects) or any sequence of
+    :class:`LabSample` as a :class:`MeasurementLog` with full truth."""
+    if isinstance(samples, LabRecord):
+        return MeasurementLog(time=samples.time, tip_position=samples.tip_position, tip_rotation=samples.tip_rotation,
+                              tensions=samples.tensions, true_q=samples.true_q, true_wrench=samples.true_wrench,
+                              true_tensions=samples.true_tensions, true_tip_position=samples.true_tip_position,
+                              true_tip_rotation=samples.true_tip_rotation)
     return MeasurementLog.from_measurements(to_measurement(s) for s in samples)
