@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -88,16 +89,31 @@ def test_cli_input_errors_exit_2_without_traceback(args, code):
     assert "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("delay", [0.3, 1.0, 2.5])
-def test_sigint_at_start_up_is_one_line_and_130(delay):
-    """Ctrl-C while ctwin imports its command (or just after): no traceback, exit code 130."""
+def _loaded(pid: int, library: str) -> bool:
+    try:
+        return library in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc")
+@pytest.mark.parametrize("when", ["numpy loaded", "mujoco loaded", "running"])
+def test_sigint_at_start_up_is_one_line_and_130(when):
+    """Ctrl-C while ctwin imports its command (numpy, then MuJoCo just mapped) or once it runs:
+    no traceback, exit code 130. (The interpreter's own start-up, before any project code
+    runs, is Python's.)"""
     p = subprocess.Popen([sys.executable, "-m", "scenarios.cli", "x-push", "--quiet", "--set", "ramp_s=5"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
-    time.sleep(delay)
+    library = {"numpy loaded": "_multiarray_umath", "mujoco loaded": "mujoco", "running": "mujoco"}[when]
+    deadline = time.monotonic() + 60
+    while not _loaded(p.pid, library) and time.monotonic() < deadline and p.poll() is None:
+        time.sleep(0.002)
+    if when == "running":
+        time.sleep(2.0)
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=120)
-    assert p.returncode == 130, err
-    assert "Traceback" not in err and err.strip().splitlines() == ["ctwin x-push: interrupted"]
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 130, (out, err)
+    assert "Traceback" not in err and re.fullmatch(r"ctwin( x-push)?: interrupted\n", err), err
 
 
 @pytest.mark.parametrize("pull", [1e4, 1e6])
@@ -107,3 +123,54 @@ def test_solve_static_rejects_results_outside_the_physical_domain(pull):
 
     with pytest.raises(NoEquilibrium, match="outside the physical domain"):
         AnalyticModel(load_robot("paper-7disc")).solve_static([pull, 0.0, 0.0])
+
+
+def _ctwin(*args):
+    return subprocess.run([sys.executable, "-m", "scenarios.cli", *args], capture_output=True, text=True,
+                          env=ENV, timeout=300, cwd=ROOT)
+
+
+@pytest.mark.parametrize("args, code, needle", [
+    (["hanging-weights", "--robot", "paper-3disc", "--set", "weights_g=[500]", "--set", "settle_max_s=0.1",
+      "--set", "settle_tol=1e-12"], 4, "not at rest after 0.1 s"),
+    (["push", "--set", "force_max_N=20", "--set", "ramp_s=0.05", "--set", "hold_s=0.05", "--set", "preroll_s=0",
+      "--set", "direction=[-1,0,0]"], 2, "force_max_N = 20 N"),
+])
+def test_cli_real_failures(args, code, needle):
+    p = _ctwin(*args, "--quiet")
+    assert p.returncode == code, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in p.stderr
+
+
+@pytest.mark.parametrize("err, code", [
+    (SimulationDiverged(3.5, "e4_ball", "mjWARN_BADQACC"), 3),
+    (NoEquilibrium("no static equilibrium found", "total tensions [9 0 0] N"), 5),
+    (OSError(28, "No space left on device", "out/q.csv"), 6),
+    (RuntimeError("something nobody planned for"), 1),
+])
+def test_cli_boundary_in_process(monkeypatch, capsys, err, code):
+    """A failure raised from inside a scenario run reaches the user as its one line and code."""
+    from scenarios.cli.main import main
+    from scenarios.experiments import model_report
+
+    def boom(*_a, **_k):
+        raise err
+
+    monkeypatch.setattr(model_report, "report", boom)
+    assert main(["model"]) == code
+    text = capsys.readouterr().err
+    assert text.strip().splitlines()[-1 if code != 1 else -2].startswith("ctwin model: ")
+    assert ("Traceback" in text) == (code == 1)
+
+
+def test_interrupt_turned_into_another_exception_is_still_an_interrupt(capsys):
+    """numpy's import turns a KeyboardInterrupt into ImportError: still exit code 130."""
+    def fn():
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as err:
+            raise ImportError("C-extensions failed") from err
+
+    assert guarded("x-push", fn) == 130
+    assert capsys.readouterr().err == "ctwin x-push: interrupted\n"

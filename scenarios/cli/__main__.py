@@ -3,9 +3,9 @@
 import sys
 
 try:
-    from scenarios.cli.main import main
+    from scenarios.cli.main import entry
 except KeyboardInterrupt:  # Ctrl-C while the entry point itself imports
     print("ctwin: interrupted", file=sys.stderr)
     sys.exit(130)
 
-sys.exit(main())
+entry()

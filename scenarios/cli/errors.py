@@ -20,10 +20,13 @@ Exit codes (also in ``ctwin --help`` and README.md):
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
+import threading
 import traceback
 
-__all__ = ["EXIT_CODES", "EXIT_TABLE", "classify", "report", "guarded"]
+__all__ = ["EXIT_CODES", "EXIT_TABLE", "classify", "report", "guarded", "exit_process"]
 
 EXIT_CODES = {"ok": 0, "unexpected": 1, "input": 2, "diverged": 3, "settle": 4, "equilibrium": 5,
               "output": 6, "points_failed": 7,
@@ -87,14 +90,71 @@ def report(command: str, err: BaseException, *, debug: bool = False, stream=None
     return EXIT_CODES[kind]
 
 
+class _InterruptWatch:
+    """SIGINT raises KeyboardInterrupt as usual, and is remembered: an extension module may
+    turn the KeyboardInterrupt into another exception (numpy's import does: ImportError) or
+    swallow it, and the run is then still reported as interrupted."""
+
+    def __init__(self) -> None:
+        self.seen, self._previous = False, None
+
+    def _handler(self, signum, frame):
+        self.seen = True
+        raise KeyboardInterrupt
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
+def _interrupted(err: BaseException | None) -> bool:
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        seen.add(id(err))
+        err = err.__cause__ or err.__context__
+    return False
+
+
 def guarded(command: str, fn, *args, debug: bool = False) -> int:
-    """``fn(*args)`` as an exit code: its return value (None = 0), or the classified failure."""
+    """``fn(*args)`` as an exit code: its return value (None = 0), or the classified failure.
+    A Ctrl-C at any moment inside is exit code 130, whatever became of its KeyboardInterrupt."""
+    watch = _InterruptWatch()
     try:
-        return int(fn(*args) or 0)
+        with watch:
+            code = int(fn(*args) or 0)
     except SystemExit:
         raise
     except BaseException as err:  # noqa: BLE001 - the CLI boundary: every failure becomes an exit code
         try:
+            if watch.seen or _interrupted(err):
+                if debug:
+                    traceback.print_exception(type(err), err, err.__traceback__, file=sys.stderr)
+                return report(command, KeyboardInterrupt())
             return report(command, err, debug=debug)
         except KeyboardInterrupt:
             return EXIT_CODES["interrupted"]
+    if watch.seen:  # the interrupt was swallowed on its way up
+        return report(command, KeyboardInterrupt())
+    return code
+
+
+def exit_process(code: int) -> None:
+    """End the process with ``code``. After an interrupt (130) it leaves by ``os._exit``:
+    CPython kills itself with SIGINT at exit when a KeyboardInterrupt once crossed a
+    ``PyRun_String`` call of an extension module being imported (pybind11 modules do), even
+    though the boundary caught it, which would replace exit code 130 by a signal death."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    if code == EXIT_CODES["interrupted"]:
+        os._exit(code)
+    sys.exit(code)

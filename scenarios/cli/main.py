@@ -12,10 +12,10 @@ import argparse
 import importlib
 import sys
 
-from scenarios.cli.errors import EXIT_TABLE, guarded
+from scenarios.cli.errors import EXIT_TABLE, exit_process, guarded
 from scenarios.cli.registry import COMMANDS
 
-__all__ = ["COMMANDS", "build_parser", "main"]
+__all__ = ["COMMANDS", "build_parser", "main", "entry"]
 
 
 def build_parser(commands=None) -> argparse.ArgumentParser:
@@ -63,5 +63,10 @@ def main(argv: list[str] | None = None) -> int:
     return guarded(label, _run, argv, debug="--debug" in argv)
 
 
+def entry() -> None:
+    """The ``ctwin`` console script: :func:`main`, then exit with its code."""
+    exit_process(main())
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -155,6 +155,21 @@ class PushRun:
     window: np.ndarray
 
 
+TENSION_TOLERANCE = 0.1  # N: gauge readings down to -0.1 N are noise (the observers' default tolerance)
+
+
+def _check_slack(config: PushConfig, tensions: np.ndarray, t: float) -> None:
+    """A cable gauge reading below −TENSION_TOLERANCE: the push unloads a cable past zero (a cable
+    cannot push); stop now with what the user set, not after the run in the estimators."""
+    low = float(np.min(tensions))
+    if low < -TENSION_TOLERANCE:
+        j = int(np.argmin(tensions)) + 1
+        raise ValueError(f"at t = {t:.3f} s cable {j}'s gauge reads {low:.3g} N < 0: the push (force_max_N = "
+                         f"{config.force_max_N:g} N, ramp_s = {config.ramp_s:g} s, direction = "
+                         f"{list(config.direction)}) drives it slack; ramp slower, push less or hang more "
+                         f"weight (hanging_mass_kg = {config.hanging_mass_kg:g} kg on cable {config.cable})")
+
+
 def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
     """Settle the twin with the weight, then push: the lab log, 3D frames and time base."""
     progress = progress or (lambda *_: None)
@@ -171,6 +186,7 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
 
     def on_sample(tw, sample):
         t = sample.time - t0
+        _check_slack(config, sample.tensions, t)
         progress(t / total, f"t = {t:.1f} s")
         if sampler.due(t):
             frames.append(Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])}))
