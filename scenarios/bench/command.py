@@ -21,6 +21,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--quick", action="store_true", help="smaller problem sizes (smoke test)")
     parser.add_argument("--minutes", type=float, default=10.0,
                         help="memory: simulated minutes of the long x-push (0.5..60, default 10)")
+    parser.add_argument("--stages", nargs="+", default=["simulate", "x-push"], choices=["simulate", "x-push"],
+                        help="memory: cases to measure (default both)")
 
 
 def main(args) -> int:

@@ -46,6 +46,8 @@ print(json.dumps({"samples": n, "peak_rss_MB": peak / 1024, "rss_after_imports_M
 
 def add_arguments(parser) -> None:
     parser.add_argument("--minutes", type=float, default=10.0, help="simulated minutes of the long run (0.5..60)")
+    parser.add_argument("--stages", nargs="+", default=["simulate", "x-push"], choices=["simulate", "x-push"],
+                        help="cases to measure (default both)")
 
 
 def _child(stage: str, ramp_s: float) -> dict:
@@ -76,9 +78,13 @@ def main(args) -> int:
     short, long_ = 20.0, minutes * 60.0 - 2.0  # preroll 1 s + ramp + hold 1 s
     out = {"robot": "paper-7disc", "short_ramp_s": short, "long_ramp_s": long_, "target_MB": TARGET_MB,
            "per_sample": per_sample_bytes()}
-    for stage in ("simulate", "x-push"):
-        s, lg = _child(stage, short), _child(stage, long_)
+    for stage in getattr(args, "stages", None) or ("simulate", "x-push"):
+        s = _child(stage, short)
+        print(json.dumps({stage: {"short": s}}), file=sys.stderr, flush=True)  # partial results as they come
+        lg = _child(stage, long_)
         out[stage] = {"short": s, "long": lg, "growth_MB": lg["peak_rss_MB"] - s["peak_rss_MB"]}
-    out["simulate_within_target"] = out["simulate"]["growth_MB"] <= TARGET_MB
+        print(json.dumps({stage: out[stage]}), file=sys.stderr, flush=True)
+    if "simulate" in out:
+        out["simulate_within_target"] = out["simulate"]["growth_MB"] <= TARGET_MB
     print(json.dumps(out, indent=2))
     return 0

@@ -25,6 +25,8 @@ import time
 from pathlib import Path
 
 from models import load_robot
+from models.mjcf_layout import MAX_ELEMENTS
+from models.params import MAX_DISCS
 from scenarios.cli.errors import guarded
 from scenarios.cli.registry import command_of_module
 from scenarios.io.config import describe_config, load_config, parse_override
@@ -69,7 +71,8 @@ def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
     config keys (with defaults, units and ranges) are listed in the epilog."""
     parser.add_argument("--robot", nargs="+", default=list(default_robots), metavar="R",
                         help="robot preset name(s) or .toml path(s); each is run in turn "
-                             f"(default: {' '.join(default_robots)})")
+                             f"(default: {' '.join(default_robots)}); limits: n_discs <= {MAX_DISCS}, "
+                             f"the twin <= {MAX_ELEMENTS} elements (n_sections x elements_per_section)")
     parser.add_argument("--config", metavar="FILE", help="scenario config TOML (keys below)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override one config key (TOML value), after --config; repeatable")
