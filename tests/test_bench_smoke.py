@@ -27,6 +27,6 @@ def test_every_bench_target_resolves_to_a_module_with_main():
 
     from scenarios.bench.command import TARGETS
 
-    assert sorted(TARGETS) == ["estimators", "recording", "sweep", "twin"]
+    assert sorted(TARGETS) == ["estimators", "memory", "recording", "sweep", "twin"]
     for module in TARGETS.values():
         assert callable(importlib.import_module(module).main), module
