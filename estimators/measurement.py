@@ -12,7 +12,7 @@ reference force/torque sensor gives the wrench alone, a plain lab log none. nump
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -116,8 +116,9 @@ class MeasurementLog:
     true_tip_rotation: np.ndarray | None = None
     q_position: np.ndarray = field(init=False, repr=False)
     q_orientation: np.ndarray = field(init=False, repr=False)
+    copy: InitVar[bool] = True  # False: adopt float64 arrays as they are (no copy of a long log)
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, copy: bool = True) -> None:
         self.time = np.asarray(self.time, dtype=float)
         if self.time.ndim != 1 or self.time.size == 0:
             raise ValueError(f"time must have shape (N,) with N >= 1, got {self.time.shape}")
@@ -125,11 +126,11 @@ class MeasurementLog:
         if not np.all(np.isfinite(self.time)) or np.any(np.diff(self.time) <= 0):
             raise ValueError("time must be finite and strictly increasing")
         for name, shape in (("tip_position", (n, 3)), ("tip_rotation", (n, 3, 3)), ("tensions", (n, 3))):
-            setattr(self, name, array(name, getattr(self, name), shape))
+            setattr(self, name, array(name, getattr(self, name), shape, copy=copy))
         for key, shape in _TRUTH_SHAPES.items():
             name = f"true_{key}"
             if getattr(self, name) is not None:
-                setattr(self, name, array(name, getattr(self, name), (n, *shape)))
+                setattr(self, name, array(name, getattr(self, name), (n, *shape), copy=copy))
         self.q_position = q_from_tip_position(self.tip_position)
         self.q_orientation = q_from_tip_pose(self.tip_position, self.tip_rotation)
 

@@ -67,10 +67,11 @@ def choice(name: str, value, allowed) -> str:
     return value
 
 
-def array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    """A finite float array of exactly ``shape`` (a copy)."""
+def array(name: str, value, shape: tuple[int, ...], *, copy: bool = True) -> np.ndarray:
+    """A finite float array of exactly ``shape`` (a copy; ``copy=False``: the float64 array
+    itself when it already is one, e.g. to adopt a large buffer)."""
     try:
-        arr = np.array(value, dtype=float) if not isinstance(value, str) else None
+        arr = (np.array if copy else np.asarray)(value, dtype=float) if not isinstance(value, str) else None
     except (TypeError, ValueError):
         arr = None
     if arr is None or arr.shape != tuple(shape):

@@ -67,3 +67,14 @@ def test_run_sample_count_matches_schedule(duration):
     expected = sum(1 for k in range(first, first + 100) if int(np.ceil(k / rate / h - 1e-9)) <= end)
     rec = tw.run(duration)
     assert len(rec) == expected and round(tw.time / h) == end
+
+
+def test_log_adopts_the_record_buffers(twin_pair):
+    """The samples of a run are held once: the log shares the record's buffers."""
+    record = twin_pair[1].run(0.05)
+    log = to_log(record)
+    assert np.shares_memory(log.tip_rotation, record.tip_rotation)
+    assert np.shares_memory(log.true_q, record.true_q)
+    copied = MeasurementLog(time=record.time, tip_position=record.tip_position, tip_rotation=record.tip_rotation,
+                            tensions=record.tensions)
+    assert not np.shares_memory(copied.tip_position, record.tip_position)  # the default still copies

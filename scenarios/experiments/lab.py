@@ -27,11 +27,12 @@ def to_measurement(sample: LabSample) -> Measurement:
 
 
 def to_log(samples) -> MeasurementLog:
-    """A :class:`LabRecord` (column by column, no per-sample objects) or any sequence of
-    :class:`LabSample` as a :class:`MeasurementLog` with full truth."""
+    """A :class:`LabRecord` or any sequence of :class:`LabSample` as a :class:`MeasurementLog`
+    with full truth. A record is taken column by column and its buffers are adopted, not
+    copied (the log and the record then share them: a long run's samples are held once)."""
     if isinstance(samples, LabRecord):
         return MeasurementLog(time=samples.time, tip_position=samples.tip_position, tip_rotation=samples.tip_rotation,
                               tensions=samples.tensions, true_q=samples.true_q, true_wrench=samples.true_wrench,
                               true_tensions=samples.true_tensions, true_tip_position=samples.true_tip_position,
-                              true_tip_rotation=samples.true_tip_rotation)
+                              true_tip_rotation=samples.true_tip_rotation, copy=False)
     return MeasurementLog.from_measurements(to_measurement(s) for s in samples)
