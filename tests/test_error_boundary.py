@@ -133,8 +133,9 @@ def _ctwin(*args):
 @pytest.mark.parametrize("args, code, needle", [
     (["hanging-weights", "--robot", "paper-3disc", "--set", "weights_g=[500]", "--set", "settle_max_s=0.1",
       "--set", "settle_tol=1e-12"], 4, "not at rest after 0.1 s"),
-    (["push", "--set", "force_max_N=20", "--set", "ramp_s=0.05", "--set", "hold_s=0.05", "--set", "preroll_s=0",
-      "--set", "direction=[-1,0,0]"], 2, "force_max_N = 20 N"),
+    # a slack rope reads 0 N + noise: noise far above the estimators' 0.1 N tolerance stops the push at once
+    (["push", "--set", "tension_noise=1", "--set", "ramp_s=0.05", "--set", "hold_s=0.05", "--set", "preroll_s=0"],
+     2, "tension_noise = 1 N"),
 ])
 def test_cli_real_failures(args, code, needle):
     p = _ctwin(*args, "--quiet")
@@ -174,3 +175,24 @@ def test_interrupt_turned_into_another_exception_is_still_an_interrupt(capsys):
 
     assert guarded("x-push", fn) == 130
     assert capsys.readouterr().err == "ctwin x-push: interrupted\n"
+
+
+def test_gauge_check_matches_the_estimators_tolerance():
+    """Readings down to −0.1 N pass (the observers accept them); lower ones name the config keys."""
+    import inspect
+
+    import numpy as np
+
+    from estimators.observers import EIFS
+    from scenarios.experiments.push_pipeline import TENSION_TOLERANCE, PushConfig, _check_gauges
+
+    config = PushConfig()
+    assert TENSION_TOLERANCE == inspect.signature(EIFS.__init__).parameters["tension_tolerance"].default
+    _check_gauges(config, np.array([4.9, -0.1, 0.0]), np.zeros(3), 1.0)
+    with pytest.raises(ValueError, match=r"cable 2's gauge reads -0.2 N .*tension_noise = 0.01 N") as info:
+        _check_gauges(config, np.array([4.9, -0.2, 0.0]), np.zeros(3), 1.0)
+    assert "force_max_N" not in str(info.value)          # pushing less does not tension an unloaded cable
+    with pytest.raises(ValueError, match=rf"cable {config.cable} taut: push less \(force_max_N"):
+        loaded = np.zeros(3)
+        loaded[config.cable - 1] = -0.3
+        _check_gauges(config, loaded, np.zeros(3), 1.0)

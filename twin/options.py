@@ -7,6 +7,7 @@ The fields shared with the MJCF generator take their defaults and their checks f
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 from models import validation as check
@@ -15,7 +16,7 @@ from models.mjcf_layout import default_elements_per_section
 
 __all__ = ["TwinOptions", "MATERIALS", "GENERATOR_FIELDS"]
 
-MATERIALS = ("linear", "eq44", "eq45", "eq46")
+MATERIALS = ("linear", "niti", "eq44", "eq45", "eq46")
 
 #: TwinOptions fields passed on to the generator (``models.mjcf.build_spec``).
 GENERATOR_FIELDS = tuple(DEFAULTS)
@@ -34,10 +35,13 @@ class TwinOptions:
         secondary_backbones: the secondary backbones' bending stiffness and mass (off: a
             plain rod; the cables stay as massless tension paths).
         disc_mass: kg per disc, in [0, 10] (None: the robot's ``disc_mass``).
-        friction: cable–disc friction as tendon frictionloss from the capstan term.
-        material: NiTi bending law: "linear" (E = Ea), "eq44", "eq45", "eq46".
-        hysteresis: loading/unloading hysteresis (two-branch secant model; needs a
-            non-linear ``material``).
+        friction: cable–disc friction, capstan law hole by hole (twin/friction.py).
+        line_wrap: rad, wrap angle of the actuation line between gauge and base hole
+            (friction there with the robot's μ; 0: none), in [0, 2π].
+        material: NiTi bending law: "linear" (E = Ea), "niti" (superelastic fibre law,
+            twin/niti.py), or the paper's fitted secant laws "eq44", "eq45", "eq46".
+        hysteresis: loading/unloading hysteresis of the paper's laws (two-branch secant
+            model; needs "eq44"/"eq45"/"eq46"; "niti" is hysteretic by itself).
         mocap_rate: Hz, motion-capture sample rate, in (0, 1/timestep].
         mocap_position_noise: m, σ of the tip position noise per axis.
         mocap_orientation_noise: rad, σ of the tip orientation noise per axis.
@@ -57,6 +61,7 @@ class TwinOptions:
     secondary_backbones: bool = DEFAULTS["secondary_backbones"]
     disc_mass: float | None = DEFAULTS["disc_mass"]
     friction: bool = False
+    line_wrap: float = 0.0
     material: str = "linear"
     hysteresis: bool = False
     mocap_rate: float = 120.0
@@ -83,9 +88,11 @@ class TwinOptions:
         for name in ("friction", "hysteresis"):
             check.boolean(name, getattr(self, name))
         check.choice("material", self.material, MATERIALS)
-        if self.hysteresis and self.material == "linear":
-            raise ValueError("hysteresis = True needs a non-linear material (eq44, eq45 or eq46); "
-                             "material = 'linear' has no loading branch to depart from")
+        if self.hysteresis and self.material in ("linear", "niti"):
+            raise ValueError(f"hysteresis = True needs one of the paper's laws (eq44, eq45 or eq46); "
+                             f"material = {self.material!r} has " + ("no loading branch to depart from"
+                             if self.material == "linear" else "its own hysteresis (fibre law)"))
+        check.number("line_wrap", self.line_wrap, 0.0, 2.0 * math.pi)
         check.number("mocap_rate", self.mocap_rate, 0.0, 1.0 / self.timestep, lo_open=True)
         check.number("mocap_position_noise", self.mocap_position_noise, 0.0, 0.1)
         check.number("mocap_orientation_noise", self.mocap_orientation_noise, 0.0, 1.0)

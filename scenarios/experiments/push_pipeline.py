@@ -14,25 +14,24 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
-from estimators.projection import PAPER_PRIOR, Prior
-from scenarios.experiments.lab import to_log
-from scenarios.experiments.pipeline import (AXES, ForceScore, ObserverKey, build_observers, estimate, score_forces,
-                                            validity_warnings)
+from estimators.log_file import save_log
+from estimators.observers import OBSERVERS
+from scenarios.experiments.lab import step_times, to_log
+from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
+                                            estimate, score_covariance, score_forces, validity_warnings)
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
+from scenarios.io.recording import stream_frame
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult
 from twin import Twin
 
 __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers",
-           "estimate", "score", "simulate_model", "to_result", "run_push", "PRIOR_NAMES", "PRIORS",
+           "estimate", "score", "simulate_model", "to_result", "run_push", "save_lab_log", "PRIOR_NAMES", "PRIORS",
            "AXES"]
 
-# eq 31 priors: "paper" = Se diag(0,1,0,1,1,1), Wse [1,0,1,0,0,0] (Fy = 0, no moments);
-# "force" = no moments only (a pure tip force of any direction)
-PRIORS = {"paper": PAPER_PRIOR, "force": Prior(selection=np.diag([0.0, 0, 0, 1, 1, 1]), target=np.zeros(6))}
-PRIOR_NAMES = tuple(PRIORS)
 
-_AUTO_LAW = {3: "eq45", 7: "eq46"}  # the paper's with-external-force corrections
+ESTIMATOR_NAMES = tuple(OBSERVERS)
+_SAFE_MODEL_NOISE_M = 0.1e-3  # m, SAFE's default model_noise
 
 
 def _m(default, help_text, *, unit=None, range_=None, choices=None):
@@ -57,8 +56,8 @@ class PushConfig:
     unload: bool = _m(False, "ramp back to 0 over ramp_s after the hold")
     hanging_mass_kg: float = _m(0.5, "weight on `cable`", unit="kg", range_=(0.0, 5.0))
     cable: int = _m(1, "cable carrying the weight", range_=(1, 3))
-    material: str = _m("auto", "twin NiTi bending law (auto: eq45 for 3 discs, eq46 for 7)",
-                       choices=("linear", "eq44", "eq45", "eq46", "auto"))
+    material: str = _m("auto", "twin NiTi bending law (auto: niti, the superelastic fibre law)",
+                       choices=("linear", "niti", "eq44", "eq45", "eq46", "auto"))
     hysteresis: bool = _m(False, "twin loading/unloading hysteresis")
     friction: bool = _m(True, "twin cable-disc friction (capstan)")
     gravity_on_robot: bool = _m(False, "gravity on the robot's own bodies")
@@ -66,12 +65,15 @@ class PushConfig:
     mocap_position_noise: float = _m(0.2e-3, "mocap position noise sigma", unit="m", range_=(0.0, 0.01))
     mocap_orientation_noise: float = _m(5e-3, "mocap orientation noise sigma", unit="rad", range_=(0.0, 0.5))
     tension_noise: float = _m(0.01, "tension gauge noise sigma", unit="N", range_=(0.0, 10.0))
-    estimators: tuple[str, ...] = _m(("IFS", "EIFS", "EFOGM"), "observers to run",
-                                     choices=("IFS", "EIFS", "EFOGM"))
+    estimators: tuple[str, ...] = _m(("IFS", "EIFS", "EFOGM", "SAFE", "SAFE-Fz0"),
+                                     "observers to run (SAFE: shape-aware, Fz free; SAFE-Fz0: SAFE with IFS's "
+                                     "prior Fz = 0, only for a push without z component)",
+                                     choices=ESTIMATOR_NAMES)
     lc_modes: tuple[str, ...] = _m(("constant", "measured", "model", "oracle"), "Lc modes to run",
                                    choices=("constant", "measured", "model", "oracle"))
-    modulus: str = _m("auto", "estimators' modulus law (auto: the twin's material; constant if linear)",
-                      choices=("constant", "eq44", "eq45", "eq46", "auto"))
+    modulus: str = _m("constant", "estimators' modulus law: constant (the nominal preset's Ea) or one of "
+                      "the paper's fitted corrections; never taken from the twin",
+                      choices=("constant", "eq44", "eq45", "eq46"))
     routing: str = _m("arc", "estimators' and simulation's cable routing: arc (the paper's eq 6-7) or chord "
                       "(eq 5, straight between discs, as the twin)", choices=("arc", "chord"))
     q_source: str = _m("orientation", "beta, gamma from the end-disc orientation or (as the paper) from "
@@ -84,12 +86,16 @@ class PushConfig:
     simulate_model: bool = _m(True, "run the analytic model's dynamic simulation alongside")
     model_disc_mass: bool = _m(False, "analytic simulation includes the disc masses")
     estimator_disc_mass: bool = _m(False, "estimators' model includes the disc masses (the paper's does not)")
-    frame_interval_s: float = _m(0.25, "3D snapshot interval", unit="s", range_=(0.001, 100.0))
+    frame_interval_s: float = _m(1 / 30, "3D snapshot interval (1/30 s: 30 frames per simulated second)",
+                                 unit="s", range_=(0.001, 100.0))
 
     def __post_init__(self) -> None:
         _unit(self.direction)
         if not self.estimators:
             raise ValueError("config key 'estimators' must name at least one estimator")
+        if "SAFE-Fz0" in self.estimators and _unit(self.direction)[2] != 0.0:
+            raise ValueError(f"config key 'estimators' lists SAFE-Fz0, whose prior Fz = 0 contradicts "
+                             f"direction = {tuple(self.direction)!r} (z component != 0): use SAFE")
         if not self.lc_modes:
             raise ValueError("config key 'lc_modes' must name at least one Lc mode")
         n = (_duration(self) - self.preroll_s) * self.mocap_rate
@@ -129,7 +135,8 @@ def _weights(config: PushConfig) -> np.ndarray:
 
 
 def _twin_material(value: str, robot) -> str:
-    return _AUTO_LAW.get(robot.n_discs, "eq46") if value == "auto" else value
+    """The twin's law: "auto" is the superelastic fibre law (the real robot's backbone)."""
+    return "niti" if value == "auto" else value
 
 
 @dataclass
@@ -139,7 +146,7 @@ class PushRun:
     Attributes:
         log: the lab's measurements (raw sensors + truth), time in twin time.
         frames: 3D snapshots, time relative to the push start ``t0``.
-        t: (N,) s, sample times relative to ``t0`` (the settled twin).
+        t: (N,) s, sample times relative to ``t0`` (the settled twin), exact on the twin's step grid.
         t0: s, twin time when the pre-roll starts.
         material: the twin's NiTi law actually used ("auto" resolved).
         direction: (3,) unit push direction, base frame.
@@ -155,19 +162,23 @@ class PushRun:
     window: np.ndarray
 
 
-TENSION_TOLERANCE = 0.1  # N: gauge readings down to -0.1 N are noise (the observers' default tolerance)
+TENSION_TOLERANCE = 0.1  # N: the observers' default tension_tolerance; lower readings are rejected
 
 
-def _check_slack(config: PushConfig, tensions: np.ndarray, t: float) -> None:
-    """A cable gauge reading below −TENSION_TOLERANCE: the push unloads a cable past zero (a cable
-    cannot push); stop now with what the user set, not after the run in the estimators."""
+def _check_gauges(config: PushConfig, tensions: np.ndarray, true_tensions: np.ndarray, t: float) -> None:
+    """A gauge reading (3,) N below −TENSION_TOLERANCE, which the estimators reject. A slack rope
+    is physics (the twin's true tension is then 0, never negative), so only the gauge noise can
+    read below zero: stop now with the config keys that set it, not after the run."""
     low = float(np.min(tensions))
     if low < -TENSION_TOLERANCE:
-        j = int(np.argmin(tensions)) + 1
-        raise ValueError(f"at t = {t:.3f} s cable {j}'s gauge reads {low:.3g} N < 0: the push (force_max_N = "
-                         f"{config.force_max_N:g} N, ramp_s = {config.ramp_s:g} s, direction = "
-                         f"{list(config.direction)}) drives it slack; ramp slower, push less or hang more "
-                         f"weight (hanging_mass_kg = {config.hanging_mass_kg:g} kg on cable {config.cable})")
+        j = int(np.argmin(tensions))
+        taut = (f"; or keep cable {j + 1} taut: push less (force_max_N = {config.force_max_N:g} N), ramp slower "
+                f"(ramp_s = {config.ramp_s:g} s) or hang more (hanging_mass_kg = {config.hanging_mass_kg:g} kg)"
+                if j + 1 == config.cable else "")
+        raise ValueError(f"at t = {t:.3f} s cable {j + 1}'s gauge reads {low:.3g} N (true tension "
+                         f"{float(true_tensions[j]):.3g} N), below the estimators' tolerance -{TENSION_TOLERANCE:g} N: "
+                         f"lower tension_noise = {config.tension_noise:g} N (a slack rope reads 0 N plus this noise)"
+                         + taut)
 
 
 def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
@@ -186,27 +197,43 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
 
     def on_sample(tw, sample):
         t = sample.time - t0
-        _check_slack(config, sample.tensions, t)
+        _check_gauges(config, sample.tensions, sample.truth.tensions, t)
         progress(t / total, f"t = {t:.1f} s")
         if sampler.due(t):
-            frames.append(Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])}))
+            frame = Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])})
+            frame.time -= t0
+            frames.append(frame)
+            stream_frame(frame)
         # the push for the next interval, evaluated at its midpoint
         f = push_profile(config, np.array([t + 0.5 / config.mocap_rate]))[0]
         tw.set_tip_wrench(np.concatenate([f * direction, np.zeros(3)]))
 
     log = to_log(twin.run(total, callback=on_sample))
+    h = float(twin.model.opt.timestep)
     for fr in frames:
-        fr.time -= t0
-    t = log.time - t0
+        fr.time = float(step_times(fr.time, h, t0))
+    t = step_times(log.time, h, t0)
     return PushRun(log=log, frames=frames, t=t, t0=t0, material=material, direction=direction,
                    window=t >= config.preroll_s - 1e-9)
 
 
-def estimator_model(config: PushConfig, robot, material: str) -> tuple[str, AnalyticModel]:
-    """The estimators' modulus law ("auto": the twin's; constant for a linear twin) and model."""
-    law = config.modulus if config.modulus != "auto" else ("constant" if material == "linear" else material)
+def estimator_model(config: PushConfig, robot) -> tuple[str, AnalyticModel]:
+    """The estimators' modulus law (``config.modulus``, independent of the twin's) and model."""
+    law = config.modulus
     return law, AnalyticModel(robot, modulus=law, friction=config.friction,
                               include_disc_mass=config.estimator_disc_mass, routing=config.routing)
+
+
+def safe_noise(config: PushConfig, model: AnalyticModel) -> dict:
+    """SAFE's measurement noise from the lab's: mocap position / orientation σ, gauge σ.
+
+    The orientation σ is floored at the rod's model error (0.1 mm, SAFE's ``model_noise``)
+    as a tilt over the robot length, so a noise-free lab keeps R positive definite.
+    """
+    floor = _SAFE_MODEL_NOISE_M / model.params.length
+    return {"position_noise": config.mocap_position_noise,
+            "orientation_noise": max(config.mocap_orientation_noise, floor),
+            "tension_noise": config.tension_noise}
 
 
 def observers(config: PushConfig, model: AnalyticModel) -> dict:
@@ -214,7 +241,8 @@ def observers(config: PushConfig, model: AnalyticModel) -> dict:
     return build_observers(model, estimators=config.estimators, lc_modes=config.lc_modes,
                            q_source=config.q_source, prior=PRIORS[config.prior],
                            efogm={"gain": config.kp, "velocity_cutoff_hz": config.velocity_cutoff_hz,
-                                  "friction": config.estimator_friction})
+                                  "friction": config.estimator_friction},
+                           safe=safe_noise(config, model))
 
 
 def score(run: PushRun, estimates: dict) -> dict[ObserverKey, ForceScore]:
@@ -228,11 +256,10 @@ def simulate_model(config: PushConfig, robot, law: str, direction: np.ndarray, t
                           friction=config.friction, routing=config.routing)
     q0 = model.solve_static(np.zeros(3))
 
-    def wrench(t):
-        f = push_profile(config, np.array([t]))[0]
-        return np.concatenate([f * direction, np.zeros(3)])
+    def wrench(t):  # times (S,) → (S, 6)
+        return np.concatenate([push_profile(config, t)[:, None] * direction, np.zeros((len(t), 3))], axis=1)
 
-    traj = model.simulate(t_rel, q0, np.zeros(3), np.zeros(3), wrench, rtol=1e-6, atol=1e-9, method="LSODA")
+    traj = model.simulate(t_rel, q0, np.zeros(3), np.zeros(3), wrench, method="RK4", step=1e-4, vectorized=True)
     return traj.q
 
 
@@ -252,11 +279,18 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
     for a, ax in enumerate(AXES):
         series[names.force(ax, "true")] = true_f[:, a]
     mae: dict = {}
+    covariance: dict = {}
     for key, out in estimates.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = scores[key].as_dict()
+        consistency = score_covariance(out, scores[key], run.window)
+        if consistency is not None:
+            covariance.setdefault(key.estimator, {})[key.lc_mode] = consistency
         for a, ax in enumerate(AXES):
-            series[names.force(ax, key.label)] = out.wrench[:, a]
-            series[names.error(ax, key.label)] = scores[key].error[:, a]
+            series[names.force(ax, key.label)] = out.wrench[:, a]  # error = this − force/<ax>/true
+        series[names.error_norm(key.estimator, key.lc_mode)] = np.linalg.norm(scores[key].error, axis=1)
+        if consistency is not None:  # an observer reporting its covariance (SAFE)
+            for a, ax in enumerate(AXES):
+                series[names.force_sigma(ax, key.label)] = np.sqrt(np.maximum(out.covariance[:, a, a], 0.0))
         if key.estimator == "EIFS" or (key.estimator == "EFOGM" and "EIFS" not in config.estimators):
             series[names.q("Lc", key.lc_mode)] = out.q[:, 2]
     for fr in run.frames:
@@ -273,19 +307,25 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
                "prior": config.prior, "n_samples": len(t), "n_samples_mae": int(window.sum()),
                "mae_window_s": [float(t[window][0]), float(t[window][-1])],
                "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
-               "mae_N": mae}
+               "mae_N": mae, "covariance": covariance}
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
                           time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)},
-                          warnings=validity_warnings(robot, log.true_q[:, 0]))
+                          lab_log=log, warnings=validity_warnings(robot, log.true_q[:, 0]))
+
+
+def save_lab_log(result: ScenarioResult, path) -> None:
+    """Write the run's lab log (raw sensors, reference = true wrench, true q) in the
+    ``estimators.log_file`` schema; ``ctwin estimate`` reads it back."""
+    save_log(result.lab_log, path)
 
 
 def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) -> ScenarioResult:
     """Run one push experiment on ``robot`` (RobotParams): simulate → estimate → score → result."""
     progress = progress or (lambda *_: None)
     run = simulate(config, robot=robot, seed=seed, progress=progress)
-    law, model = estimator_model(config, robot, run.material)
+    law, model = estimator_model(config, robot)
     estimates = estimate(run.log, observers(config, model))
     scores = score(run, estimates)
     q_model = None
