@@ -13,9 +13,11 @@ from .modulus import MODULUS_LAWS, ModulusLaw, modulus_law
 from .projection import PAPER_PRIOR, Prior
 from .observers import EFOGM, EIFS, ESTIMATORS, IFS, Estimate, EstimateLog, estimate_batch
 from .log_file import load_log, save_log
+from .errors import NoEquilibrium
 
 __all__ = ["Measurement", "MeasurementLog", "Truth"]
 __all__ += ["AnalyticModel", "Trajectory", "MODULUS_LAWS", "ModulusLaw", "modulus_law"]
 __all__ += ["Prior", "PAPER_PRIOR"]
 __all__ += ["IFS", "EIFS", "EFOGM", "ESTIMATORS", "Estimate", "EstimateLog", "estimate_batch"]
 __all__ += ["load_log", "save_log"]
+__all__ += ["NoEquilibrium"]

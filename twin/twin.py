@@ -20,12 +20,12 @@ from models.mjcf_layout import ChainLayout
 from models.validation import integer, vector
 
 from .elastic import ball_torques, rotation_vectors, torsion_torques
-from .errors import SimulationDiverged, diagnose, warning_counts
+from .errors import SettleTimeout, SimulationDiverged, diagnose, warning_counts
 from .friction import CableSolver
 from .material import BendingMaterial
 from .niti import NiTiBending, NiTiLaw
 from .options import TwinOptions
-from .sensors import Lab, LabSample, TwinTruth, bend_from_rotation
+from .sensors import Lab, LabRecord, LabSample, TwinTruth, bend_from_rotation
 from .step_kernel import LAW_GIVEN, LAW_LINEAR, LAW_NITI, loop_arguments, run_steps
 
 __all__ = ["Twin"]
@@ -266,41 +266,48 @@ class Twin:
             self._corr[:] = self._material.correction(self._phi[:, :2])
         self._run_compiled(1)
 
-    def run(self, duration: float, *, callback=None) -> list[LabSample]:
+    def run(self, duration: float, *, callback=None) -> LabRecord:
         """Simulate ``duration`` s, sampling the lab at the mocap rate (samples at k/rate s).
 
         ``callback(twin, measurement)``, if given, runs after every sample (it may change
-        tensions, weights or the wrench). Returns the measurements, in time order.
+        tensions, weights or the wrench). Returns the measurements, in time order, as a
+        :class:`LabRecord` (fixed-size buffers sized for the run; a sequence of LabSample).
         """
         if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 <= duration <= 1e6:
             raise ValueError(f"duration = {duration!r} is out of range: allowed [0, 1e6] s")
         h, period = self.model.opt.timestep, 1.0 / self.options.mocap_rate
         end = round((self.time + duration) / h)  # in steps
         self._next_sample = max(self._next_sample, math.ceil(self.time / period - 1e-9))
-        samples = []
-        while True:
-            due = math.ceil(self._next_sample * period / h - 1e-9)  # step index of the next sample
-            now = round(self.time / h)
-            if due > end:
-                break
+
+        def due_step(k: int) -> int:  # step index of sample k
+            return math.ceil(k * period / h - 1e-9)
+
+        last = max(self._next_sample - 1, int(end * h / period) + 2)  # the last sample due by `end`
+        while last >= self._next_sample and due_step(last) > end:
+            last -= 1
+        count = last - self._next_sample + 1
+        record = LabRecord(count)
+        for _ in range(count):
+            due, now = due_step(self._next_sample), round(self.time / h)
             if due > now:
                 self.step(due - now)
             sample = self.measure()
-            samples.append(sample)
+            record.append(sample)
             self._next_sample += 1
             if callback is not None:
                 callback(self, sample)
         now = round(self.time / h)
         if end > now:
             self.step(end - now)
-        return samples
+        return record
 
     def settle(self, *, tol: float = 1e-7, max_time: float = 20.0, damping_time: float = 0.05) -> float:
         """Run until at rest: returns the simulated time it took, s.
 
         Rotation damping is raised to ``damping_time``·bending stiffness meanwhile (damping
         does not move an equilibrium); at rest every backbone point and hanging weight moves
-        slower than ``tol`` m/s. RuntimeError if that takes longer than ``max_time`` s.
+        slower than ``tol`` m/s. :class:`SettleTimeout` (a RuntimeError) if that takes longer than
+        ``max_time`` s.
         """
         m, d = self.model, self.data
         for name, v, lo, hi in (("tol", tol, 1e-15, 1.0), ("max_time", max_time, 0.0, 1e4),
@@ -315,7 +322,7 @@ class Twin:
                 if self._speed() < tol:
                     return self.time - start
                 if self.time - start > max_time:
-                    raise RuntimeError(f"settle: not at rest after {max_time} s (speed {self._speed():.3g} m/s)")
+                    raise SettleTimeout(self.time, max_time, self._speed())
         finally:
             m.dof_damping[self._rot_v] = saved
 

@@ -21,17 +21,20 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 import sys
 import time
 from pathlib import Path
 
 from models import load_robot
+from models.mjcf_layout import MAX_ELEMENTS
+from models.params import MAX_DISCS
+from scenarios.cli.errors import guarded
 from scenarios.cli.registry import command_of_module
 from scenarios.io.config import config_to_toml, describe_config, load_run_config, parse_override
 from scenarios.io.recording import (DEFAULT_CONNECT_URL, LiveStream, close_recording, default_blueprint,
                                     log_result, open_recording, serve_url)
 from scenarios.io.results import ScenarioResult, write_outputs
+from scenarios.io.sinks import check_connect_url, check_out_dir, check_rrd_path
 
 __all__ = ["add_common_arguments", "run_scenario", "execute", "script_main", "run_guarded",
            "entry_points", "Progress", "command_name"]
@@ -70,7 +73,8 @@ def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
     ranges) are listed in the epilog."""
     parser.add_argument("--robot", nargs="+", default=None, metavar="R",
                         help="robot preset name(s) or .toml path(s); each is run in turn "
-                             f"(default: the config file's `robot`, else {' '.join(default_robots)})")
+                             f"(default: the config file's `robot`, else {' '.join(default_robots)}); limits: "
+                             f"n_discs <= {MAX_DISCS}, the twin <= {MAX_ELEMENTS} elements (n_sections x elements_per_section)")
     parser.add_argument("--config", metavar="FILE",
                         help="config TOML (keys below, plus `robot` and `seed`), or a run's summary.json to "
                              "replay it")
@@ -111,6 +115,29 @@ def _per_robot_path(path: Path, robot_name: str, multi: bool) -> Path:
     return path.with_name(f"{path.stem}-{robot_name}{path.suffix}") if multi else path
 
 
+def check_sinks(args, robot_names: list[str]) -> None:
+    """--out, --rrd and --save-log (each per-robot file) and --connect, checked before any simulation."""
+    multi = len(robot_names) > 1
+    if args.rrd is not None:
+        check_rrd_path(args.rrd)
+        for name in robot_names:
+            check_rrd_path(_per_robot_path(Path(args.rrd), name, multi))
+    if args.connect is not None:
+        check_connect_url(args.connect, probe=not args.spawn)  # a spawned viewer starts later
+    save_log = getattr(args, "save_log", None)
+    if save_log is not None:
+        log_path = Path(save_log)
+        if log_path.suffix.lower() not in (".csv", ".parquet"):
+            raise ValueError(f"--save-log {save_log!r}: must end in .csv or .parquet")
+        check_rrd_path(save_log, flag="--save-log")
+        for name in robot_names if multi else ():
+            check_rrd_path(_per_robot_path(log_path, name, multi), flag="--save-log")
+    if args.out is not None:
+        out = check_out_dir(args.out)
+        for name in robot_names if multi else ():
+            check_out_dir(out / name)
+
+
 def execute(module, args) -> list[ScenarioResult]:
     """Load config and robots, run the scenario per robot, write outputs, log to rerun,
     print tables. Returns the results (one per robot)."""
@@ -132,23 +159,9 @@ def execute(module, args) -> list[ScenarioResult]:
     if len(set(names)) != len(names):
         raise ValueError(f"--robot {robot_specs}: each robot may be given once (names {names})")
     multi = len(robots) > 1
-    if args.rrd is not None:
-        rrd = Path(args.rrd)
-        if not rrd.parent.is_dir():
-            raise ValueError(f"--rrd {args.rrd!r}: directory {str(rrd.parent)!r} does not exist")
     save_log = getattr(args, "save_log", None)
-    if save_log is not None:
-        log_path = Path(save_log)
-        if log_path.suffix.lower() not in (".csv", ".parquet") or not log_path.parent.is_dir():
-            raise ValueError(f"--save-log {save_log!r}: must end in .csv or .parquet, in an existing directory")
-    if args.out is not None:  # fail before a long run, not after it
-        out_root = Path(args.out)
-        try:
-            out_root.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
-            raise ValueError(f"--out {args.out!r}: cannot create the directory ({err.strerror})") from None
-        if not out_root.is_dir() or not os.access(out_root, os.W_OK):
-            raise ValueError(f"--out {args.out!r} is not a writable directory")
+    log_path = Path(save_log) if save_log is not None else None
+    check_sinks(args, names)
     label = command_name(module)
     serve = bool(getattr(args, "serve", False))
     viewer = args.spawn or bool(args.connect) or serve
@@ -168,6 +181,8 @@ def execute(module, args) -> list[ScenarioResult]:
             with live.active():
                 result = module.run(config, robot=robot, seed=seed, progress=progress)
             t_run = time.perf_counter() - t0
+            for warning in result.warnings:
+                print(f"ctwin {label}: WARNING: {warning}", file=sys.stderr, flush=True)
             if args.out is not None:
                 out = Path(args.out) / robot.name if multi else Path(args.out)
                 write_outputs(result, out)
@@ -183,6 +198,8 @@ def execute(module, args) -> list[ScenarioResult]:
             close_recording(rec, keep_serving=done and serve and robot is robots[-1])
         progress.write(f"run {t_run:.2f} s, rerun logging {t_log:.2f} s")
         print(module.format_table(result), flush=True)
+        for warning in result.warnings:
+            print(f"WARNING: {warning}", flush=True)
         results.append(result)
     return results
 
@@ -202,24 +219,25 @@ def command_name(module) -> str:
 
 
 def script_main(module, argv: list[str] | None = None) -> int:
-    """``python -m scenarios.<package>.X``: the same parser as ``ctwin X``; bad input -> one line
-    on stderr and exit code 2."""
+    """``python -m scenarios.<package>.X``: the same parser as ``ctwin X``, the same error
+    boundary (one line on stderr, the exit codes of :mod:`scenarios.cli.errors`)."""
+    from scenarios.cli.main import add_debug_argument
+
     name = command_name(module)
-    parser = argparse.ArgumentParser(prog=f"ctwin {name}", description=(module.__doc__ or name).strip())
-    module.add_arguments(parser)
-    return run_guarded(name, module.main, parser.parse_args(argv))
+    argv = sys.argv[1:] if argv is None else list(argv)
+
+    def parse_and_run() -> int:
+        parser = argparse.ArgumentParser(prog=f"ctwin {name}", description=(module.__doc__ or name).strip())
+        module.add_arguments(parser)
+        add_debug_argument(parser)
+        return int(module.main(parser.parse_args(argv)) or 0)
+
+    return guarded(name, parse_and_run, debug="--debug" in argv)
 
 
 def run_guarded(name: str, main, args) -> int:
-    """``main(args)`` with bad input (ValueError) as one stderr line and exit code 2."""
-    try:
-        return int(main(args) or 0)
-    except ValueError as err:
-        print(f"ctwin {name}: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"ctwin {name}: interrupted", file=sys.stderr)
-        return 130
+    """``main(args)`` behind the error boundary: its exit code, or the failure's (one stderr line)."""
+    return guarded(name, main, args, debug=bool(getattr(args, "debug", False)))
 
 
 def entry_points(module_name: str):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from estimators.measurement import Measurement, MeasurementLog, Truth
-from twin.sensors import LabSample, TwinTruth
+from twin.sensors import LabRecord, LabSample, TwinTruth
 
 __all__ = ["to_truth", "to_measurement", "to_log", "step_times"]
 
@@ -39,7 +39,18 @@ def to_measurement(sample: LabSample, length_offset: float = 0.0) -> Measurement
 
 
 def to_log(samples, *, length_offset: float = 0.0) -> MeasurementLog:
-    """A sequence of :class:`LabSample` as a :class:`MeasurementLog` with full truth (Lc as in to_truth)."""
+    """A :class:`LabRecord` or any sequence of :class:`LabSample` as a :class:`MeasurementLog`
+    with full truth (Lc as in :func:`to_truth`). A record is taken column by column and its
+    buffers are adopted, not copied (the log and the record then share them: a long run's
+    samples are held once)."""
+    if isinstance(samples, LabRecord):
+        true_q = samples.true_q
+        if length_offset != 0.0:
+            true_q = true_q - np.array([0.0, 0.0, length_offset])
+        return MeasurementLog(time=samples.time, tip_position=samples.tip_position, tip_rotation=samples.tip_rotation,
+                              tensions=samples.tensions, true_q=true_q, true_wrench=samples.true_wrench,
+                              true_tensions=samples.true_tensions, true_tip_position=samples.true_tip_position,
+                              true_tip_rotation=samples.true_tip_rotation, copy=False)
     return MeasurementLog.from_measurements(to_measurement(s, length_offset) for s in samples)
 
 

@@ -20,7 +20,7 @@ from estimators.projection import PAPER_PRIOR, Prior
 from scenarios.io import names
 
 __all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "score_covariance",
-           "error_statistics", "AXES", "PRIORS", "PRIOR_NAMES", "paper_law"]
+           "error_statistics", "AXES", "PRIORS", "PRIOR_NAMES", "paper_law", "validity_warnings"]
 
 AXES = ("x", "y", "z")
 
@@ -155,3 +155,16 @@ def score_covariance(estimate: EstimateLog, score: ForceScore, window: np.ndarra
                 "error_std_N": err.std(axis=0), "error_rms_N": np.sqrt(np.mean(err**2, axis=0))}
     out = {k: {AXES[a]: float(v[i]) for i, a in enumerate(free)} for k, v in per_axis.items()}
     return {**out, "nees_mean": float(nees.mean()), "nees_dof": len(free)}
+
+
+def validity_warnings(robot, true_beta, *, what: str = "the twin's beta") -> list[str]:
+    """Warnings for a run beyond the model's validity: max |β| (rad) over ``true_beta`` (N,)
+    above ``robot.validity_beta`` = 0.2 n (the paper's constant-curvature cable limit)."""
+    b = np.abs(np.asarray(true_beta, dtype=float))
+    if b.size == 0 or not np.all(np.isfinite(b)):
+        return [] if b.size == 0 else [f"{what} is not finite in every sample"]
+    peak, limit = float(np.max(b)), float(robot.validity_beta)
+    if peak <= limit:
+        return []
+    return [f"{what} reached {peak:.3g} rad, beyond the model's validity limit 0.2 n = {limit:.3g} rad "
+            f"({robot.name}, n = {robot.n_sections}): the estimators run outside their model's range"]

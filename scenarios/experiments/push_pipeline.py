@@ -25,7 +25,7 @@ from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corr
 from scenarios.experiments.lab import step_times, to_log
 from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
-                                            estimate, score_covariance, score_forces)
+                                            estimate, score_covariance, score_forces, validity_warnings)
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.recording import stream_frame
@@ -197,6 +197,25 @@ class PushRun:
         return {"loading": self.window & ~down, "unloading": self.window & down}
 
 
+TENSION_TOLERANCE = 0.1  # N: the observers' default tension_tolerance; lower readings are rejected
+
+
+def _check_gauges(config: PushConfig, tensions: np.ndarray, true_tensions: np.ndarray, t: float) -> None:
+    """A gauge reading (3,) N below −TENSION_TOLERANCE, which the estimators reject. A slack rope
+    is physics (the twin's true tension is then 0, never negative), so only the gauge noise can
+    read below zero: stop now with the config keys that set it, not after the run."""
+    low = float(np.min(tensions))
+    if low < -TENSION_TOLERANCE:
+        j = int(np.argmin(tensions))
+        taut = (f"; or keep cable {j + 1} taut: push less (force_max_N = {config.force_max_N:g} N), ramp slower "
+                f"(ramp_s = {config.ramp_s:g} s) or hang more (hanging_mass_kg = {config.hanging_mass_kg:g} kg)"
+                if j + 1 == config.cable else "")
+        raise ValueError(f"at t = {t:.3f} s cable {j + 1}'s gauge reads {low:.3g} N (true tension "
+                         f"{float(true_tensions[j]):.3g} N), below the estimators' tolerance -{TENSION_TOLERANCE:g} N: "
+                         f"lower tension_noise = {config.tension_noise:g} N (a slack rope reads 0 N plus this noise)"
+                         + taut)
+
+
 def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
     """Settle the twin with the weight, then push: the lab log, 3D frames and time base."""
     progress = progress or (lambda *_: None)
@@ -214,6 +233,7 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
 
     def on_sample(tw, sample):
         t = sample.time - t0
+        _check_gauges(config, sample.tensions, sample.truth.tensions, t)
         progress(t / total, f"t = {t:.1f} s")
         if sampler.due(t):
             frame = Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])})
@@ -347,7 +367,7 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
                           time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)},
-                          lab_log=log)
+                          lab_log=log, warnings=validity_warnings(robot, log.true_q[:, 0]))
 
 
 def save_lab_log(result: ScenarioResult, path) -> None:

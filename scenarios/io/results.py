@@ -32,7 +32,7 @@ __all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "atomic_w
 
 SUMMARY_FILE = "summary.json"
 TIDY_FILE = "series.parquet"  # every series in long form
-_RESERVED = ("scenario", "config", "tables", "files")
+_RESERVED = ("scenario", "config", "tables", "files", "warnings")
 
 
 def _arr(name: str, value, shape: tuple) -> np.ndarray:
@@ -120,6 +120,9 @@ class ScenarioResult:
         summary: JSON-able headline numbers (written at the top level of summary.json).
         tables: {name: (header list[str], rows list[list])}, printed and written as CSV.
         group_time: {group: (M_g,) s}, optional per-group time bases.
+        warnings: one line per way the run left the model's validity (e.g. beta beyond
+            0.2 n); printed by the CLI and written as ``"warnings"`` in summary.json (the
+            key is present only when there are any).
         attachments: {file name: text}, further files written beside summary.json
             (e.g. a calibration TOML).
         lab_log: the lab's ``estimators.MeasurementLog`` the estimators ran on, if the scenario
@@ -134,10 +137,12 @@ class ScenarioResult:
     summary: dict = field(default_factory=dict)
     tables: dict = field(default_factory=dict)
     group_time: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
     attachments: dict = field(default_factory=dict)
     lab_log: object = None
 
     def __post_init__(self) -> None:
+        self.warnings = [str(w) for w in self.warnings]
         for fname, text in self.attachments.items():
             if not (isinstance(fname, str) and re.fullmatch(r"[A-Za-z0-9_\-][A-Za-z0-9_.\-]*", fname)
                     and fname != SUMMARY_FILE and isinstance(text, str)):
@@ -256,7 +261,7 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
     """Write ``summary.json``, ``<group>.csv`` per series group (wide), ``series.parquet``
     (every series in long form, :func:`tidy_table`) and ``table_<name>.csv``.
 
-    summary.json = {"scenario", "config", **result.summary, "tables", "files"}.
+    summary.json = {"scenario", "config", **result.summary, ["warnings",] "tables", "files"}.
     CSV: first column ``time_s``, one column per series key, named with its unit by
     ``scenarios.io.names.column`` (full precision).
     Everything is serialised before anything is written; every file is replaced atomically.
@@ -292,6 +297,7 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
         "scenario": result.name,
         "config": to_jsonable(result.config, path="config"),
         **to_jsonable(result.summary),
+        **({"warnings": list(result.warnings)} if result.warnings else {}),
         "tables": {n: {"header": list(h), "rows": to_jsonable(r, path=f"tables.{n}")}
                    for n, (h, r) in result.tables.items()},
         "files": files,
