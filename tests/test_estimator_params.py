@@ -66,7 +66,7 @@ def test_separate_calibration_runs_once_per_robot_and_seed_on_another_seed(monke
 
     def fake_identify(config, *, robot, seed, progress=None):
         calls.append(seed)
-        return "eq46", None, _calibration(robot)
+        return "eq46", None, _calibration(robot), None
 
     monkeypatch.setattr(calibrate, "identify", fake_identify)
     monkeypatch.setattr(estimator_params, "_CACHE", {})

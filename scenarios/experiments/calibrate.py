@@ -111,7 +111,8 @@ def _parameters(cal: Calibration, built) -> tuple[list[str], list[list]]:
 
 
 def identify(config: CalibrateConfig, *, robot, seed: int = 0, progress=None):
-    """The protocol on a fresh twin of ``robot``: (twin material, HangingWeightData, Calibration)."""
+    """The protocol on a fresh twin of ``robot``: (twin material, HangingWeightData, Calibration,
+    the twin's AsBuiltRobot)."""
     material = _twin_material(config.material, robot)
     twin = Twin.from_robot(robot, as_built=None if config.as_built < 0 else config.as_built,
                            material=material, friction=config.friction, mocap_rate=config.mocap_rate,
@@ -119,25 +120,25 @@ def identify(config: CalibrateConfig, *, robot, seed: int = 0, progress=None):
                            mocap_orientation_noise=config.mocap_orientation_noise,
                            tension_noise=config.tension_noise, seed=seed)
     data = collect(twin, config, progress)
-    return material, data, calibrate_hanging_weights(robot, data, routing=config.routing)
+    return material, data, calibrate_hanging_weights(robot, data, routing=config.routing), twin.as_built
 
 
 def run(config: CalibrateConfig, *, robot, seed: int = 0, progress=None) -> ScenarioResult:
     """The calibration experiment on one robot (module doc)."""
-    material, data, cal = identify(config, robot=robot, seed=seed, progress=progress)
+    material, data, cal, as_built = identify(config, robot=robot, seed=seed, progress=progress)
     level = np.arange(len(data.mass), dtype=float)
     series = {f"level/{name}": v for name, v in (
         ("cable", data.cable.astype(float)), ("mass_kg", data.mass), ("beta_rad", data.q[:, 0]),
         ("gamma_rad", data.q[:, 1]), ("Lc_m", data.q[:, 2]), ("reading1_N", data.readings[:, 0]),
         ("reading2_N", data.readings[:, 1]), ("reading3_N", data.readings[:, 2]))}
-    header, rows = _parameters(cal, twin.as_built)
+    header, rows = _parameters(cal, as_built)
     summary = {"robot": robot.name, "twin_material": material, "routing": config.routing,
                "n_levels": len(data.mass), "beta_range_rad": list(cal.beta_range),
                "rms_residual_Nm": cal.rms_residual, "friction_coefficient": cal.friction_coefficient,
                "modulus": {"breaks_rad": list(cal.modulus.breaks), "c0_Pa": list(cal.modulus.c0),
                            "c1_Pa_per_rad": list(cal.modulus.c1)},
                "smooth_modulus": list(cal.smooth), "calibration_file": CALIBRATION_FILE,
-               "as_built": twin.as_built.to_dict()}
+               "as_built": as_built.to_dict()}
     return ScenarioResult(name=COMMAND, config={"scenario": config_to_dict(config), "robot": robot.name,
                                                 "seed": seed},
                           time=level, series=series, summary=summary, tables={"parameters": (header, rows)},
