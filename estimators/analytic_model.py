@@ -22,7 +22,6 @@ run compiled kernels (:mod:`estimators._kernels`) that read the model's constant
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np

@@ -197,7 +197,7 @@ class DiscreteRod:
         return s
 
     def _hessian(self, q, r, m_r, curv, tensions, f, jac, chat, clen, dchord, w_cols):
-        n, nq = self.n_sections, self.nq
+        nq = self.nq
         # point weights g_p of Σ_p g_p·p: cable j pulls hole m along ĉ_{m−1} − ĉ_m; tip: −f
         g_holes = tensions[:, None, None] * (chat - np.concatenate([chat[:, 1:], np.zeros((3, 1, 3))], axis=1))
         g = np.concatenate([g_holes.reshape(-1, 3), -f[None]])

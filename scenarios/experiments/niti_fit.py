@@ -23,7 +23,6 @@ import numpy as np
 from models import load_robot
 from scenarios.cli.common import script_main
 from twin import Twin
-from twin.elastic import rotation_vectors
 
 __all__ = ["COMMAND", "secant_modulus", "fit_piecewise", "read_back", "add_arguments", "main"]
 
@@ -73,13 +72,12 @@ def read_back(robot_name: str = "paper-7disc", material: str = "niti") -> dict:
     robot = load_robot(robot_name)
     twin = Twin.from_robot(robot, material=material)
     g, c = 9.81, 0.5 * robot.backbone_diameter
-    phi = np.zeros((twin.layout.n_elements, 3))
     rows = []
     for grams in range(100, 1501, 100):
         twin.set_hanging_masses([grams / 1000.0, 0, 0])
         twin.settle(damping_time=0.5)
         beta = float(twin.truth().q[0])
-        rotation_vectors(twin.data.qpos, twin._ball_q, phi)     # bend of each joint: φ⊥
+        phi = twin.joint_rotations()                               # bend of each joint: φ⊥
         strain = float(np.hypot(phi[:, 0], phi[:, 1]).max() / twin.layout.element_length * c)
         rows.append({"grams": grams, "beta": round(beta, 5), "E_secant_Pa": secant_modulus(robot, beta, grams / 1000 * g),
                      "max_fibre_strain": round(strain, 6)})

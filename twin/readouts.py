@@ -1,0 +1,112 @@
+"""The twin's readouts: ground truth, lab samples, gauge tensions and geometry for drawing.
+
+A mixin of :class:`twin.Twin` (it reads the twin's model, data and addresses); kept apart so
+the twin module holds construction, inputs and time stepping only.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from models.mjcf import WEIGHT_DROP
+
+from .elastic import rotation_vectors
+from .sensors import LabSample, TwinTruth, bend_from_rotation
+
+__all__ = ["TwinReadouts"]
+
+
+class TwinReadouts:
+    """Readouts of a :class:`twin.Twin` (SI units, base frame)."""
+
+    def _tensions(self) -> np.ndarray:
+        """Gauge tension (3,) N of each cable: T = ctrl + m·(g + l̈) ≥ 0 (a slack rope reads 0).
+
+        After a step, the cable solve's own value (l̈ over that step); before any step at the
+        current inputs, l̈ at the synced state, clipped at 0.
+        """
+        if self._gauge_fresh:
+            return self._cables.gauge.copy()
+        t = self.data.ctrl[self._actuator] + self.hanging_masses * (self._g + self._cable_acceleration())
+        return np.maximum(t, 0.0)
+
+    def tension_profile(self) -> np.ndarray:
+        """(3, n + 1) N per cable: the gauge, then segment k = 0..n−1 (hole k → hole k+1).
+
+        Without friction every segment carries the gauge tension.
+        """
+        if self._gauge_fresh:
+            return self._cables.profile.copy()
+        return np.repeat(self._tensions()[:, None], self.robot.n_sections + 1, axis=1)
+
+    def _cable_acceleration(self) -> np.ndarray:
+        """l̈ (3,) m/s² of the cable lengths at a synced state: J·q̈ + J̇·q̇.
+
+        J̇·q̇ by a central difference of J along the motion, [J(q + εq̇) − J(q − εq̇)]·q̇/(2ε),
+        on a scratch copy (ε = 1e-6 s).
+        """
+        m, d, s, eps = self.model, self.data, self._scratch, 1e-6
+        jac = d.ten_J.reshape(m.ntendon, m.nv)[self._cable]
+        out = jac @ d.qacc
+        for sign in (1.0, -1.0):
+            s.qpos[:] = d.qpos
+            mujoco.mj_integratePos(m, s.qpos, d.qvel, sign * eps)
+            mujoco.mj_kinematics(m, s)
+            mujoco.mj_comPos(m, s)
+            mujoco.mj_tendon(m, s)
+            out += sign / (2 * eps) * (s.ten_J.reshape(m.ntendon, m.nv)[self._cable] @ d.qvel)
+        return out
+
+    def _sync(self) -> None:
+        mujoco.mj_forward(self.model, self.data)   # derived quantities at the current state
+
+    def truth(self) -> TwinTruth:
+        """Ground truth now: q (β, γ from the end disc; Lc = L0 + Σ axial), wrench, tensions, tip pose."""
+        self._sync()
+        d = self.data
+        p = d.sensor("tip_pos").data.copy()   # the MJCF's end-disc pose sensors
+        r = np.empty(9)
+        mujoco.mju_quat2Mat(r, d.sensor("tip_quat").data)
+        r = r.reshape(3, 3)
+        beta, gamma = bend_from_rotation(r)
+        lc = self.robot.length + float(np.sum(d.qpos[self._axial_q]))
+        return TwinTruth(q=np.array([beta, gamma, lc]), wrench=self._disc_wrench[-1].copy(), tensions=self._tensions(),
+                     tip_position=p, tip_rotation=r)
+
+    def measure(self) -> LabSample:
+        """One noisy lab sample now (mocap pose, gauge tensions) with the truth beside it."""
+        return self._lab.measure(self.rng, self.time, self.truth())
+
+    def backbone_points(self) -> np.ndarray:
+        """(N + 2, 3) m: base centre, the N joints, end-disc centre."""
+        self._sync()
+        d = self.data
+        return np.vstack([np.zeros(3), d.xpos[self._elements], d.site_xpos[self._tip_site]])
+
+    def disc_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Disc centres (n + 1, 3) m and orientations (n + 1, 3, 3), base disc first."""
+        self._sync()
+        d = self.data
+        pos = np.vstack([np.zeros(3), d.xpos[self._discs]])
+        rot = np.concatenate([np.eye(3)[None], d.xmat[self._discs].reshape(-1, 3, 3)])
+        return pos, rot
+
+    def cable_paths(self) -> list[np.ndarray]:
+        """Per cable (n + 2, 3) m: its weight's hook below the base, then every hole to the anchor.
+
+        The hook hangs ``WEIGHT_DROP`` below the base hole when the robot is straight and
+        moves with the cable: z = −WEIGHT_DROP − (L0 − l_j).
+        """
+        self._sync()
+        holes = self.data.site_xpos[self._route]
+        drop = WEIGHT_DROP + self.robot.length - self.data.ten_length[self._cable]
+        hooks = holes[:, 0] - drop[:, None] * np.array([0.0, 0.0, 1.0])
+        return [np.vstack([hooks[j], holes[j]]) for j in range(3)]
+
+    def joint_rotations(self) -> np.ndarray:
+        """(N, 3) rad: rotation vector φ of each ball joint (relative rotation of element i to
+        i − 1, element frame); φ⊥ = φ[:, :2] is the joint's bend, φ[:, 2] its twist."""
+        phi = np.zeros((self.layout.n_elements, 3))
+        rotation_vectors(self.data.qpos, self._ball_q, phi)
+        return phi
