@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from ._kernels import (L0, MU, W1, WS_SIZE, actuation, body, cable_trig, coefficients, drive, friction as
+from ._kernels import (DAMP, L0, MU, W1, WS_SIZE, actuation, body, cable_trig, coefficients, drive, friction as
                        friction_one, jacobian, modulus_piece, stiffness)
 
 __all__ = ["friction", "forward_one", "forward_batch", "forward", "forcing", "stacked", "single", "integrate", "integrate_rk4"]
@@ -77,6 +77,9 @@ def forward_one(par, q, qd, f_tot, wrench, has_wrench, ws, out):
             for k in range(6):
                 acc += wrench[k] * jac[3 * k + i]
             rhs[i] += acc
+    if par[DAMP] != 0.0:  # − ∂R/∂q̇, R = ½ c_β (β̇² + β² γ̇²): bending-rate dissipation (docs/model.md)
+        rhs[0] -= par[DAMP] * bd
+        rhs[1] -= par[DAMP] * be * be * gd
     if par[MU] != 0.0:  # − Q_f
         qf = friction_one(par, be, qd, f_tot, dmat)
         for i in range(3):

@@ -26,7 +26,8 @@ from .kinematics import _S1_COEF
 L0, PITCH, IP_L0, ESIS, KA, CHORD, NSEC = 0, 1, 2, 3, 4, 5, 6
 MC, KROT, MOFF, W1, W0, Z1R, Z1I, Z2R, Z2I, MD, IPERP, IAX = 7, 8, 9, 10, 13, 14, 15, 16, 17, 18, 19, 20
 MU, VS, WEIGHT1, NMOD, OFF_MOD, OFF_SEG, OFF_POINT = 21, 22, 23, 26, 27, 28, 29
-HEADER = 30
+DAMP = 30  # c_β, N·m·s/rad: bending damping of the model's dynamics (0: none; not in the observers)
+HEADER = 31
 #: bank layout at an offset: switch, n_basis, n_forms, n_terms, p_min, m_max, plan_p (n_basis),
 #: plan_t (n_basis), closed (n_basis × n_forms), odd (n_forms), series (n_terms × n_forms):
 #: f_j = x^{odd_j} Σ_k series[k, j] x^{2k} below the switch

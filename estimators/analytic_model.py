@@ -60,8 +60,7 @@ def _array(name, value, last: int, like: np.ndarray | None = None, nonneg: bool 
 
 
 def _sum3(x):
-    """Σ over the last axis of length 3, as np.sum does it ((x0 + x1) + x2), without its
-    per-row reduction overhead."""
+    """Σ over the last axis of length 3 as np.sum does it ((x0 + x1) + x2), minus its overhead."""
     return x[..., 0] + x[..., 1] + x[..., 2]
 
 
@@ -87,13 +86,14 @@ class AnalyticModel:
             and weight inertia, gauge reading): "arc" (eq 7, ΔL_j = L0 − Lc + dβ cos α_j) or
             "chord" (eq 5, straight segments between the n + 1 discs). The secondary
             backbones' bending energy keeps eq 4's L_j either way (docs/model.md).
+        bending_damping: c_β, N·m·s/rad: Q_d = c_β (β̇, β² γ̇, 0) in the dynamics, not in the observers.
     Both include_disc_mass=False and hanging_masses=0 (and routing="arc") reproduce the paper's model.
     """
 
     def __init__(self, params, *, modulus="constant", include_disc_mass: bool = False,
                  include_cable_mass: bool = True, hanging_masses=(0.0, 0.0, 0.0),
                  gravity: float = 9.81, friction: bool = True, friction_velocity: float = 1e-3,
-                 routing: str = "arc"):
+                 routing: str = "arc", bending_damping: float = 0.0):
         self.params = p = params
         self._routing = Routing(routing, length=p.length, pitch_radius=p.pitch_radius, n_sections=p.n_sections)
         self.routing = routing
@@ -102,13 +102,14 @@ class AnalyticModel:
         hm = np.asarray(hanging_masses, dtype=float)
         if hm.shape != (3,) or not np.all(np.isfinite(hm)) or np.any(hm < 0):
             raise ValueError(f"hanging_masses = {hanging_masses!r} is out of range: need 3 finite masses >= 0 kg")
-        for name, v, lo in (("gravity", gravity, 0.0), ("friction_velocity", friction_velocity, 1e-300)):
+        for name, v, lo in (("gravity", gravity, 0.0), ("friction_velocity", friction_velocity, 1e-300),
+                            ("bending_damping", bending_damping, 0.0)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= lo):
                 raise ValueError(f"{name} = {v!r} is out of range: must be finite and >= {lo}")
         self.hanging_masses, self.gravity = hm, float(gravity)
         self.include_disc_mass, self.include_cable_mass = bool(include_disc_mass), bool(include_cable_mass)
         self.friction_coefficient = p.friction_coefficient if friction else 0.0
-        self.friction_velocity = float(friction_velocity)
+        self.friction_velocity, self.bending_damping = float(friction_velocity), float(bending_damping)
         self._weights = hm * self.gravity  # N, m_j g
         self._weight_list = tuple(self._weights.tolist())
         ms = p.cable_mass if include_cable_mass else 0.0
@@ -125,12 +126,13 @@ class AnalyticModel:
 
     @property
     def record(self) -> ModelRecord:
-        """The constants as one :class:`~estimators.parameters.ModelRecord` (``record.packed`` is
-        what the compiled kernels read); ValueError for a callable modulus law."""
+        """The constants as a :class:`~estimators.parameters.ModelRecord` (``.packed``: the kernels'
+        input); ValueError for a callable modulus law."""
         if self._record is None:
             self._record = ModelRecord.build(self.params, self.modulus, self._inertia, chord=self.routing == "chord",
-                                             friction_coefficient=self.friction_coefficient,
-                                             friction_velocity=self.friction_velocity, weights=self._weight_list)
+                                             friction_coefficient=self.friction_coefficient, weights=self._weight_list,
+                                             friction_velocity=self.friction_velocity,
+                                             bending_damping=self.bending_damping)
         return self._record
 
     # ---- kinematics (eq 1–7), delegated --------------------------------------------------
@@ -332,7 +334,7 @@ class AnalyticModel:
         return _dynamics.friction(self, q, qd, self.total_tensions(tensions), self._actuation(q))
 
     def forward_dynamics(self, q, qd, tensions, wrench=None, *, check: bool = True):
-        """Eq 29 solved for q̈ (..., 3): M q̈ = D F_tot + J_epᵀ Fe − C q̇ − K − Q_f.
+        """Eq 29 solved for q̈ (..., 3): M q̈ = D F_tot + J_epᵀ Fe − C q̇ − K − Q_f − Q_d.
 
         Solved in the scaled form of :mod:`estimators._dynamics` (regular as β → 0); at
         β = 0 exactly γ̈ = 0 (γ is no coordinate there).

@@ -38,6 +38,7 @@ from models import RobotParams, validation
 
 from .analytic_model import AnalyticModel
 from .modulus import CallableModulus, ModulusLaw, PiecewiseLinearModulus
+from .step_fit import StepCalibration, step_from_toml, step_to_toml
 
 __all__ = ["HangingWeightData", "GaugeCalibration", "Calibration", "calibrate_hanging_weights",
            "smooth_modulus", "load_calibration"]
@@ -191,6 +192,8 @@ class Calibration:
         friction_coefficient: μ; friction_coefficient_se.
         rms_residual: N·m, β-row residual of the piecewise fit. n_points; beta_range rad.
         source: where the data came from.
+        step: optional :class:`~estimators.step_fit.StepCalibration` (step response: ωn, ζ,
+            effective bending inertia and damping); None when the calibration had no step.
     """
 
     robot: str
@@ -205,6 +208,7 @@ class Calibration:
     n_points: int
     beta_range: tuple[float, float]
     source: str = ""
+    step: StepCalibration | None = None
 
     def modulus_law(self, form: str = "piecewise") -> ModulusLaw:
         """The identified E(β): form "piecewise" (the paper's) or "smooth"."""
@@ -217,10 +221,22 @@ class Calibration:
                                    backbone_youngs_modulus=float(self.modulus(0.0)))
 
     def model(self, nominal: RobotParams, *, form: str = "piecewise", **kwargs) -> AnalyticModel:
-        """:class:`AnalyticModel` of ``nominal`` with the identified E(β) and μ (kwargs pass on)."""
+        """:class:`AnalyticModel` of ``nominal`` with the identified E(β) and μ (kwargs pass on).
+
+        With a step response (``step``), its body masses (backbone and cable densities, disc
+        mass) are scaled so that M_ββ at the step's operating point equals the identified
+        robot inertia M_eff − m_w D_j², and its bending damping is c_eff.
+        """
         if nominal.name != self.robot:
             raise ValueError(f"calibration is for robot {self.robot!r}, not {nominal.name!r}")
-        return AnalyticModel(self.robot_params(nominal), modulus=self.modulus_law(form), **kwargs)
+        params, law = self.robot_params(nominal), self.modulus_law(form)
+        if self.step is None:
+            return AnalyticModel(params, modulus=law, **kwargs)
+        bare = {k: v for k, v in kwargs.items() if k not in ("hanging_masses", "bending_damping")}
+        s = self.step.inertia_scale(AnalyticModel(params, modulus=law, **bare))
+        params = dataclasses.replace(params, backbone_density=params.backbone_density * s,
+                                     cable_density=params.cable_density * s, disc_mass=params.disc_mass * s)
+        return AnalyticModel(params, modulus=law, **({"bending_damping": self.step.damping} | kwargs))
 
     def to_toml(self) -> str:
         """The calibration as TOML text (values, standard errors, fit quality, data source)."""
@@ -240,6 +256,8 @@ class Calibration:
                   f"se = {_toml(list(self.smooth_se))}", "",
                   "[friction]", f"mu = {_toml(self.friction_coefficient)}",
                   f"mu_se = {_toml(self.friction_coefficient_se)}", ""]
+        if self.step is not None:
+            lines += step_to_toml(self.step)
         return "\n".join(lines)
 
     def save(self, path: str | Path) -> Path:
@@ -277,7 +295,8 @@ def load_calibration(path: str | Path) -> Calibration:
                            friction_coefficient=validation.number("friction.mu", f["mu"], 0.0, 10.0),
                            friction_coefficient_se=float(f["mu_se"]), rms_residual=float(m["rms_residual_Nm"]),
                            n_points=int(m["n_points"]), beta_range=tuple(m["beta_range_rad"]),
-                           source=str(doc.get("source", "")))
+                           source=str(doc.get("source", "")),
+                           step=step_from_toml(doc["step_response"]) if "step_response" in doc else None)
     except KeyError as exc:
         raise ValueError(f"calibration file {str(path)!r} lacks key {exc.args[0]!r}") from None
     except (TypeError, ValueError) as exc:

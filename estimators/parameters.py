@@ -35,7 +35,7 @@ class ModelRecord:
         drive_sum: Σ w_j, kg. drive_z1, drive_z2: Σ_j w_j e^{−ikφ_j} (k = 1, 2) as (re, im), kg.
         disc_mass: m_d, kg (0: no discs). disc_inertia: (I_⊥, I_axial), kg·m².
         friction_coefficient: μ (0: no friction). friction_velocity: v_s, m/s.
-        weights: (3,) m_j g, N.
+        weights: (3,) m_j g, N. bending_damping: c_β, N·m·s/rad (0: none).
     """
 
     length: float
@@ -60,6 +60,7 @@ class ModelRecord:
     friction_coefficient: float
     friction_velocity: float
     weights: tuple[float, float, float]
+    bending_damping: float = 0.0
     packed: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -67,7 +68,7 @@ class ModelRecord:
 
     @classmethod
     def build(cls, params, law, inertia, *, chord: bool, friction_coefficient: float,
-              friction_velocity: float, weights) -> "ModelRecord":
+              friction_velocity: float, weights, bending_damping: float = 0.0) -> "ModelRecord":
         """The record from :class:`models.RobotParams`, a modulus law, an
         :class:`~estimators._inertia.InertiaModel` and the model's options (weights: m_j g, N).
         ValueError if the law is not piecewise linear (a callable E(β) has no compiled form)."""
@@ -86,7 +87,7 @@ class ModelRecord:
             drive_z1=(ine.z1.real, ine.z1.imag), drive_z2=(ine.z2.real, ine.z2.imag), disc_mass=ine.md,
             disc_inertia=(ine.i_perp, ine.i_ax) if ine.md > 0 else (0.0, 0.0),
             friction_coefficient=float(friction_coefficient), friction_velocity=float(friction_velocity),
-            weights=tuple(float(w) for w in weights))
+            weights=tuple(float(w) for w in weights), bending_damping=float(bending_damping))
 
     def _pack(self) -> np.ndarray:
         head = np.zeros(k.HEADER)
@@ -99,6 +100,7 @@ class ModelRecord:
         head[[k.MD, k.IPERP, k.IAX]] = (self.disc_mass, *self.disc_inertia)
         head[[k.MU, k.VS]] = self.friction_coefficient, self.friction_velocity
         head[k.WEIGHT1:k.WEIGHT1 + 3] = self.weights
+        head[k.DAMP] = self.bending_damping
         mod = np.concatenate([self.modulus_breaks, self.modulus_c0, self.modulus_c1])
         seg, point = _bank_vector(_SEGMENT), _bank_vector(_POINT)
         head[k.NMOD], head[k.OFF_MOD] = len(self.modulus_breaks), k.HEADER

@@ -62,6 +62,9 @@ class EstimatorParams:
             out.update(gauge_offset_N=[float(v) for v in g.offset], gauge_gain=[float(v) for v in g.gain],
                        modulus_breaks_rad=list(self.calibration.modulus.breaks),
                        modulus_c0_Pa=list(self.calibration.modulus.c0))
+            if self.calibration.step is not None:   # the step response's inertia and damping in the model
+                out.update(step_omega_n_rad_s=self.calibration.step.omega_n, bending_damping_N_m_s_per_rad=float(
+                    self.model.bending_damping), bending_inertia_kg_m2=self.calibration.step.robot_inertia)
         return out
 
 
