@@ -177,6 +177,7 @@ def _parameters(cal: Calibration, built) -> tuple[list[str], list[list]]:
 
 def _identify(config: CalibrateConfig, *, robot, seed: int, progress):
     """:func:`identify`, plus the step response's twin truth ({} without it)."""
+    progress = progress or (lambda *_: None)
     material = _twin_material(config.material, robot)
     twin = Twin.from_robot(robot, as_built=None if config.as_built < 0 else config.as_built,
                            material=material, friction=config.friction, mocap_rate=config.mocap_rate,
