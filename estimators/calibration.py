@@ -38,7 +38,7 @@ from models import RobotParams, validation
 
 from .analytic_model import AnalyticModel
 from .modulus import CallableModulus, ModulusLaw, PiecewiseLinearModulus
-from .step_fit import StepCalibration, step_from_toml, step_to_toml
+from .step_fit import StepCalibration, step_from_toml, step_model, step_to_toml
 
 __all__ = ["HangingWeightData", "GaugeCalibration", "Calibration", "calibrate_hanging_weights",
            "smooth_modulus", "load_calibration"]
@@ -232,11 +232,7 @@ class Calibration:
         params, law = self.robot_params(nominal), self.modulus_law(form)
         if self.step is None:
             return AnalyticModel(params, modulus=law, **kwargs)
-        bare = {k: v for k, v in kwargs.items() if k not in ("hanging_masses", "bending_damping")}
-        s = self.step.inertia_scale(AnalyticModel(params, modulus=law, **bare))
-        params = dataclasses.replace(params, backbone_density=params.backbone_density * s,
-                                     cable_density=params.cable_density * s, disc_mass=params.disc_mass * s)
-        return AnalyticModel(params, modulus=law, **({"bending_damping": self.step.damping} | kwargs))
+        return step_model(params, self.step, modulus=law, **kwargs)
 
     def to_toml(self) -> str:
         """The calibration as TOML text (values, standard errors, fit quality, data source)."""

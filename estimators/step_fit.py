@@ -23,6 +23,7 @@ G(0) = (y_f − y_0)/ΔF, M_eff and c_eff to first order. They assume white meas
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -31,7 +32,9 @@ from scipy.optimize import least_squares
 
 from models import validation
 
-__all__ = ["StepFit", "StepCalibration", "fit_step_response", "fft_peak_omega", "effective_dynamics"]
+from .analytic_model import AnalyticModel
+
+__all__ = ["StepFit", "StepCalibration", "fit_step_response", "fft_peak_omega", "effective_dynamics", "step_model"]
 
 
 @dataclass(frozen=True)
@@ -216,6 +219,18 @@ def effective_dynamics(model, fit: StepFit, *, cable: int, weight_kg: float, ste
                            damping_se=float(abs(damping) * rel_c) if z > 0 else fit.zeta_se * 2 * wn * inertia,
                            weight_inertia=float(weight_kg) * arm ** 2, rms_residual=fit.rms_residual,
                            n_samples=fit.n_samples, source=source)
+
+
+def step_model(params, step: StepCalibration, **kwargs):
+    """:class:`~estimators.analytic_model.AnalyticModel` of ``params`` (RobotParams) with the body
+    masses (backbone and cable densities, disc mass) scaled by :meth:`StepCalibration.inertia_scale`
+    of the model ``kwargs`` describe, so that its M_ββ(q_eq) is the identified robot inertia, and
+    ``bending_damping`` = c_eff unless ``kwargs`` set it."""
+    bare = {k: v for k, v in kwargs.items() if k not in ("hanging_masses", "bending_damping")}
+    s = step.inertia_scale(AnalyticModel(params, **bare))
+    params = dataclasses.replace(params, backbone_density=params.backbone_density * s,
+                                 cable_density=params.cable_density * s, disc_mass=params.disc_mass * s)
+    return AnalyticModel(params, **({"bending_damping": step.damping} | kwargs))
 
 
 _TOML_KEYS = (("cable", "cable"), ("weight_kg", "weight_kg"), ("step_N", "step_N"), ("q_eq", "q_eq"),
