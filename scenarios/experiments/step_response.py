@@ -21,6 +21,7 @@ import numpy as np
 
 from estimators import MeasurementLog
 from estimators.analytic_model import AnalyticModel
+from estimators.step_fit import fft_peak_omega, fit_step_response
 from scenarios.cli.common import entry_points, script_main
 from scenarios.experiments.identification import (SecondOrderFit, identify_second_order, linearised_omega_n,
                                                   planar_beta)
@@ -154,11 +155,20 @@ def simulate(config: StepResponseConfig, *, robot, seed: int, progress=None) -> 
 
 
 def identify_twin(config: StepResponseConfig, run: StepRun) -> dict[str, tuple[SecondOrderFit, dict]]:
-    """{"twin_measured" | "twin_true": (fit, record)}: second-order fits of the planar β."""
+    """{"twin_measured" | "twin_true": (fit, record)}: second-order fits of the planar β; the record
+    also has the standard errors of :func:`estimators.step_fit.fit_step_response` and the FFT peak."""
     out = {}
     for src, q in (("measured", run.log.q_position), ("true", run.log.true_q)):
-        fit = identify_second_order(run.log.time, planar_beta(q, config.cable), t0=run.t_step)
-        out[f"twin_{src}"] = (fit, _fit_record(fit, (fit.y_final - run.beta0[src]) / run.delta_f))
+        y = planar_beta(q, config.cable)
+        fit = identify_second_order(run.log.time, y, t0=run.t_step)
+        after = run.log.time >= run.t_step
+        extra = {"omega_n_fft_rad_s": fft_peak_omega(run.log.time[after], y[after])}
+        try:   # the calibration's five-parameter fit: standard errors from its Jacobian
+            se = fit_step_response(run.log.time, y, t0=run.t_step, y0=run.beta0[src], delta_f=run.delta_f)
+            extra |= {"omega_n_se_rad_s": se.omega_n_se, "zeta_se": se.zeta_se, "dc_gain_se_rad_per_N": se.dc_gain_se}
+        except ValueError:
+            extra |= {"omega_n_se_rad_s": None, "zeta_se": None, "dc_gain_se_rad_per_N": None}
+        out[f"twin_{src}"] = (fit, _fit_record(fit, (fit.y_final - run.beta0[src]) / run.delta_f, **extra))
     return out
 
 
