@@ -136,8 +136,8 @@ def step_response(twin, config: CalibrateConfig, robot) -> tuple[StepCalibration
     twin.set_tensions(np.zeros(3))
     twin.set_hanging_masses(np.zeros(3))
     t = np.array([s.time for s in samples])
-    y, y_base = _planar(np.array([q_from_tip_position(s.tip_position) for s in samples]), config.step_cable), \
-        _planar(q_base, config.step_cable)
+    y = _planar(np.array([q_from_tip_position(s.tip_position) for s in samples]), config.step_cable)
+    y_base = _planar(q_base, config.step_cable)
     fit = fit_step_response(t, y, t0=t0, y0=float(np.mean(y_base)), delta_f=config.step_N,
                             y0_se=float(np.std(y_base, ddof=1) / np.sqrt(len(y_base))))
     model = AnalyticModel(robot, routing=config.routing)
