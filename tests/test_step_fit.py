@@ -10,7 +10,6 @@ import pytest
 from estimators import AnalyticModel
 from estimators.calibration import calibrate_hanging_weights, load_calibration
 from estimators.step_fit import effective_dynamics, fft_peak_omega, fit_step_response
-from models import load_robot
 from tests.test_calibration import ROBOT, synthetic
 
 WN, ZETA, GAIN, DF, Y0 = 40.0, 0.02, 0.03, 2.0, 0.2     # rad/s, -, rad/N, N, rad
@@ -42,7 +41,7 @@ def test_noise_free_fit_is_exact_and_fft_peak_agrees():
 
 
 def test_effective_inertia_and_damping_of_a_known_linear_system(model7):
-    """M ÿ + c ẏ + k ẏ = D ΔF with known M, c, k: ωn² = k/M, 2ζωn = c/M, G(0) = D/k."""
+    """M ÿ + c ẏ + k y = D ΔF with known M, c, k: ωn² = k/M, 2ζωn = c/M, G(0) = D/k."""
     q = np.array([0.2, 0.0, model7.params.length])
     arm = float(model7.actuation_matrix(q)[0, 0])
     m, c, k = 7e-4, 2e-3, 0.6
@@ -72,7 +71,7 @@ def test_toml_round_trip_with_and_without_step(tmp_path):
         load_calibration(tmp_path / "bad.toml")
 
 
-def test_calibrated_model_has_the_identified_inertia_and_damping(tmp_path):
+def test_calibrated_model_has_the_identified_inertia_and_damping():
     cal = _calibration_with_step(AnalyticModel(ROBOT))
     for kwargs in ({}, {"include_disc_mass": True, "routing": "chord"}):
         model = cal.model(ROBOT, **kwargs)
