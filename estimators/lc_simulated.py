@@ -18,6 +18,10 @@ __all__ = ["SimulatedLc", "DEFAULT_STEP"]
 
 DEFAULT_STEP = 1e-4  # s, RK4 step (the x-push analytic simulation's)
 
+# the last batch: (model, step, time, tensions, wrench, q, q̇); observers sharing a model run the
+# same simulation on the same log (IFS, EIFS, EFOGM in mode "simulated"), computed once
+_LAST_BATCH: list[tuple] = []
+
 
 def _interp(t0: float, t1: float, a: np.ndarray, b: np.ndarray):
     """Vectorised input t (S,) → (S, n), linear between a at t0 and b at t1."""
@@ -72,10 +76,20 @@ class SimulatedLc:
         q0 = self.update(t[0], f[0], w[0])
         if len(t) == 1:
             return q0[None, :]
+        q, qd = self._simulate_log(t, f, w, q0)
+        self._t, self._q, self._qd, self._f, self._w = float(t[-1]), q[-1], qd[-1], f[-1], w[-1]
+        return q
+
+    def _simulate_log(self, t: np.ndarray, f: np.ndarray, w: np.ndarray, q0: np.ndarray):
+        """q, q̇ (N, 3) over the log; the previous batch's if model, step and inputs are the same."""
+        for model, step, *inputs, q, qd in _LAST_BATCH:
+            if (model is self.model and step == self.step
+                    and all(np.array_equal(a, b) for a, b in zip(inputs, (t, f, w)))):
+                return q.copy(), qd.copy()
 
         def of(x):
             return lambda times: np.stack([np.interp(times, t, x[:, k]) for k in range(x.shape[1])], axis=1)
 
         traj = self.model.simulate(t, q0, np.zeros(3), of(f), of(w), method="RK4", step=self.step, vectorized=True)
-        self._t, self._q, self._qd, self._f, self._w = float(t[-1]), traj.q[-1], traj.qd[-1], f[-1], w[-1]
-        return traj.q
+        _LAST_BATCH[:] = [(self.model, self.step, t.copy(), f.copy(), w.copy(), traj.q.copy(), traj.qd.copy())]
+        return traj.q, traj.qd

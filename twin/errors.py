@@ -38,8 +38,8 @@ class SettleTimeout(RuntimeError):
 
 
 def warning_counts(data: mujoco.MjData) -> np.ndarray:
-    """(mjNWARNING,) how often each MuJoCo warning has fired."""
-    return np.array([w.number for w in data.warning], dtype=np.int64)
+    """(mjNWARNING,) how often each MuJoCo warning has fired (a copy of ``data.warning.number``)."""
+    return data.warning.number.astype(np.int64)
 
 
 def _joint_of_dof(model: mujoco.MjModel, dof: int) -> str:

@@ -59,7 +59,15 @@ class TwinReadouts:
         return out
 
     def _sync(self) -> None:
-        mujoco.mj_forward(self.model, self.data)   # derived quantities at the current state
+        """``mj_forward``: the derived quantities at the current state. Skipped when time, qpos,
+        qvel, ctrl and the applied forces are those of the previous sync (it is a function of
+        them and the model; the twin drops the record whenever it changes the model)."""
+        d, last = self.data, self._synced
+        now = (d.qpos, d.qvel, d.ctrl, d.xfrc_applied, d.qfrc_applied)
+        if last is not None and last[0] == d.time and all(np.array_equal(a, b) for a, b in zip(last[1:], now)):
+            return
+        mujoco.mj_forward(self.model, d)
+        self._synced = (d.time, *(a.copy() for a in now))
 
     def truth(self) -> TwinTruth:
         """Ground truth now: q (β, γ from the end disc; Lc = L0 + Σ axial), wrench, tensions, tip pose."""

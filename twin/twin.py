@@ -43,7 +43,12 @@ class Twin(TwinReadouts):
         as_built: :class:`AsBuiltRobot`, the robot and lab the twin simulates (the truth).
         options: :class:`TwinOptions`. layout: :class:`ChainLayout`.
         model, data: the MuJoCo model and data (read them; drive the twin through the methods).
+        steps_taken: physics steps this twin has advanced since it was built (settling included).
+        steps_all_twins: class-wide, the steps of every twin built in this process (a benchmark's
+            count of a job's MuJoCo work).
     """
+
+    steps_all_twins: int = 0
 
     def __init__(self, robot: RobotParams, options: TwinOptions,
                  as_built: int | AsBuiltRobot | None = None) -> None:
@@ -103,6 +108,8 @@ class Twin(TwinReadouts):
         self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
         self._scratch = mujoco.MjData(m)
         self._kargs = self._kernel_args()
+        self.steps_taken = 0
+        self._synced = None   # state and inputs of the last readout mj_forward (TwinReadouts._sync)
         self.reset()
 
     def _kernel_args(self) -> tuple:
@@ -168,6 +175,7 @@ class Twin(TwinReadouts):
         self.model.tendon_armature[self._cable] = mass
         self.model.actuator_biasprm[self._weight, 0] = mass * self._g
         mujoco.mj_setConst(self.model, self._scratch)   # on scratch data: it resets qpos
+        self._synced = None
         self.data.qfrc_applied[:] = 0.0                 # cable forces are re-solved every step
         self._gauge_fresh = False
         mujoco.mj_forward(self.model, self.data)
@@ -206,6 +214,8 @@ class Twin(TwinReadouts):
             chunk = min(int(n) - done, _CHUNK)
             self._advance(chunk)
             done += chunk
+            self.steps_taken += chunk
+            Twin.steps_all_twins += chunk
 
     def _advance(self, n: int) -> None:
         m, d = self.model, self.data
@@ -326,6 +336,7 @@ class Twin(TwinReadouts):
                     raise SettleTimeout(self.time, max_time, self._speed())
         finally:
             m.dof_damping[self._rot_v] = saved
+            self._synced = None
 
     def _speed(self) -> float:
         d = self.data

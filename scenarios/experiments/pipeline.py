@@ -17,6 +17,7 @@ from estimators import AnalyticModel, MeasurementLog
 from estimators.lc_modes import LC_MODES
 from estimators.observers import OBSERVERS, EstimateLog
 from estimators.projection import PAPER_PRIOR, Prior
+from scenarios.experiments.stage_clock import stage
 from scenarios.io import names
 
 __all__ = ["ObserverKey", "ForceScore", "build_observers", "estimate", "score_forces", "score_covariance",
@@ -114,7 +115,11 @@ def build_observers(model: AnalyticModel, *, estimators, lc_modes, q_source: str
 
 def estimate(log: MeasurementLog, observers: dict) -> dict:
     """Run every observer over ``log`` (simulated or recorded): {key: EstimateLog}."""
-    return {key: obs.batch(log) for key, obs in observers.items()}
+    out = {}
+    for key, obs in observers.items():
+        with stage(f"estimate: {key.label}"):
+            out[key] = obs.batch(log)
+    return out
 
 
 def score_forces(estimates: dict[ObserverKey, EstimateLog], true_force: np.ndarray,
