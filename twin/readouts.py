@@ -59,23 +59,22 @@ class TwinReadouts:
         return out
 
     def _sync(self) -> None:
-        """``mj_forward``: the derived quantities at the current state. Skipped when time, qpos,
-        qvel, ctrl and the applied forces are those of the previous sync (it is a function of
-        them and the model; the twin drops the record whenever it changes the model)."""
+        """``mj_forward``: the derived quantities at the current state. Skipped when nothing changed
+        since the previous sync: the twin drops its record whenever it steps or changes an input or
+        the model, and time and qpos are compared (a direct write to ``data.qpos``)."""
         d, last = self.data, self._synced
-        now = (d.qpos, d.qvel, d.ctrl, d.xfrc_applied, d.qfrc_applied)
-        if last is not None and last[0] == d.time and all(np.array_equal(a, b) for a, b in zip(last[1:], now)):
+        if last is not None and last[0] == d.time and np.array_equal(last[1], d.qpos):
             return
         mujoco.mj_forward(self.model, d)
-        self._synced = (d.time, *(a.copy() for a in now))
+        self._synced = (d.time, d.qpos.copy())
 
     def truth(self) -> TwinTruth:
         """Ground truth now: q (β, γ from the end disc; Lc = L0 + Σ axial), wrench, tensions, tip pose."""
         self._sync()
-        d = self.data
-        p = d.sensor("tip_pos").data.copy()   # the MJCF's end-disc pose sensors
+        d, (pos, quat) = self.data, self._tip_sensors   # the MJCF's end-disc pose sensors
+        p = d.sensordata[pos:pos + 3].copy()
         r = np.empty(9)
-        mujoco.mju_quat2Mat(r, d.sensor("tip_quat").data)
+        mujoco.mju_quat2Mat(r, d.sensordata[quat:quat + 4])
         r = r.reshape(3, 3)
         beta, gamma = bend_from_rotation(r)
         lc = self.robot.length + float(np.sum(d.qpos[self._axial_q]))

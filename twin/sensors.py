@@ -59,9 +59,20 @@ class TwinTruth:
     tip_rotation: np.ndarray
 
     def __post_init__(self) -> None:
-        for name, shape in (("q", (3,)), ("wrench", (6,)), ("tensions", (3,)),
-                            ("tip_position", (3,)), ("tip_rotation", (3, 3))):
-            object.__setattr__(self, name, array(f"truth.{name}", getattr(self, name), shape))
+        # one finiteness check over all fields (once per lab sample); the named error on failure
+        try:
+            arrs = [np.array(getattr(self, name), dtype=float) for name, _ in _TRUTH_SHAPES]
+            ok = (all(a.shape == shape for a, (_, shape) in zip(arrs, _TRUTH_SHAPES))
+                  and bool(np.isfinite(np.concatenate([a.ravel() for a in arrs])).all()))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            arrs = [array(f"truth.{name}", getattr(self, name), shape) for name, shape in _TRUTH_SHAPES]
+        for (name, _), a in zip(_TRUTH_SHAPES, arrs):
+            object.__setattr__(self, name, a)
+
+
+_TRUTH_SHAPES = (("q", (3,)), ("wrench", (6,)), ("tensions", (3,)), ("tip_position", (3,)), ("tip_rotation", (3, 3)))
 
 
 @dataclass(frozen=True)

@@ -81,6 +81,7 @@ class Twin(TwinReadouts):
         self._elements = np.array([m.body(f"e{i}").id for i in e])
         self._discs = np.array([m.body(f"disc{k}").id for k in range(1, robot.n_sections + 1)])
         self._tip_body, self._tip_site = self._discs[-1], m.site("tip").id
+        self._tip_sensors = (int(m.sensor("tip_pos").adr[0]), int(m.sensor("tip_quat").adr[0]))
         self._g = float(np.linalg.norm(m.opt.gravity))
         self._material = None
         if options.material == "niti":
@@ -167,7 +168,7 @@ class Twin(TwinReadouts):
         """
         t = vector("tensions", tensions, 3, 0.0, self.options.max_tension)
         self.data.ctrl[self._actuator] = t
-        self._gauge_fresh = False
+        self._gauge_fresh, self._synced = False, None
 
     def set_hanging_masses(self, masses) -> None:
         """Masses (3,) kg in [0, 10] hung on cables 1..3: inertia m (tendon armature), pull m·g."""
@@ -198,6 +199,7 @@ class Twin(TwinReadouts):
         w = vector("wrench", wrench, 6, -1e3, 1e3)
         self._disc_wrench[k - 1] = w
         self.data.xfrc_applied[self._discs[k - 1]] = w   # a disc body's CoM (inertial frame) is its centre
+        self._synced = None
 
     @property
     def disc_wrenches(self) -> np.ndarray:
@@ -220,6 +222,7 @@ class Twin(TwinReadouts):
     def _advance(self, n: int) -> None:
         m, d = self.model, self.data
         before, saved = warning_counts(d), self._checkpoint()
+        self._synced = None
         if self._law == LAW_GIVEN:
             for _ in range(n):
                 self._one_step()
@@ -248,6 +251,7 @@ class Twin(TwinReadouts):
 
     def _restore(self, saved: tuple) -> None:
         d = self.data
+        self._synced = None
         mujoco.mj_setState(self.model, d, saved[1], _STATE)
         if self._material is not None:
             self._material.set_state(saved[2])
