@@ -1,15 +1,16 @@
 """``ctwin bench main-job``: the x-push job over bare ``mj_step`` for the same steps, one process.
 
 In one process, JIT warm (a 0.5 s x-push first): ``x_push.run`` with the default config
-(``--quick``: a 2 s ramp) and bare ``mujoco.mj_step`` on the same generated MJCF for exactly
+(``--quick``: a 1 s ramp) and bare ``mujoco.mj_step`` on the same generated MJCF for exactly
 the physics steps the job took (``Twin.steps_all_twins``: every twin it built and stepped,
 settling and any calibration twin included), interleaved over ``--repeats``; medians. The bare
-steps start from the job's settled state with the push at half its peak. Reported beside
-the ratio: the job's stages (``scenarios.experiments.stage_clock``: wall and CPU s), writing
-the outputs (not part of ``run``), the import time of the command (a fresh interpreter:
-timed import, and ``-X importtime``'s self times summed per top-level package) and the cold vs warm start of the
-compiled kernels (a fresh interpreter with an empty ``NUMBA_CACHE_DIR``, then again with it
-filled: import + a 0.5 s x-push). Target: job / bare <= 4.
+steps start from the job's settled state with the push at half its peak. Reported beside the
+ratio: the job's stages (``scenarios.experiments.stage_clock``: wall and CPU s, each observer's
+batch under "estimate"), writing the outputs (not part of ``run``), the import of the command
+in a fresh interpreter (timed, and ``-X importtime``'s self times summed per top-level package)
+and the cold vs warm start of the compiled kernels (a fresh interpreter with an empty
+``NUMBA_CACHE_DIR``, then again with it filled: import + a 0.5 s x-push); ``--quick`` skips
+the fresh interpreters. Target: job / bare <= 4.
 ``python -m scenarios.bench.main_job`` = ``ctwin bench main-job``.
 """
 
@@ -36,10 +37,10 @@ from scenarios.io.config import load_config
 from scenarios.io.results import write_outputs
 from twin import Twin
 
-__all__ = ["add_arguments", "main", "TARGET_RATIO", "bare_floor", "time_job"]
+__all__ = ["add_arguments", "main", "TARGET_RATIO", "bare_floor", "time_job", "importtime_by_package"]
 
 TARGET_RATIO = 4.0
-QUICK_RAMP_S, WARM_RAMP_S = 2.0, 0.5
+QUICK_RAMP_S, WARM_RAMP_S = 1.0, 0.5
 
 _START = """
 import json, sys, time
@@ -94,22 +95,32 @@ def _time_bare(model, start, steps: int) -> tuple[float, float, bool]:
     return time.perf_counter() - wall, time.process_time() - cpu, bool(np.all(np.isfinite(data.qvel)))
 
 
+def importtime_by_package(stderr: str, top: int = 8) -> dict[str, float]:
+    """``python -X importtime`` output -> {top-level package: summed self time s}, the ``top`` slowest.
+
+    Each line reads ``import time: <self us> | <cumulative us> | <module>``; summing the self
+    times per package counts every module once, however deep it was imported."""
+    by_package: dict[str, int] = {}
+    for line in stderr.splitlines():
+        parts = line.split("|")
+        own = parts[0].rpartition(":")[2].strip()
+        if len(parts) == 3 and own.isdigit():
+            root = parts[2].strip().split(".")[0]
+            by_package[root] = by_package.get(root, 0) + int(own)
+    ranked = sorted(by_package.items(), key=lambda kv: -kv[1])[:top]
+    return {name: round(us * 1e-6, 3) for name, us in ranked}
+
+
 def _import_time() -> dict:
+    """Import of the x-push command in a fresh interpreter: wall and CPU s, self time per package."""
     code = ("import time; t0, c0 = time.perf_counter(), time.process_time(); import scenarios.experiments.x_push; "
             "print(time.perf_counter() - t0, time.process_time() - c0)")
     plain = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     wall, cpu = (float(v) for v in plain.stdout.split())
     prof = subprocess.run([sys.executable, "-X", "importtime", "-c", "import scenarios.experiments.x_push"],
                           capture_output=True, text=True, check=True)
-    by_package: dict[str, int] = {}
-    for line in prof.stderr.splitlines():   # "import time: self [us] | cumulative | imported package"
-        parts = line.split("|")
-        if len(parts) == 3 and parts[0].split(":")[-1].strip().isdigit():
-            root = parts[2].strip().split(".")[0]
-            by_package[root] = by_package.get(root, 0) + int(parts[0].split(":")[-1])
-    top = sorted(by_package.items(), key=lambda kv: -kv[1])[:8]
     return {"wall": round(wall, 3), "cpu": round(cpu, 3),
-            "importtime_self_s_by_package": {name: round(us * 1e-6, 3) for name, us in top}}
+            "importtime_self_s_by_package": importtime_by_package(prof.stderr)}
 
 
 def _start(cache_dir: str) -> dict:
@@ -125,7 +136,8 @@ def _median(values) -> float:
 
 def add_arguments(parser) -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timed repeats (median reported)")
-    parser.add_argument("--quick", action="store_true", help=f"{QUICK_RAMP_S:g} s ramp, no cold/warm start")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"{QUICK_RAMP_S:g} s ramp; no import or cold / warm start measurement")
 
 
 def main(args) -> int:
@@ -171,10 +183,9 @@ def main(args) -> int:
            "target": {"ratio": TARGET_RATIO, "met": job_wall / bare_wall <= TARGET_RATIO},
            "stages": stages,
            "write_outputs_s": round(_median(j["write_outputs"] for j in jobs), 3),
-           "import_s": _import_time()}
-    if quick:
-        out["start_s"] = None
-    else:
+           "import_s": None, "start_s": None}                # --quick: no fresh interpreters
+    if not quick:
+        out["import_s"] = _import_time()
         with tempfile.TemporaryDirectory() as cache:      # cold: empty JIT cache; warm: the same dir again
             out["start_s"] = {"cold": _start(cache), "warm": _start(cache), "ramp_s": WARM_RAMP_S}
     print(json.dumps(out, indent=2))

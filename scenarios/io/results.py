@@ -233,6 +233,15 @@ def _fmt(v) -> str | object:
     return repr(float(v)) if isinstance(v, (float, np.floating)) else v
 
 
+def _csv_rows(columns: list, block: int = 4096):
+    """The rows of equal-length (N,) ``columns``, each cell as :func:`_fmt` gives it; converted
+    a block of rows at a time (float columns through ``tolist``, not element by element)."""
+    columns = [np.asarray(c) for c in columns]
+    for i in range(0, len(columns[0]) if columns else 0, block):
+        yield from zip(*(list(map(repr, c[i:i + block].tolist())) if c.dtype.kind == "f"
+                         else [_fmt(v) for v in c[i:i + block]] for c in columns))
+
+
 def tidy_table(result: ScenarioResult) -> pa.Table:
     """Every series in long (tidy) form, one row per sample: ``group``, ``quantity``, ``unit``,
     ``source`` (strings, as ``scenarios.io.names.describe`` splits the key), ``time_s`` and
@@ -279,7 +288,7 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
     for group, keys in result.groups().items():
         t = result.time_of(keys[0])
         cols = [result.series[k] for k in keys]
-        rows = ([_fmt(t[i])] + [_fmt(c[i]) for c in cols] for i in range(t.size))
+        rows = _csv_rows([t, *cols])
         fname = f"{_safe_name(group)}.csv"
         header = [names.column(k) for k in keys]
         if len(set(header)) != len(header):
