@@ -70,7 +70,7 @@ def test_importtime_lines_are_summed_per_package():
     from scenarios.bench.main_job import importtime_by_package
 
     text = ("import time: self [us] | cumulative | imported package\n"
-            "import time:       100 |        100 |     scipy.linalg\n"
-            "import time:        50 |        150 |   scipy\n"
+            "import time:      1000 |       1000 |     scipy.linalg\n"
+            "import time:       500 |       1500 |   scipy\n"
             "import time:      2000 |       2000 | numba\n")
-    assert importtime_by_package(text) == {"numba": 0.002, "scipy": 0.00015}
+    assert importtime_by_package(text) == {"numba": 0.002, "scipy": 0.0015}
