@@ -71,6 +71,6 @@ def test_importtime_lines_are_summed_per_package():
 
     text = ("import time: self [us] | cumulative | imported package\n"
             "import time:      1000 |       1000 |     scipy.linalg\n"
-            "import time:       500 |       1500 |   scipy\n"
-            "import time:      2000 |       2000 | numba\n")
-    assert importtime_by_package(text) == {"numba": 0.002, "scipy": 0.0015}
+            "import time:      1000 |       2000 |   scipy\n"
+            "import time:      3000 |       3000 | numba\n")
+    assert importtime_by_package(text) == {"numba": 0.003, "scipy": 0.002}
