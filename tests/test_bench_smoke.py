@@ -74,3 +74,19 @@ def test_importtime_lines_are_summed_per_package():
             "import time:      1000 |       2000 |   scipy\n"
             "import time:      3000 |       3000 | numba\n")
     assert importtime_by_package(text) == {"numba": 0.003, "scipy": 0.002}
+
+
+def test_stage_clock_collects_only_inside_collect():
+    import time
+
+    from scenarios.experiments.stage_clock import collect, stage
+
+    with collect() as times:
+        for _ in range(2):
+            with stage("a"):
+                time.sleep(0.01)
+    with stage("b"):
+        pass
+    assert set(times) == {"a"}
+    wall, cpu = times["a"]
+    assert wall >= 0.02 and 0.0 <= cpu <= wall
