@@ -12,15 +12,28 @@ paper's real-time numbers, flagged as such in every output.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 
-__all__ = ["SimulatedLc", "DEFAULT_STEP"]
+__all__ = ["SimulatedLc", "DEFAULT_STEP", "shared_batches"]
 
 DEFAULT_STEP = 1e-4  # s, RK4 step (the x-push analytic simulation's)
 
-# the last batch: (model, step, time, tensions, wrench, q, q̇); observers sharing a model run the
-# same simulation on the same log (IFS, EIFS, EFOGM in mode "simulated"), computed once
-_LAST_BATCH: list[tuple] = []
+# per open shared_batches() block: [(model, step, time, tensions, wrench, q, q̇)]
+_SHARED: list[list] = []
+
+
+@contextmanager
+def shared_batches():
+    """Inside the block, :meth:`SimulatedLc.batch` computes the simulation once per model, step
+    and inputs: observers that share a model run the same one on the same log (IFS, EIFS,
+    EFOGM in mode "simulated"). The inputs must not change inside the block."""
+    _SHARED.append([])
+    try:
+        yield
+    finally:
+        _SHARED.pop()
 
 
 def _interp(t0: float, t1: float, a: np.ndarray, b: np.ndarray):
@@ -81,8 +94,10 @@ class SimulatedLc:
         return q
 
     def _simulate_log(self, t: np.ndarray, f: np.ndarray, w: np.ndarray, q0: np.ndarray):
-        """q, q̇ (N, 3) over the log; the previous batch's if model, step and inputs are the same."""
-        for model, step, *inputs, q, qd in _LAST_BATCH:
+        """q, q̇ (N, 3) over the log; inside :func:`shared_batches`, an earlier batch's of the
+        same model, step and inputs."""
+        shared = _SHARED[-1] if _SHARED else []
+        for model, step, *inputs, q, qd in shared:
             if (model is self.model and step == self.step
                     and all(np.array_equal(a, b) for a, b in zip(inputs, (t, f, w)))):
                 return q.copy(), qd.copy()
@@ -91,5 +106,5 @@ class SimulatedLc:
             return lambda times: np.stack([np.interp(times, t, x[:, k]) for k in range(x.shape[1])], axis=1)
 
         traj = self.model.simulate(t, q0, np.zeros(3), of(f), of(w), method="RK4", step=self.step, vectorized=True)
-        _LAST_BATCH[:] = [(self.model, self.step, t.copy(), f.copy(), w.copy(), traj.q.copy(), traj.qd.copy())]
-        return traj.q, traj.qd
+        shared.append((self.model, self.step, t, f, w, traj.q, traj.qd))
+        return traj.q.copy(), traj.qd.copy()

@@ -67,3 +67,26 @@ def test_needs_the_known_push(ramp):
                           tensions=log.tensions)
     with pytest.raises(ValueError, match="known push"):
         LcSelector(model, lc_mode="simulated").q_batch(bare)
+
+
+def test_shared_batches_compute_once_per_model_and_inputs(ramp, monkeypatch):
+    """Inside shared_batches, observers sharing a model and log get the one simulation's q
+    (the same numbers as alone); another model simulates again; nothing is kept after the block."""
+    from estimators import lc_simulated
+
+    config, log, model = ramp
+    alone = LcSelector(model, lc_mode="simulated").q_batch(log)
+    calls = []
+    simulate = type(model).simulate
+    monkeypatch.setattr(type(model), "simulate", lambda self, *a, **k: calls.append(self) or simulate(self, *a, **k))
+    other = AnalyticModel(model.params, modulus="constant", friction=False)
+    with lc_simulated.shared_batches():
+        first = LcSelector(model, lc_mode="simulated").q_batch(log)
+        second = LcSelector(model, lc_mode="simulated").q_batch(log)
+        LcSelector(other, lc_mode="simulated").q_batch(log)
+    assert len(calls) == 2 and calls[1] is other
+    np.testing.assert_array_equal(first, alone)
+    np.testing.assert_array_equal(second, alone)
+    assert lc_simulated._SHARED == []
+    LcSelector(model, lc_mode="simulated").q_batch(log)    # outside the block: simulated again
+    assert len(calls) == 3

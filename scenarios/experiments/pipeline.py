@@ -15,6 +15,7 @@ import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
 from estimators.lc_modes import LC_MODES
+from estimators.lc_simulated import shared_batches
 from estimators.observers import OBSERVERS, EstimateLog
 from estimators.projection import PAPER_PRIOR, Prior
 from scenarios.experiments.stage_clock import stage
@@ -116,9 +117,10 @@ def build_observers(model: AnalyticModel, *, estimators, lc_modes, q_source: str
 def estimate(log: MeasurementLog, observers: dict) -> dict:
     """Run every observer over ``log`` (simulated or recorded): {key: EstimateLog}."""
     out = {}
-    for key, obs in observers.items():
-        with stage(f"estimate: {key.label}"):
-            out[key] = obs.batch(log)
+    with shared_batches():   # the simulated Lc once for the observers sharing a model
+        for key, obs in observers.items():
+            with stage(f"estimate: {key.label}"):
+                out[key] = obs.batch(log)
     return out
 
 
