@@ -164,7 +164,6 @@ def _weights(config: PushConfig) -> np.ndarray:
     return masses
 
 
-
 @dataclass
 class PushRun:
     """The simulate stage's output.
