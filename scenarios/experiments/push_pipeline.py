@@ -26,7 +26,7 @@ from scenarios.experiments.lab import step_times, to_log
 from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
                                             estimate, score_covariance, score_forces, validity_warnings)
-from scenarios.experiments.stage_clock import stage
+from scenarios.experiments.stage_clock import timed
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.recording import stream_frame
@@ -379,22 +379,17 @@ def save_lab_log(result: ScenarioResult, path) -> None:
 def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) -> ScenarioResult:
     """Run one push experiment on ``robot`` (RobotParams): simulate → estimate → score → result."""
     progress = progress or (lambda *_: None)
-    with stage("simulate"):
-        run = simulate(config, robot=robot, seed=seed, progress=progress)
+    run = timed("simulate", simulate, config, robot=robot, seed=seed, progress=progress)
     progress(1.0, f"estimator parameters: {config.estimator_params}")
-    with stage("estimator parameters"):
-        params = estimator_parameters(config, robot, run.material, seed)
+    params = timed("estimator parameters", estimator_parameters, config, robot, run.material, seed)
     law, model = params.law, params.model
-    with stage("estimate"):
-        estimates = estimate(corrected_log(run.log, params), observers(config, model))
-    with stage("score"):
-        scores = score(run, estimates)
+    estimates = timed("estimate", lambda: estimate(corrected_log(run.log, params), observers(config, model)))
+    scores = timed("score", score, run, estimates)
     q_model = None
     if config.simulate_model:
         progress(1.0, "analytic dynamic simulation")
         sim_law = law if params.source == "nominal" else params.model.modulus
-        with stage("analytic simulation"):
-            q_model = simulate_model(config, params.model.params, sim_law, run.direction, run.t)
-    with stage("result build"):
-        return to_result(config, robot=robot, seed=seed, name=name, run=run, law=law, estimates=estimates,
-                         scores=scores, q_model=q_model, params=params.summary())
+        q_model = timed("analytic simulation", simulate_model, config, params.model.params, sim_law, run.direction,
+                        run.t)
+    return timed("result build", to_result, config, robot=robot, seed=seed, name=name, run=run, law=law,
+                 estimates=estimates, scores=scores, q_model=q_model, params=params.summary())

@@ -1,8 +1,8 @@
 """Wall and CPU time per pipeline stage, collected only while a benchmark asks for it.
 
-``with stage("simulate"): ...`` in a pipeline costs two list checks when nobody collects;
-``with collect() as times:`` (``ctwin bench main-job``) gathers {stage: [wall s, CPU s]},
-summed over repeated entries of the same stage.
+``with stage("simulate"): ...`` (or ``timed("simulate", fn, ...)``) in a pipeline costs a
+list check when nobody collects; ``with collect() as times:`` (``ctwin bench main-job``)
+gathers {stage: [wall s, CPU s]}, summed over repeated entries of the same stage.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 from contextlib import contextmanager
 
-__all__ = ["stage", "collect"]
+__all__ = ["stage", "timed", "collect"]
 
 _SINKS: list[dict] = []
 
@@ -30,6 +30,12 @@ def stage(name: str):
             acc = sink.setdefault(name, [0.0, 0.0])
             acc[0] += dw
             acc[1] += dc
+
+
+def timed(name: str, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` timed as stage ``name``."""
+    with stage(name):
+        return fn(*args, **kwargs)
 
 
 @contextmanager
