@@ -79,14 +79,15 @@ def test_importtime_lines_are_summed_per_package():
 def test_stage_clock_collects_only_inside_collect():
     import time
 
-    from scenarios.experiments.stage_clock import collect, stage
+    from scenarios.experiments.stage_clock import collect, stage, timed
 
     with collect() as times:
         for _ in range(2):
             with stage("a"):
                 time.sleep(0.01)
+        assert timed("c", lambda name, fn: (name, fn), name="x", fn=1) == ("x", 1)   # any keyword passes through
     with stage("b"):
         pass
-    assert set(times) == {"a"}
+    assert set(times) == {"a", "c"}
     wall, cpu = times["a"]
     assert wall >= 0.02 and 0.0 <= cpu <= wall

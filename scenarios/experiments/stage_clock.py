@@ -32,7 +32,7 @@ def stage(name: str):
             acc[1] += dc
 
 
-def timed(name: str, fn, *args, **kwargs):
+def timed(name: str, fn, /, *args, **kwargs):
     """``fn(*args, **kwargs)`` timed as stage ``name``."""
     with stage(name):
         return fn(*args, **kwargs)
