@@ -12,11 +12,28 @@ paper's real-time numbers, flagged as such in every output.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 
-__all__ = ["SimulatedLc", "DEFAULT_STEP"]
+__all__ = ["SimulatedLc", "DEFAULT_STEP", "shared_batches"]
 
 DEFAULT_STEP = 1e-4  # s, RK4 step (the x-push analytic simulation's)
+
+# per open shared_batches() block: [(model, step, time, tensions, wrench, q, q̇)]
+_SHARED: list[list] = []
+
+
+@contextmanager
+def shared_batches():
+    """Inside the block, :meth:`SimulatedLc.batch` computes the simulation once per model, step
+    and inputs: observers that share a model run the same one on the same log (IFS, EIFS,
+    EFOGM in mode "simulated"). The inputs must not change inside the block."""
+    _SHARED.append([])
+    try:
+        yield
+    finally:
+        _SHARED.pop()
 
 
 def _interp(t0: float, t1: float, a: np.ndarray, b: np.ndarray):
@@ -72,10 +89,22 @@ class SimulatedLc:
         q0 = self.update(t[0], f[0], w[0])
         if len(t) == 1:
             return q0[None, :]
+        q, qd = self._simulate_log(t, f, w, q0)
+        self._t, self._q, self._qd, self._f, self._w = float(t[-1]), q[-1], qd[-1], f[-1], w[-1]
+        return q
+
+    def _simulate_log(self, t: np.ndarray, f: np.ndarray, w: np.ndarray, q0: np.ndarray):
+        """q, q̇ (N, 3) over the log; inside :func:`shared_batches`, an earlier batch's of the
+        same model, step and inputs."""
+        shared = _SHARED[-1] if _SHARED else []
+        for model, step, *inputs, q, qd in shared:
+            if (model is self.model and step == self.step
+                    and all(np.array_equal(a, b) for a, b in zip(inputs, (t, f, w)))):
+                return q.copy(), qd.copy()
 
         def of(x):
             return lambda times: np.stack([np.interp(times, t, x[:, k]) for k in range(x.shape[1])], axis=1)
 
         traj = self.model.simulate(t, q0, np.zeros(3), of(f), of(w), method="RK4", step=self.step, vectorized=True)
-        self._t, self._q, self._qd, self._f, self._w = float(t[-1]), traj.q[-1], traj.qd[-1], f[-1], w[-1]
-        return traj.q
+        shared.append((self.model, self.step, t, f, w, traj.q, traj.qd))
+        return traj.q.copy(), traj.qd.copy()

@@ -43,7 +43,12 @@ class Twin(TwinReadouts):
         as_built: :class:`AsBuiltRobot`, the robot and lab the twin simulates (the truth).
         options: :class:`TwinOptions`. layout: :class:`ChainLayout`.
         model, data: the MuJoCo model and data (read them; drive the twin through the methods).
+        steps_taken: physics steps this twin has advanced since it was built (settling included).
+        steps_all_twins: class-wide, the steps of every twin built in this process (a benchmark's
+            count of a job's MuJoCo work).
     """
+
+    steps_all_twins: int = 0
 
     def __init__(self, robot: RobotParams, options: TwinOptions,
                  as_built: int | AsBuiltRobot | None = None) -> None:
@@ -76,6 +81,7 @@ class Twin(TwinReadouts):
         self._elements = np.array([m.body(f"e{i}").id for i in e])
         self._discs = np.array([m.body(f"disc{k}").id for k in range(1, robot.n_sections + 1)])
         self._tip_body, self._tip_site = self._discs[-1], m.site("tip").id
+        self._tip_sensors = (int(m.sensor("tip_pos").adr[0]), int(m.sensor("tip_quat").adr[0]))
         self._g = float(np.linalg.norm(m.opt.gravity))
         self._material = None
         if options.material == "niti":
@@ -103,6 +109,8 @@ class Twin(TwinReadouts):
         self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
         self._scratch = mujoco.MjData(m)
         self._kargs = self._kernel_args()
+        self.steps_taken = 0
+        self._synced = None   # state and inputs of the last readout mj_forward (TwinReadouts._sync)
         self.reset()
 
     def _kernel_args(self) -> tuple:
@@ -160,7 +168,7 @@ class Twin(TwinReadouts):
         """
         t = vector("tensions", tensions, 3, 0.0, self.options.max_tension)
         self.data.ctrl[self._actuator] = t
-        self._gauge_fresh = False
+        self._gauge_fresh, self._synced = False, None
 
     def set_hanging_masses(self, masses) -> None:
         """Masses (3,) kg in [0, 10] hung on cables 1..3: inertia m (tendon armature), pull m·g."""
@@ -168,6 +176,7 @@ class Twin(TwinReadouts):
         self.model.tendon_armature[self._cable] = mass
         self.model.actuator_biasprm[self._weight, 0] = mass * self._g
         mujoco.mj_setConst(self.model, self._scratch)   # on scratch data: it resets qpos
+        self._synced = None
         self.data.qfrc_applied[:] = 0.0                 # cable forces are re-solved every step
         self._gauge_fresh = False
         mujoco.mj_forward(self.model, self.data)
@@ -190,6 +199,7 @@ class Twin(TwinReadouts):
         w = vector("wrench", wrench, 6, -1e3, 1e3)
         self._disc_wrench[k - 1] = w
         self.data.xfrc_applied[self._discs[k - 1]] = w   # a disc body's CoM (inertial frame) is its centre
+        self._synced = None
 
     @property
     def disc_wrenches(self) -> np.ndarray:
@@ -206,10 +216,13 @@ class Twin(TwinReadouts):
             chunk = min(int(n) - done, _CHUNK)
             self._advance(chunk)
             done += chunk
+            self.steps_taken += chunk
+            Twin.steps_all_twins += chunk
 
     def _advance(self, n: int) -> None:
         m, d = self.model, self.data
         before, saved = warning_counts(d), self._checkpoint()
+        self._synced = None
         if self._law == LAW_GIVEN:
             for _ in range(n):
                 self._one_step()
@@ -238,6 +251,7 @@ class Twin(TwinReadouts):
 
     def _restore(self, saved: tuple) -> None:
         d = self.data
+        self._synced = None
         mujoco.mj_setState(self.model, d, saved[1], _STATE)
         if self._material is not None:
             self._material.set_state(saved[2])
@@ -326,6 +340,7 @@ class Twin(TwinReadouts):
                     raise SettleTimeout(self.time, max_time, self._speed())
         finally:
             m.dof_damping[self._rot_v] = saved
+            self._synced = None
 
     def _speed(self) -> float:
         d = self.data
