@@ -4,13 +4,29 @@
 runs (settling and ring-downs of whole experiments, subprocess CLIs, process-pool sweeps).
 """
 
+import os
+
 import pytest
 
 from estimators import AnalyticModel, MeasurementLog
 from models import load_robot
-from scenarios.experiments import push_pipeline
+from scenarios.experiments import calibration_cache, push_pipeline
 from scenarios.experiments.lab import to_log
 from twin import Twin
+
+
+@pytest.fixture(scope="session", autouse=True)
+def calibration_cache_dir(tmp_path_factory):
+    """A fresh on-disk calibration cache for the session (inherited by CLI subprocesses): a
+    clean checkout's tests never read a cache they did not write."""
+    path = tmp_path_factory.mktemp("ctwin-cache")
+    saved = os.environ.get(calibration_cache.CACHE_ENV)
+    os.environ[calibration_cache.CACHE_ENV] = str(path)
+    yield path
+    if saved is None:
+        os.environ.pop(calibration_cache.CACHE_ENV, None)
+    else:
+        os.environ[calibration_cache.CACHE_ENV] = saved
 
 
 @pytest.fixture(scope="session")

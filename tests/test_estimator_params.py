@@ -8,7 +8,7 @@ import pytest
 from estimators.calibration import Calibration, GaugeCalibration
 from estimators.modulus import PiecewiseLinearModulus
 from scenarios.cli.main import main as cli_main
-from scenarios.experiments import calibrate, estimator_params, push_pipeline
+from scenarios.experiments import calibrate, calibration_cache, estimator_params, push_pipeline
 from scenarios.io.config import load_config
 
 OFFSET, GAIN = np.array([0.05, -0.03, 0.02]), np.array([1.02, 0.99, 1.0])
@@ -61,7 +61,8 @@ def test_gauge_correction_inverts_the_gauge_model(tmp_path, short_push, robot7):
     assert estimator_params.corrected_log(run.log, _resolve("nominal", robot7)) is run.log
 
 
-def test_separate_calibration_runs_once_per_robot_and_seed_on_another_seed(monkeypatch, robot7):
+def test_separate_calibration_runs_once_per_robot_and_seed_on_another_seed(monkeypatch, tmp_path, robot7):
+    monkeypatch.setenv(calibration_cache.CACHE_ENV, str(tmp_path))  # the fake must not reach the session's cache
     calls = []
 
     def fake_identify(config, *, robot, seed, progress=None):

@@ -2,14 +2,17 @@
 
 Thresholds come from the measurement on seeds 0 / 1 / 2 (x-push with a 5 s ramp, otherwise the
 default config: 7 discs, as-built robot 0, twin NiTi fibre law + hole-by-hole friction + lab
-noise 0.2 mm / 5 mrad / 0.01 N fed to SAFE as its measurement noise; SAFE on the nominal preset
-with constant modulus), MAE over the push window (pre-roll excluded), N:
-    SAFE      (Fz free)   Fx 0.0356 / 0.0266 / 0.0252   |ΔF| 0.2157 / 0.2165 / 0.2377
-    SAFE-Fz0  (Fz = 0)    Fx 0.0455 / 0.0457 / 0.0458   |ΔF| 0.0456 / 0.0458 / 0.0459
-    IFS       (Fz = 0)    Fx 0.0235 / 0.0238 / 0.0237   |ΔF| 0.0316 / 0.0310 / 0.0311
-Each threshold is the largest measurement × 1.25, rounded up. On the earlier twin (eq 46
-law, drawn robot) SAFE-Fz0 beat IFS on Fx (0.012–0.014 against 0.027 N); on this twin it
-does not (0.046 against 0.024 N), so no ordering is asserted (docs/estimators.md).
+noise 0.2 mm / 5 mrad / 0.01 N fed to SAFE as its measurement noise; SAFE on the calibrated
+parameters of the separate hanging-weight run, seed 1000 + seed), MAE over the push window
+(pre-roll excluded), N:
+    SAFE      (Fz free)   Fx 0.1082 / 0.0982 / 0.0935   |ΔF| 0.4697 / 0.4484 / 0.4167
+    SAFE-Fz0  (Fz = 0)    Fx 0.0332 / 0.0339 / 0.0338   |ΔF| 0.0334 / 0.0340 / 0.0340
+    IFS       (Fz = 0)    Fx 0.0540 / 0.0533 / 0.0536   |ΔF| 0.0588 / 0.0578 / 0.0577
+Each threshold is the largest measurement × 1.25, rounded up. With the nominal parameters
+(the earlier default) SAFE was at Fx 0.025–0.036, |ΔF| 0.22–0.24 N: the calibrated E(0),
+2–4 % below the preset's, also sets SAFE's axial stiffness, and its Fz error doubles. SAFE-Fz0
+beats IFS on Fx here (0.033 against 0.054 N) but not with the nominal parameters (0.046 against
+0.024 N), so no ordering is asserted (docs/estimators.md).
 """
 
 import numpy as np
@@ -22,7 +25,7 @@ from scenarios.io.config import load_config
 pytestmark = pytest.mark.slow  # a 7 s simulated push
 
 # estimator -> (Fx, |ΔF|) MAE thresholds, N
-THRESHOLD = {"SAFE": (0.045, 0.30), "SAFE-Fz0": (0.058, 0.058)}
+THRESHOLD = {"SAFE": (0.14, 0.59), "SAFE-Fz0": (0.043, 0.043)}
 
 
 @pytest.fixture(scope="module")

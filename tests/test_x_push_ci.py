@@ -2,18 +2,21 @@
 
 The default pipeline: an as-built robot (``as_built = 0``, models/as_built.py) with the
 superelastic NiTi fibre law (``material = "auto"`` → "niti", docs/twin.md §3), hole-by-hole
-capstan friction and slack ropes (§4), lab noise; estimators on the nominal preset
-(``estimator_params = "nominal"``, constant modulus, the preset's Ea), orientation-based q, arc
-routing as the paper; 5 s ramp, MAE over the push window (pre-roll excluded), |ΔF| in N,
-measured on seeds 0/1/2:
-    IFS (every Lc mode)  0.0316 / 0.0310 / 0.0311
-    EIFS   constant 0.2585 / 0.2471 / 0.2488   model 0.2104 / 0.2106 / 0.2105
-           oracle 0.0469 / 0.0462 / 0.0473     simulated 0.1374 / 0.1376 / 0.1376
-    EFOGM  constant 0.2885 / 0.2736 / 0.2751   model 0.2405 / 0.2385 / 0.2375
-           oracle 0.0603 / 0.0596 / 0.0657     simulated 0.0961 / 0.0985 / 0.0977
-Seed-to-seed spread is ≤ 10 %; each threshold is the largest measurement × 1.25, rounded
-up, so a regression of more than ~20 % fails while noise and float-level platform
-changes do not. The paper's real-time Lc (its dynamic model fed the measured forces and
+capstan friction and slack ropes (§4), lab noise; estimators on calibrated parameters
+(``estimator_params = "calibrated"``: E(β), μ and the gauge correction identified by the
+separate hanging-weight run of the same as-built robot, noise seed 1000 + seed, identified
+once per test session into a temporary cache), orientation-based q, arc routing as the paper;
+5 s ramp, MAE over the push window (pre-roll excluded), |ΔF| in N, measured on seeds 0/1/2:
+    IFS (every Lc mode)  0.0588 / 0.0578 / 0.0577
+    EIFS   constant 0.2705 / 0.2540 / 0.2559   model 0.2184 / 0.2184 / 0.2187
+           oracle 0.1967 / 0.1319 / 0.1631     simulated 0.0735 / 0.0724 / 0.0738
+    EFOGM  constant 0.2846 / 0.2672 / 0.2693   model 0.2344 / 0.2338 / 0.2339
+           oracle 0.1813 / 0.1201 / 0.1496     simulated 0.0728 / 0.0723 / 0.0726
+Each threshold is the largest measurement × 1.25, rounded up, so a regression of more than
+~20 % fails while noise and float-level platform changes do not. The seed-to-seed spread is
+≤ 7 % except with the twin's own Lc (``oracle``, up to 50 %): there the Fz error comes from the
+axial row E·A/L0, whose E is the calibrated E(0) (46.08 / 46.77 / 46.44 GPa on the three
+calibration runs). The paper's real-time Lc (its dynamic model fed the measured forces and
 the known push) is the ``simulated`` mode; ``oracle`` is the twin's own Lc (attribution).
 """
 
@@ -22,16 +25,17 @@ import pytest
 
 from models import load_robot
 from scenarios.experiments import x_push
+from scenarios.experiments.estimator_params import separate_calibration
 from scenarios.io.config import load_config
 
-pytestmark = pytest.mark.slow  # a 27 s simulated push with the analytic simulation
+pytestmark = pytest.mark.slow  # a 7 s simulated push with the analytic simulation, after a calibration run
 
 # (estimator, lc mode) -> |ΔF| MAE threshold, N
-THRESHOLD_NORM = {("IFS", "constant"): 0.040, ("IFS", "oracle"): 0.040,
-                  ("EIFS", "constant"): 0.33, ("EIFS", "model"): 0.27, ("EIFS", "oracle"): 0.060,
-                  ("EIFS", "simulated"): 0.18,
-                  ("EFOGM", "constant"): 0.37, ("EFOGM", "model"): 0.31, ("EFOGM", "oracle"): 0.083,
-                  ("EFOGM", "simulated"): 0.13}
+THRESHOLD_NORM = {("IFS", "constant"): 0.074, ("IFS", "oracle"): 0.074,
+                  ("EIFS", "constant"): 0.34, ("EIFS", "model"): 0.28, ("EIFS", "oracle"): 0.25,
+                  ("EIFS", "simulated"): 0.093,
+                  ("EFOGM", "constant"): 0.36, ("EFOGM", "model"): 0.30, ("EFOGM", "oracle"): 0.23,
+                  ("EFOGM", "simulated"): 0.092}
 
 
 @pytest.fixture(scope="module")
@@ -58,10 +62,10 @@ def test_ignoring_axial_compression_hurts(result):
 
 
 def test_efogm_beats_eifs_with_real_time_lc(result):
-    """Paper: EFOGM beats EIFS with real-time Lc (0.0293 vs 0.0866 N). Reproduced with the paper's
-    real-time Lc (``simulated``) on every seed. NOT reproduced, and not asserted: the paper's tie
-    with constant Lc (EFOGM ~12 % worse here), and the ordering with the twin's own Lc on the
-    as-built robot (EFOGM 0.060–0.066 vs EIFS 0.046–0.047 N)."""
+    """Paper: EFOGM beats EIFS with real-time Lc (0.0293 vs 0.0866 N). Reproduced on |ΔF| with the
+    paper's real-time Lc (``simulated``) on every seed, by a margin of only 0.1–1.6 % (0.0723–0.0728
+    vs 0.0724–0.0738 N); on Fx it is reversed (EFOGM 0.054–0.055 vs EIFS 0.036–0.037 N). NOT
+    reproduced, and not asserted: the paper's tie with constant Lc (EFOGM ~5 % worse here)."""
     mae = result.summary["mae_N"]
     assert mae["EFOGM"]["simulated"]["norm"] < mae["EIFS"]["simulated"]["norm"]
 
@@ -69,22 +73,25 @@ def test_efogm_beats_eifs_with_real_time_lc(result):
 def test_mocap_lc_is_unusable(result):
     """Paper §4.2: Lc from the motion capture 'did not meet the requirements'. σ = 0.2 mm
     on Lc times E·A/L0 ≈ 9e5 N/m is ~180 N of axial generalized-force noise: orders of
-    magnitude worse than the true Lc (measured ratio ≈ 1400–1900)."""
+    magnitude worse than the true Lc (measured ratio ≈ 400–1200)."""
     mae = result.summary["mae_N"]
     for est in ("EIFS", "EFOGM"):
         assert mae[est]["measured"]["norm"] > 50 * mae[est]["oracle"]["norm"]
 
 
 def test_truth_and_series_are_consistent(result):
-    assert result.summary["twin_material"] == "niti" and result.summary["estimator_modulus"] == "constant"
-    assert result.summary["as_built"]["seed"] == 0
+    summary = result.summary
+    assert summary["twin_material"] == "niti" and summary["estimator_modulus"] == "calibrated piecewise"
+    assert summary["as_built"]["seed"] == 0 and summary["estimator_params"]["source"] == "calibrated"
+    assert summary["mae_attribution_N"]["params"] == "true"
     s = result.series
     f = s["force/x/true"]
     assert f[0] == 0.0 and np.isclose(f.max(), 1.5, atol=1e-2)
-    # the analytic simulation starts at the analytic static β under the 500 g weight ...
-    from estimators import AnalyticModel
-
-    model = AnalyticModel(load_robot("paper-7disc"), modulus="constant", hanging_masses=(0.5, 0, 0))
+    # the analytic simulation (calibrated parameters) starts at their static β under the 500 g weight ...
+    robot = load_robot("paper-7disc")
+    cal = separate_calibration(robot, seed=0, material="niti", friction=True, routing="arc")
+    assert summary["estimator_params"]["friction_coefficient"] == cal.friction_coefficient
+    model = cal.model(robot, friction=True, routing="arc", hanging_masses=(0.5, 0, 0))
     assert s["q/beta/analytic"][0] == pytest.approx(model.solve_static(np.zeros(3))[0], rel=1e-9)
     assert np.all(np.isfinite(s["q/beta/analytic"]))
     # ... and ends, under the full push, where the analytic statics put it (slow ramp: quasi-static)

@@ -99,8 +99,9 @@ def add_common_arguments(parser: argparse.ArgumentParser, *, config_cls=None,
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     if config_cls is not None and "calibration" in {f.name for f in dataclasses.fields(config_cls)}:
         parser.add_argument("--calibration", metavar="FILE",
-                            help="calibration TOML (ctwin calibrate): sets the config key calibration and, "
-                                 "where it defaults to nominal, estimator_params = calibrated")
+                            help="calibration TOML (ctwin calibrate): sets the config key calibration (used "
+                                 "with estimator_params = calibrated, the push scenarios' default; where the "
+                                 "default is nominal, it selects calibrated)")
     if lab_log:
         parser.add_argument("--save-log", metavar="FILE",
                             help="write the lab log (.csv or .parquet, the `ctwin estimate` schema; "

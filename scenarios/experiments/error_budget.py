@@ -27,12 +27,14 @@ Sources (twin side or estimator side):
   as_built            the twin is an as-built robot and lab (models.as_built; one robot per
                       seed, drawn with that seed), the estimators keep the nominal preset
   calibration         estimators' E(β), μ and gauge correction from a hanging-weight
-                      calibration (the file `calibration`, or identified on a separate twin
-                      run) instead of the twin's true parameters
+                      calibration (the file `calibration`, or identified on a separate run of
+                      the variant's own twin, cached on disk) instead of the twin's true
+                      parameters
 
 Every run's as-built truth is in the summary under "as_built" (variant -> seed -> to_dict()).
 Every other variant gives the estimators the parameters `estimator_params` (default
-"true": the budget attributes the error to the sources above).
+"true": the budget attributes the error to the sources above against exact parameters; the
+`calibration` source and the `all` variant, the real robot, carry the calibration).
 """
 
 from __future__ import annotations

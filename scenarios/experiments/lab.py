@@ -19,7 +19,7 @@ import numpy as np
 from estimators.measurement import Measurement, MeasurementLog, Truth
 from twin.sensors import LabRecord, LabSample, TwinTruth
 
-__all__ = ["to_truth", "to_measurement", "to_log", "step_times"]
+__all__ = ["to_truth", "to_measurement", "to_log", "step_times", "TENSION_TOLERANCE", "check_gauges"]
 
 
 def to_truth(truth: TwinTruth, length_offset: float = 0.0) -> Truth:
@@ -66,3 +66,23 @@ def step_times(time, timestep: float, origin: float = 0.0) -> np.ndarray:
     n = np.rint(np.asarray(time, dtype=float) / timestep) - round(origin / timestep)
     per_s = round(1.0 / timestep)
     return n / per_s if abs(per_s * timestep - 1.0) < 1e-12 else n * timestep
+
+
+TENSION_TOLERANCE = 0.1  # N: the observers' default tension_tolerance; lower readings are rejected
+
+
+def check_gauges(config, tensions: np.ndarray, true_tensions: np.ndarray, t: float) -> None:
+    """Refuse a gauge reading (3,) N below −TENSION_TOLERANCE, which the estimators reject
+    (``config``: the PushConfig). A slack rope is physics (the twin's true tension is then 0,
+    never negative), so only the gauge noise can read below zero: stop now with the config
+    keys that set it, not after the run."""
+    low = float(np.min(tensions))
+    if low < -TENSION_TOLERANCE:
+        j = int(np.argmin(tensions))
+        taut = (f"; or keep cable {j + 1} taut: push less (force_max_N = {config.force_max_N:g} N), ramp slower "
+                f"(ramp_s = {config.ramp_s:g} s) or hang more (hanging_mass_kg = {config.hanging_mass_kg:g} kg)"
+                if j + 1 == config.cable else "")
+        raise ValueError(f"at t = {t:.3f} s cable {j + 1}'s gauge reads {low:.3g} N (true tension "
+                         f"{float(true_tensions[j]):.3g} N), below the estimators' tolerance -{TENSION_TOLERANCE:g} N: "
+                         f"lower tension_noise = {config.tension_noise:g} N (a slack rope reads 0 N plus this noise)"
+                         + taut)

@@ -13,6 +13,7 @@ nominal preset. The truth (``AsBuiltRobot.to_dict``) is in the summary under "as
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -22,7 +23,8 @@ from estimators.lc_modes import LC_MODES, USES_KNOWN_PUSH
 from estimators.log_file import save_log
 from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OBSERVERS
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
-from scenarios.experiments.lab import step_times, to_log
+from scenarios.experiments.lab import TENSION_TOLERANCE, step_times, to_log
+from scenarios.experiments.lab import check_gauges as _check_gauges
 from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
                                             estimate, score_covariance, score_forces, validity_warnings)
@@ -41,6 +43,7 @@ __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model
 PUSH_PROFILES = ("ramp", "step", "sine", "impact")
 ESTIMATOR_NAMES = tuple(OBSERVERS)
 _SAFE_MODEL_NOISE_M = 0.1e-3  # m, SAFE's default model_noise
+CALIBRATION_FILE = "calibration.toml"  # written beside summary.json with calibrated parameters
 
 
 def _m(default, help_text, *, unit=None, range_=None, choices=None):
@@ -89,10 +92,16 @@ class PushConfig:
     modulus: str = _m("constant", "estimators' modulus law: constant (the nominal preset's Ea) or one of "
                       "the paper's fitted corrections; never taken from the twin",
                       choices=("constant", "eq44", "eq45", "eq46"))
-    estimator_params: str = _m("nominal", "estimators' parameters: nominal preset, calibrated (the file "
-                               "`calibration`, or identified on a separate twin run if \"\") or the twin's true "
-                               "ones (attribution only); docs/calibration.md", choices=PARAMS)
+    estimator_params: str = _m("calibrated", "estimators' parameters: calibrated (the file `calibration`, or "
+                               "identified on a separate calibration run of the same as-built robot if \"\"), "
+                               "the nominal preset or the twin's true ones (both for attribution); "
+                               "docs/calibration.md", choices=PARAMS)
     calibration: str = _m("", "calibration TOML for estimator_params = calibrated (\"\": a separate run)")
+    attribution_params: str = _m("true", "with calibrated parameters, IFS/EIFS/EFOGM run again on the same log with "
+                                 "these parameters (summary 'mae_attribution_N'; none: skip)",
+                                 choices=("none",) + tuple(p for p in PARAMS if p != "calibrated"))
+    calibration_cache: bool = _m(True, "keep the separate calibration run in the on-disk cache "
+                                 "($CTWIN_CACHE_DIR, else $XDG_CACHE_HOME/continuum-twin or ~/.cache/continuum-twin)")
     routing: str = _m("arc", "estimators' and simulation's cable routing: arc (the paper's eq 6-7) or chord "
                       "(eq 5, straight between discs, as the twin)", choices=("arc", "chord"))
     q_source: str = _m("orientation", "beta, gamma from the end-disc orientation or (as the paper) from "
@@ -197,25 +206,6 @@ class PushRun:
         return {"loading": self.window & ~down, "unloading": self.window & down}
 
 
-TENSION_TOLERANCE = 0.1  # N: the observers' default tension_tolerance; lower readings are rejected
-
-
-def _check_gauges(config: PushConfig, tensions: np.ndarray, true_tensions: np.ndarray, t: float) -> None:
-    """A gauge reading (3,) N below −TENSION_TOLERANCE, which the estimators reject. A slack rope
-    is physics (the twin's true tension is then 0, never negative), so only the gauge noise can
-    read below zero: stop now with the config keys that set it, not after the run."""
-    low = float(np.min(tensions))
-    if low < -TENSION_TOLERANCE:
-        j = int(np.argmin(tensions))
-        taut = (f"; or keep cable {j + 1} taut: push less (force_max_N = {config.force_max_N:g} N), ramp slower "
-                f"(ramp_s = {config.ramp_s:g} s) or hang more (hanging_mass_kg = {config.hanging_mass_kg:g} kg)"
-                if j + 1 == config.cable else "")
-        raise ValueError(f"at t = {t:.3f} s cable {j + 1}'s gauge reads {low:.3g} N (true tension "
-                         f"{float(true_tensions[j]):.3g} N), below the estimators' tolerance -{TENSION_TOLERANCE:g} N: "
-                         f"lower tension_noise = {config.tension_noise:g} N (a slack rope reads 0 N plus this noise)"
-                         + taut)
-
-
 def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
     """Settle the twin with the weight, then push: the lab log, 3D frames and time base."""
     progress = progress or (lambda *_: None)
@@ -264,7 +254,8 @@ def estimator_model(config: PushConfig, robot) -> tuple[str, AnalyticModel]:
 def estimator_parameters(config: PushConfig, robot, material: str, seed: int) -> EstimatorParams:
     """The estimators' model per ``config.estimator_params`` (scenarios.experiments.estimator_params)."""
     return resolve(config.estimator_params, config.calibration, robot=robot, seed=seed, material=material,
-                   friction=config.friction, routing=config.routing,
+                   friction=config.friction, routing=config.routing, as_built=config.as_built,
+                   cache=config.calibration_cache,
                    include_disc_mass=config.estimator_disc_mass,
                    nominal=lambda: estimator_model(config, robot))
 
@@ -314,8 +305,12 @@ def simulate_model(config: PushConfig, robot, law, direction: np.ndarray, t_rel:
 
 
 def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, law: str, estimates: dict,
-              scores: dict, q_model: np.ndarray | None, params: dict | None = None) -> ScenarioResult:
-    """Series (named by ``scenarios.io.names``), frames with the estimated forces, summary, MAE table."""
+              scores: dict, q_model: np.ndarray | None, params: dict | None = None,
+              attribution: dict | None = None) -> ScenarioResult:
+    """Series (named by ``scenarios.io.names``), frames with the estimated forces, summary, MAE table.
+
+    ``attribution``: {"params": source, "mae_N": {estimator: {mode: MAE dict}}} of
+    :func:`scenarios.experiments.attribution.attribution_scores`, written to the summary as "mae_attribution_N"."""
     log, t = run.log, run.t
     q_measured = log.q_position if config.q_source == "position" else log.q_orientation  # what the estimators use
     series = {}
@@ -363,6 +358,8 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
                "covariance": covariance, "as_built": run.as_built}
     if params is not None:
         summary["estimator_params"] = params
+    if attribution is not None:
+        summary["mae_attribution_N"] = attribution
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
@@ -382,13 +379,21 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     run = simulate(config, robot=robot, seed=seed, progress=progress)
     progress(1.0, f"estimator parameters: {config.estimator_params}")
     params = estimator_parameters(config, robot, run.material, seed)
+    if params.status:  # unthrottled where the CLI's Progress is given
+        getattr(progress, "write", lambda text: progress(1.0, text))(f"calibration: {params.status}")
     law, model = params.law, params.model
     estimates = estimate(corrected_log(run.log, params), observers(config, model))
     scores = score(run, estimates)
+    from scenarios.experiments.attribution import attribution_scores  # it runs this module's stages
+
+    attribution = attribution_scores(config, run, robot=robot, seed=seed) if params.source == "calibrated" else None
     q_model = None
     if config.simulate_model:
         progress(1.0, "analytic dynamic simulation")
         sim_law = law if params.source == "nominal" else params.model.modulus
         q_model = simulate_model(config, params.model.params, sim_law, run.direction, run.t)
-    return to_result(config, robot=robot, seed=seed, name=name, run=run, law=law, estimates=estimates,
-                     scores=scores, q_model=q_model, params=params.summary())
+    result = to_result(config, robot=robot, seed=seed, name=name, run=run, law=law, estimates=estimates,
+                       scores=scores, q_model=q_model, params=params.summary(), attribution=attribution)
+    if params.calibration is not None:  # the calibration used, beside summary.json
+        result.attachments[CALIBRATION_FILE] = params.calibration.to_toml()
+    return result

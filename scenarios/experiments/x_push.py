@@ -3,8 +3,11 @@
 The twin settles under the weight; a horizontal force along +X at the end-disc centre is
 ramped slowly 0 → 1.5 N (profile configurable, optional unloading). IFS, EIFS and EFOGM
 (Kp = 12, the paper's prior Fy = 0 and no moments) run at the mocap rate with every Lc
-mode, and the shape-aware SAFE (Fz free) and SAFE-Fz0 (IFS's prior Fz = 0) beside them;
-the analytic model's dynamic simulation runs alongside. Printed: the mean absolute
+mode, and the shape-aware SAFE (Fz free) and SAFE-Fz0 (IFS's prior Fz = 0) beside them, on
+parameters calibrated on a separate hanging-weight run of the same as-built robot (cached on
+disk; scenarios.experiments.estimator_params); IFS, EIFS and EFOGM run again with the twin's
+true parameters for attribution. The analytic model's dynamic simulation runs alongside.
+Printed: the mean absolute
 error per estimator × Lc mode (Fx, Fy, Fz, |ΔF|) beside the paper's (EIFS 0.1903 /
 0.0866 N, EFOGM 0.1908 / 0.0293 N with constant / real-time Lc).
 """
@@ -46,7 +49,10 @@ def run(config: XPushConfig, *, robot, seed: int = 0, progress=None) -> Scenario
 
 def format_table(result: ScenarioResult) -> str:
     s = result.summary
+    attribution = s.get("mae_attribution_N")
     header = ["estimator", "Lc mode", "MAE Fx", "paper", "MAE Fy", "MAE Fz", "MAE |ΔF|"]
+    if attribution:
+        header += [f"Fx ({attribution['params']})", f"|ΔF| ({attribution['params']})"]
     rows = []
     for est, modes in s["mae_N"].items():
         for mode, v in modes.items():
@@ -54,6 +60,9 @@ def format_table(result: ScenarioResult) -> str:
             ref = {"constant": paper.get("constant"), "simulated": paper.get("real-time")}.get(mode)
             label = mode + " *" if mode in s.get("lc_modes_using_known_push", ()) else mode
             rows.append([est, label, v["x"], ref, v["y"], v["z"], v["norm"]])
+            if attribution:
+                other = attribution["mae_N"].get(est, {}).get(mode)
+                rows[-1] += [other["x"], other["norm"]] if other else [None, None]
     params = s.get("estimator_params", {})
     title = (f"{result.name} — {s['robot']}, push {s['peak_force_N']:.2f} N along {s['direction']}, "
              f"twin {s['twin_material']}, estimators' E law {s['estimator_modulus']}, "
@@ -64,6 +73,13 @@ def format_table(result: ScenarioResult) -> str:
              "* Lc mode fed the known push: not a sensorless estimate",
              "|ΔF|: mean Euclidean norm of the force-error vector",
              "SAFE: shape-aware (discretised rod, no Lc: mode 'shape'), Fz free; SAFE-Fz0: with IFS's prior Fz = 0"]
+    if params.get("source") == "calibrated":
+        notes.append(f"calibration: {params.get('origin', '')}; E(0) {params['youngs_modulus_Pa'] / 1e9:.2f} GPa, "
+                     f"mu {params['friction_coefficient']:.3f}" + (f"; cache key {params['calibration_key'][:12]}"
+                                                                    if params.get("calibration_key") else ""))
+    if attribution:
+        notes.append(f"Fx / |ΔF| ({attribution['params']}): the same log with the {attribution['params']} parameters "
+                     f"(E law {attribution['modulus']}, no gauge correction): the calibration's share of the error")
     for est, modes in s.get("covariance", {}).items():
         for mode, c in modes.items():
             sig = " ".join(f"{ax} {c['sigma_mean_N'][ax]:.4f}/{c['error_std_N'][ax]:.4f}" for ax in c["sigma_mean_N"])
