@@ -168,13 +168,15 @@ def test_shipped_example_log_loads():
 
 
 def test_x_push_save_log_then_estimate(tmp_path):
-    """``ctwin x-push --save-log`` writes the schema; ``ctwin estimate`` on it gives the run's forces."""
+    """``ctwin x-push --save-log`` writes the schema; ``ctwin estimate`` on it, with the calibration the
+    run used (written beside its summary), gives the run's forces."""
     log_path = tmp_path / "lab.csv"
     assert ctwin(["x-push", "--set", "preroll_s=0.1", "--set", "ramp_s=0.3", "--set", "hold_s=0.0",
                   "--set", "simulate_model=false", "--set", 'lc_modes=["constant", "model"]',
                   "--set", 'estimators=["IFS", "EIFS", "EFOGM"]',
                   "--save-log", str(log_path), "--out", str(tmp_path / "run"), "--quiet"]) == 0
     assert ctwin(["estimate", str(log_path), "--set", 'lc_modes=["constant", "model"]',
+                  "--calibration", str(tmp_path / "run" / "calibration.toml"),
                   "--out", str(tmp_path / "est"), "--quiet"]) == 0
     run, est = _read_csv(tmp_path / "run" / "force.csv"), _read_csv(tmp_path / "est" / "force.csv")
     forces = [c for c in run if c != names.TIME_COLUMN]

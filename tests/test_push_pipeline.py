@@ -81,6 +81,7 @@ def test_to_result_names_series_at_the_output_boundary(short_push, robot7):
 def test_error_budget_worker_reads_the_typed_scores(short_push, robot7):
     config, run, _, _, scores = short_push
     kwargs = {f: getattr(config, f) for f in config.__dataclass_fields__}
+    kwargs["estimator_params"] = "nominal"   # the fixture's estimates use the nominal model
     mae, err, t, truth = error_budget._one((kwargs, robot7, 0, "oracle"))
     assert np.array_equal(t, run.t)
     assert truth == run.as_built and truth["seed"] == config.as_built == 0   # the default: an as-built twin
