@@ -9,7 +9,8 @@ from scenarios.cli.main import main as cli_main
 
 @pytest.mark.parametrize("target", ["twin", "twin-ratio", "estimators",
                                     pytest.param("recording", marks=pytest.mark.slow),
-                                    pytest.param("sweep", marks=pytest.mark.slow)])
+                                    pytest.param("sweep", marks=pytest.mark.slow),
+                                    pytest.param("calibration", marks=pytest.mark.slow)])
 def test_bench_quick_prints_json(target, capsys):
     assert cli_main(["bench", target, "--quick", "--repeats", "1"]) == 0
     doc = json.loads(capsys.readouterr().out)
@@ -27,6 +28,7 @@ def test_every_bench_target_resolves_to_a_module_with_main():
 
     from scenarios.bench.command import TARGETS
 
-    assert sorted(TARGETS) == ["estimators", "memory", "recording", "sweep", "twin", "twin-ratio"]
+    assert sorted(TARGETS) == ["calibration", "estimators", "memory", "recording", "sweep", "twin",
+                             "twin-ratio"]
     for module in TARGETS.values():
         assert callable(importlib.import_module(module).main), module

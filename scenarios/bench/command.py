@@ -1,4 +1,4 @@
-"""``ctwin bench {twin,twin-ratio,estimators,sweep,recording,memory}``: benchmarks that print JSON (medians over repeats)."""
+"""``ctwin bench {twin,twin-ratio,estimators,sweep,recording,memory,calibration}``: benchmarks that print JSON (medians over repeats)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ __all__ = ["add_arguments", "main"]
 TARGETS = {"twin": "scenarios.bench.twin", "twin-ratio": "scenarios.bench.twin_ratio",
            "estimators": "scenarios.bench.estimators",
            "sweep": "scenarios.bench.sweep", "recording": "scenarios.bench.recording",
-           "memory": "scenarios.bench.memory"}
+           "memory": "scenarios.bench.memory", "calibration": "scenarios.bench.calibration"}
 
 
 def add_arguments(parser) -> None:
