@@ -7,8 +7,10 @@ the analytic model's dynamic simulation runs alongside with the same weight and 
 MAE of each estimate against the true tip force is reported per axis and for |ΔF|.
 
 The twin is an as-built robot by default (config key ``as_built``: its seed, -1 for the robot
-as drawn; ``models.as_built``); the estimators and the analytic simulation are built from the
-nominal preset. The truth (``AsBuiltRobot.to_dict``) is in the summary under "as_built".
+as drawn; ``models.as_built``); the estimators and the analytic simulation use the nominal
+preset with ``estimator_params`` (default: calibrated on a separate run of the same robot,
+scenarios.experiments.estimator_params). The truth (``AsBuiltRobot.to_dict``) is in the
+summary under "as_built".
 """
 
 from __future__ import annotations
@@ -23,8 +25,7 @@ from estimators.lc_modes import LC_MODES, USES_KNOWN_PUSH
 from estimators.log_file import save_log
 from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OBSERVERS
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
-from scenarios.experiments.lab import TENSION_TOLERANCE, step_times, to_log
-from scenarios.experiments.lab import check_gauges as _check_gauges
+from scenarios.experiments.lab import TENSION_TOLERANCE, check_gauges as _check_gauges, step_times, to_log
 from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
                                             estimate, score_covariance, score_forces, validity_warnings)
@@ -36,8 +37,7 @@ from twin import Twin
 
 __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers",
            "estimator_parameters", "estimate", "score", "simulate_model", "to_result", "run_push", "save_lab_log",
-           "PRIOR_NAMES", "PRIORS",
-           "AXES"]
+           "PRIOR_NAMES", "PRIORS", "AXES"]
 
 
 PUSH_PROFILES = ("ramp", "step", "sine", "impact")
@@ -98,8 +98,7 @@ class PushConfig:
                                "docs/calibration.md", choices=PARAMS)
     calibration: str = _m("", "calibration TOML for estimator_params = calibrated (\"\": a separate run)")
     attribution_params: str = _m("true", "with calibrated parameters, IFS/EIFS/EFOGM run again on the same log with "
-                                 "these parameters (summary 'mae_attribution_N'; none: skip)",
-                                 choices=("none",) + tuple(p for p in PARAMS if p != "calibrated"))
+                                 "these (summary 'mae_attribution_N'; none: skip)", choices=("none", "nominal", "true"))
     calibration_cache: bool = _m(True, "keep the separate calibration run in the on-disk cache "
                                  "($CTWIN_CACHE_DIR, else $XDG_CACHE_HOME/continuum-twin or ~/.cache/continuum-twin)")
     routing: str = _m("arc", "estimators' and simulation's cable routing: arc (the paper's eq 6-7) or chord "
@@ -170,7 +169,6 @@ def _weights(config: PushConfig) -> np.ndarray:
     masses = np.zeros(3)
     masses[config.cable - 1] = config.hanging_mass_kg
     return masses
-
 
 
 @dataclass
@@ -385,7 +383,6 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     estimates = estimate(corrected_log(run.log, params), observers(config, model))
     scores = score(run, estimates)
     from scenarios.experiments.attribution import attribution_scores  # it runs this module's stages
-
     attribution = attribution_scores(config, run, robot=robot, seed=seed) if params.source == "calibrated" else None
     q_model = None
     if config.simulate_model:
