@@ -10,23 +10,31 @@ from __future__ import annotations
 
 import dataclasses
 
-from scenarios.experiments.push_pipeline import PushConfig, PushRun, estimate, estimator_parameters, observers, score
+from scenarios.experiments.pipeline import estimate, score_forces
 
 __all__ = ["ATTRIBUTED", "attribution_scores"]
 
 ATTRIBUTED = ("IFS", "EIFS", "EFOGM")  # cheap to run twice; SAFE's second run would double the estimate stage
 
 
-def attribution_scores(config: PushConfig, run: PushRun, *, robot, seed: int) -> dict | None:
-    """MAE of :data:`ATTRIBUTED` estimators on ``run``'s raw log with ``config.attribution_params``
-    (no gauge correction): {"params": source, "mae_N": {estimator: {mode: MAE dict}}}; None if
-    skipped or no such estimator is configured."""
-    names_ = tuple(e for e in config.estimators if e in ATTRIBUTED)
-    if config.attribution_params == "none" or not names_:
+def attribution_scores(config, run, *, parameters, observers) -> dict | None:
+    """MAE of :data:`ATTRIBUTED` estimators on ``run``'s raw log with ``config.attribution_params``.
+
+    Args:
+        config: the PushConfig; run: its PushRun (log, window, phases).
+        parameters: (PushConfig) -> EstimatorParams, the push pipeline's parameter stage.
+        observers: (PushConfig, AnalyticModel) -> {ObserverKey: observer}.
+
+    Returns {"params": source, "modulus": law, "mae_N": {estimator: {mode: MAE dict}}}, or None
+    if skipped or no such estimator is configured.
+    """
+    names = tuple(e for e in config.estimators if e in ATTRIBUTED)
+    if config.attribution_params == "none" or not names:
         return None
-    cfg = dataclasses.replace(config, estimator_params=config.attribution_params, estimators=names_)
-    params = estimator_parameters(cfg, robot, run.material, seed)
-    scores = score(run, estimate(run.log, observers(cfg, params.model)))
+    cfg = dataclasses.replace(config, estimator_params=config.attribution_params, estimators=names)
+    params = parameters(cfg)
+    scores = score_forces(estimate(run.log, observers(cfg, params.model)), run.log.true_wrench[:, :3], run.window,
+                          phases=run.phases)
     mae: dict = {}
     for key, sc in scores.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = sc.as_dict()

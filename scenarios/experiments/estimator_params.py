@@ -34,7 +34,7 @@ CALIBRATION_SEED_OFFSET = 1000  # the separate calibration twin's seed = offset 
 _ESTIMATOR_LAWS = ("eq44", "eq45", "eq46")  # twin laws the estimators' model also has
 # the separate run's protocol: the calibrate defaults (15 levels up and down on each cable) with a
 # 0.25 s window and settle tolerance 1e-5 m/s; identifies the same parameters as the defaults within
-# their standard errors at half the cost (docs/calibration.md, tests/test_calibration_protocol.py)
+# their standard errors at 55-75 % of the CPU time (docs/calibration.md, tests/test_calibration_protocol.py)
 SEPARATE_PROTOCOL = {"measure_s": 0.25, "settle_tol": 1e-5}
 _CACHE: dict = {}  # in-process: key -> (Calibration, how it was obtained)
 

@@ -24,6 +24,7 @@ from estimators import AnalyticModel, MeasurementLog
 from estimators.lc_modes import LC_MODES, USES_KNOWN_PUSH
 from estimators.log_file import save_log
 from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OBSERVERS
+from scenarios.experiments.attribution import attribution_scores
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
 from scenarios.experiments.lab import TENSION_TOLERANCE, check_gauges as _check_gauges, step_times, to_log
 from scenarios.experiments.materials import twin_material as _twin_material
@@ -382,8 +383,8 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     law, model = params.law, params.model
     estimates = estimate(corrected_log(run.log, params), observers(config, model))
     scores = score(run, estimates)
-    from scenarios.experiments.attribution import attribution_scores  # it runs this module's stages
-    attribution = attribution_scores(config, run, robot=robot, seed=seed) if params.source == "calibrated" else None
+    attribution = None if params.source != "calibrated" else attribution_scores(
+        config, run, parameters=lambda c: estimator_parameters(c, robot, run.material, seed), observers=observers)
     q_model = None
     if config.simulate_model:
         progress(1.0, "analytic dynamic simulation")
