@@ -207,7 +207,8 @@ def test_help_lists_config_keys(capsys):
 # every scenario command with a config key its --help must list
 _SCENARIO_HELP = {"x-push": "ramp_s", "push": "direction", "hanging-weights": "weights_g",
                   "step-response": "duration_s", "error-budget": "sources", "model": "--modulus",
-                  "sweep": "--param", "bench": "--quick", "niti-fit": "--material"}
+                  "sweep": "--param", "bench": "--quick", "niti-fit": "--material",
+                  "monte-carlo": "robots"}
 
 
 @pytest.mark.slow
@@ -243,6 +244,6 @@ def test_every_experiment_declares_its_registered_command():
             declared[module.COMMAND] = module.__name__
             assert command_name(module) == module.COMMAND
     assert set(declared) == {"x-push", "push", "error-budget", "hanging-weights", "step-response", "model",
-                             "calibrate", "estimate", "niti-fit"}
+                             "calibrate", "estimate", "niti-fit", "monte-carlo"}
     for command, module in declared.items():
         assert COMMANDS[command][0] == module

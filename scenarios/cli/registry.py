@@ -23,6 +23,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                       "paper eq 42-43: identify omega_n, zeta, G(s) from twin and model"),
     "calibrate": ("scenarios.experiments.calibrate",
                   "hanging-weight calibration on the twin: gauges, E(beta), mu -> calibration.toml"),
+    "monte-carlo": ("scenarios.experiments.monte_carlo",
+                    "N as-built robots x own calibration x x-push: MAE distribution, bootstrap CIs"),
     "plot": ("scenarios.cli.plot", "PNG / SVG figures of a run directory (paper Fig 2, Fig 4-6, step, budget)"),
     "niti-fit": ("scenarios.experiments.niti_fit",
                  "the twin's beta under weights read back as a secant modulus E(beta), piecewise fit (JSON)"),
