@@ -11,6 +11,17 @@ independent Gaussian sensor noise (σ_p per axis; an orientation error R·exp([�
 The eigenvector of the force block with the largest variance names the poorly observed
 direction (for the paper's set-up: the backbone's axial direction, through the stiff axial
 row E·A/L0 of K). numpy only.
+
+An observer with memory (EFOGM's filtered q̇ and residual, the ``simulated`` Lc, SAFE's
+filter) is linearised the same way over time (:func:`propagated_covariance`): around a
+stationary, noise-free log, a reading perturbed at sample m alone gives the impulse response
+H_j = ∂ŵ_{m+j}/∂s_m (6, 9), j = 0 … L−1, and white sensor noise gives the stationary
+
+    Σ_ŵ = Σ_j H_j Σ_s H_jᵀ
+
+(for a static map only H_0 ≠ 0, and this is ``A Σ_s Aᵀ`` above). The ``constant`` Lc mode
+reads its Lc from the first sample: that is a per-run offset, not a spread, and m > 0 leaves
+it out.
 """
 
 from __future__ import annotations
@@ -22,7 +33,12 @@ import numpy as np
 
 from models import validation
 
-__all__ = ["ObservabilityReport", "predicted_wrench_covariance", "observability"]
+from .measurement import MeasurementLog
+
+__all__ = ["ObservabilityReport", "predicted_wrench_covariance", "observability", "stationary_log",
+           "propagated_covariance", "noisy_log", "direction_name", "SENSORS"]
+
+SENSORS = ("mocap_position", "mocap_orientation", "gauges")  # the three noise blocks of s
 
 _STEPS = (1e-7, 1e-7, 1e-5)  # central-difference steps: m, rad, N
 
@@ -107,3 +123,86 @@ def observability(covariance) -> ObservabilityReport:
     d = vec[:, -1] * (1.0 if vec[np.argmax(np.abs(vec[:, -1])), -1] >= 0 else -1.0)
     return ObservabilityReport(cov, np.sqrt(np.maximum(np.diag(cov)[:3], 0.0)), d,
                                float(np.sqrt(val[-1])), float(np.sqrt(val[0])))
+
+
+def stationary_log(position, rotation, tensions, *, rate: float, duration: float, wrench=None,
+                   q=None) -> MeasurementLog:
+    """A noise-free log holding one set of readings: p (3,) m, R (3, 3), F (3,) N, at ``rate`` Hz
+    for ``duration`` s; ``wrench`` (6,) N, N·m and ``q`` (3,) the truth the ``simulated`` and
+    ``oracle`` Lc modes read (optional)."""
+    rate = validation.number("rate", rate, 1e-3, 1e5)
+    n = int(round(validation.number("duration", duration, 1e-6, 3600.0) * rate)) + 1
+    rep = (lambda v, shape: None if v is None else np.broadcast_to(validation.array("truth", v, shape), (n, *shape)))
+    return MeasurementLog(time=np.arange(n) / rate, tip_position=rep(position, (3,)), tip_rotation=rep(rotation, (3, 3)),
+                          tensions=rep(tensions, (3,)), true_wrench=rep(wrench, (6,)), true_q=rep(q, (3,)))
+
+
+def noisy_log(log: MeasurementLog, *, position_noise: float, orientation_noise: float, tension_noise: float,
+              seed: int) -> MeasurementLog:
+    """``log`` with white sensor noise drawn from ``seed``: p + δp, R·exp([δω]×) (disc frame), F + δF;
+    σs as :func:`predicted_wrench_covariance`. Truth (wrench, q) kept."""
+    sig = [validation.number(n, v, 0.0, 1e3) for n, v in (
+        ("position_noise", position_noise), ("orientation_noise", orientation_noise),
+        ("tension_noise", tension_noise))]
+    rng = np.random.default_rng(validation.integer("seed", seed, 0))
+    n = len(log)
+    p = log.tip_position + rng.normal(0.0, sig[0], (n, 3))
+    r = np.array([rot @ _rotvec_matrix(w) for rot, w in zip(log.tip_rotation, rng.normal(0.0, sig[1], (n, 3)))])
+    f = log.tensions + rng.normal(0.0, sig[2], (n, 3))
+    return MeasurementLog(time=log.time, tip_position=p, tip_rotation=r, tensions=f, true_wrench=log.true_wrench,
+                          true_q=log.true_q)
+
+
+def _perturbed(log: MeasurementLog, m: int, block: int, i: int, h: float) -> MeasurementLog:
+    p, r, f = log.tip_position.copy(), log.tip_rotation.copy(), log.tensions.copy()
+    e = np.zeros(3)
+    e[i] = h
+    if block == 0:
+        p[m] += e
+    elif block == 1:
+        r[m] = r[m] @ _rotvec_matrix(e)
+    else:
+        f[m] += e
+    return MeasurementLog(time=log.time, tip_position=p, tip_rotation=r, tensions=f, true_wrench=log.true_wrench,
+                          true_q=log.true_q)
+
+
+def propagated_covariance(observer, log: MeasurementLog, start: int, *, position_noise: float,
+                          orientation_noise: float, tension_noise: float) -> dict[str, np.ndarray]:
+    """Stationary Σ_ŵ (6, 6) of ``observer`` (``batch(log) -> .wrench (N, 6)``) under white sensor noise.
+
+    The impulse responses to a reading perturbed at sample ``start`` are taken to the end of
+    ``log`` (a noise-free log, e.g. :func:`stationary_log`, long enough after ``start`` for the
+    observer to forget the perturbation). Noise σs as :func:`predicted_wrench_covariance`.
+
+    Returns:
+        {"total": Σ (6, 6), and per sensor block of :data:`SENSORS`: its share (6, 6)}.
+    """
+    sig = [validation.number(n, v, 0.0, 1e3) for n, v in (
+        ("position_noise", position_noise), ("orientation_noise", orientation_noise),
+        ("tension_noise", tension_noise))]
+    start = validation.integer("start", start, 1, len(log) - 1)
+    out = {}
+    for block, name in enumerate(SENSORS):
+        h = _STEPS[block]
+        cov = np.zeros((6, 6))
+        for i in range(3):
+            w = [observer.batch(_perturbed(log, start, block, i, s * h)).wrench[start:] for s in (1.0, -1.0)]
+            resp = (w[0] - w[1]) / (2 * h)          # H_j e_i, (L, 6)
+            cov += sig[block] ** 2 * resp.T @ resp   # Σ_j H_j e_i σ² e_iᵀ H_jᵀ
+        out[name] = cov
+    out["total"] = sum(out[n] for n in SENSORS)
+    return out
+
+
+def direction_name(direction, disc_axis) -> str:
+    """A force direction (3,) in words: its dominant base-frame axis, and whether it runs along
+    the end disc's axis ``disc_axis`` (3,) (|cos| > 0.9: the axial row, Lc) or across it (the
+    bending rows, β, γ)."""
+    d = validation.array("direction", direction, (3,))
+    n = validation.array("disc_axis", disc_axis, (3,))
+    d, n = d / np.linalg.norm(d), n / np.linalg.norm(n)
+    axis = "F" + "xyz"[int(np.argmax(np.abs(d)))]
+    c = abs(float(d @ n))
+    through = "the axial row (along the disc axis" if c > 0.9 else "the bending rows (across the disc axis"
+    return f"{axis} through {through}, |cos| = {c:.2f})"

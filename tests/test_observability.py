@@ -64,3 +64,86 @@ def test_bad_input():
                                     position_noise=-1, orientation_noise=0, tension_noise=0)
     with pytest.raises(ValueError, match="rotation must have shape"):
         predicted_wrench_covariance(lambda p, r, f: np.zeros(6), np.zeros(3), np.eye(2), np.zeros(3), **NOISE)
+
+
+# --- the noise propagated through each observer's equations, over time (x-push's peak pose) ---
+
+from estimators.observability import direction_name, noisy_log, propagated_covariance, stationary_log  # noqa: E402
+from estimators.observers import EFOGM, IFS  # noqa: E402
+
+
+def paper_peak():
+    """The paper's x-push at its peak: 500 g on cable 1, 1.5 N along +X; (p, R, F, wrench, q)."""
+    w = np.array([1.5, 0, 0, 0, 0, 0])
+    q = AnalyticModel(ROBOT, hanging_masses=(0.5, 0, 0)).solve_static(np.zeros(3), w)
+    model = AnalyticModel(ROBOT)
+    return model.tip_position(q), model.tip_rotation(q), model.static_tensions(q, w), w, q
+
+
+def spread(observer, source="orientation"):
+    """(predicted covariance dict, the equations' Monte-Carlo σ (3,) N, disc axis (3,))."""
+    p, r, f, w, q = paper_peak()
+    # 1 s burn-in: EFOGM's residual starts at 0 and converges as e^{−Kp t}
+    cov = propagated_covariance(observer, stationary_log(p, r, f, rate=120.0, duration=2.0, wrench=w, q=q), 120,
+                                **NOISE)
+    long = stationary_log(p, r, f, rate=120.0, duration=4120 / 120.0, wrench=w, q=q)
+    mc = observer.batch(noisy_log(long, seed=7, **NOISE)).wrench[120:, :3].std(axis=0)
+    return cov, mc, r[:, 2]
+
+
+def test_static_observer_response_is_the_static_map():
+    """EIFS keeps no state: the impulse response over time is its sensitivity at one instant."""
+    p, r, f, w, q = paper_peak()
+    est = EIFS(AnalyticModel(ROBOT), lc_mode="constant", q_source="orientation", nominal_lc=ROBOT.length)
+    fn = eifs_fn("constant")
+    static = predicted_wrench_covariance(fn, p, r, f, **NOISE)
+    over_time = propagated_covariance(est, stationary_log(p, r, f, rate=120.0, duration=0.5), 5, **NOISE)
+    assert np.allclose(over_time["total"], static, rtol=1e-6, atol=1e-12)
+    assert np.allclose(sum(over_time[k] for k in ("mocap_position", "mocap_orientation", "gauges")),
+                       over_time["total"])
+
+
+CASES = [(IFS, "constant", "orientation", {}), (IFS, "model", "position", {}),
+         (EIFS, "constant", "orientation", {}), (EIFS, "model", "orientation", {}),
+         (EIFS, "measured", "orientation", {}), (EIFS, "constant", "position", {}),
+         (EFOGM, "constant", "orientation", {"friction": False}), (EFOGM, "oracle", "position", {"friction": False}),
+         (EFOGM, "measured", "orientation", {"friction": False})]
+
+
+@pytest.mark.parametrize("cls, mode, source, kw", CASES, ids=[f"{c.name}-{m}-{s}" for c, m, s, _ in CASES])
+def test_predicted_sigma_matches_a_monte_carlo_of_the_equations(cls, mode, source, kw):
+    """First-order σ of F̂ vs the estimator run on 4000 noisy samples of the still pose (seeded):
+    within 10 % on every axis carrying at least 5 % of the largest σ (measured: 0.2–3.5 %; the
+    Monte-Carlo's own σ uncertainty ~1–4 %, EFOGM's output being low-passed by Kp = 12 /s)."""
+    cov, mc, _ = spread(cls(AnalyticModel(ROBOT), lc_mode=mode, q_source=source, **kw))
+    pred = np.sqrt(np.diag(cov["total"])[:3])
+    big = pred > 0.05 * pred.max()
+    assert np.allclose(pred[big], mc[big], rtol=0.10), (pred, mc)
+
+
+def test_efogm_friction_linearisation_overstates_the_spread():
+    """EFOGM's Q_f slides with tanh(ΔL̇/v_s), v_s = 1 mm/s, linearised at rest (slope 1/v_s), while
+    the noise drives ΔL̇ to ~7 mm/s where tanh saturates: first order overstates σ(Fz) ~4× (measured
+    0.156 vs 0.035 N). Without Q_f the prediction holds (test above)."""
+    cov, mc, _ = spread(EFOGM(AnalyticModel(ROBOT), lc_mode="constant", q_source="orientation"))
+    assert np.sqrt(cov["total"][2, 2]) > 2.5 * mc[2]
+
+
+@pytest.mark.parametrize("cls, kw", [(EIFS, {}), (EFOGM, {"friction": False})], ids=["EIFS", "EFOGM"])
+@pytest.mark.parametrize("mode", ["constant", "oracle", "measured"])
+def test_paper_setup_poorly_observes_fz_through_the_axial_row(cls, kw, mode):
+    """The paper's pipeline (q from the tip position) at the x-push peak: the largest σ of F̂ is
+    Fz along the disc axis, the axial row — from the gauges (Lc constant or true: σ(Fz) ≈ √3·σ_F,
+    EIFS 0.017 N against σ(Fx) 0.008 N, EFOGM 0.004 vs 0.002 N) or from the mocap's Lc (measured Lc: ~190 N)."""
+    cov, _, axis = spread(cls(AnalyticModel(ROBOT), lc_mode=mode, q_source="position", **kw))
+    rep = observability(cov["total"])
+    assert direction_name(rep.weakest_direction, axis).startswith("Fz through the axial row")
+    assert abs(rep.weakest_direction @ axis) > 0.9
+
+
+def test_direction_name_and_bad_input():
+    assert direction_name([0, 0, 1], [0, 0, 1]).startswith("Fz through the axial row")
+    assert direction_name([1, 0, 0.1], [0, 0, 1]).startswith("Fx through the bending rows")
+    with pytest.raises(ValueError, match="start"):
+        propagated_covariance(EIFS(AnalyticModel(ROBOT)), stationary_log(*paper_peak()[:3], rate=120.0,
+                                                                         duration=0.1), 0, **NOISE)

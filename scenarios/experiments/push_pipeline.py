@@ -22,6 +22,7 @@ from estimators.lc_modes import LC_MODES, USES_KNOWN_PUSH
 from estimators.log_file import save_log
 from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OBSERVERS
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
+from scenarios.experiments import push_report as report
 from scenarios.experiments.lab import step_times, to_log
 from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
@@ -390,5 +391,7 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
         progress(1.0, "analytic dynamic simulation")
         sim_law = law if params.source == "nominal" else params.model.modulus
         q_model = simulate_model(config, params.model.params, sim_law, run.direction, run.t)
-    return to_result(config, robot=robot, seed=seed, name=name, run=run, law=law, estimates=estimates,
-                     scores=scores, q_model=q_model, params=params.summary())
+    result = to_result(config, robot=robot, seed=seed, name=name, run=run, law=law, estimates=estimates,
+                       scores=scores, q_model=q_model, params=params.summary())
+    report.add_to_summary(result.summary, config, run, observers(config, model), estimates, scores, model, seed)
+    return result

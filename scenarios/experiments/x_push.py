@@ -69,7 +69,34 @@ def format_table(result: ScenarioResult) -> str:
             sig = " ".join(f"{ax} {c['sigma_mean_N'][ax]:.4f}/{c['error_std_N'][ax]:.4f}" for ax in c["sigma_mean_N"])
             notes.append(f"{est}/{mode}: mean predicted σ / measured error std (N): {sig}; "
                          f"NEES mean {c['nees_mean']:.1f} ({c['nees_dof']} dof)")
+    notes += _observability_notes(s)
     return format_text_table(header, rows, title=title, notes=notes)
+
+
+def _observability_notes(s: dict) -> list[str]:
+    """Predicted σ (first order) / the equations' Monte-Carlo / measured on the twin at the peak, and
+    the poorly observed direction (summary "observability"); the relative Fx error (Ref [6])."""
+    obs = s.get("observability")
+    if not obs:
+        return []
+    out = ["observability at the peak, σ of the force estimate (N): predicted (first order) / Monte-Carlo of the "
+           "estimator's equations / measured error std on the twin; poorly observed = largest predicted σ"]
+    for est, modes in obs.items():
+        for mode, c in modes.items():
+            cells = []
+            for ax in ("x", "y", "z"):
+                vals = [c["sigma_predicted_N"][ax], (c.get("sigma_monte_carlo_N") or {}).get(ax),
+                        (c.get("error_std_N") or {}).get(ax)]
+                cells.append(f"{ax} " + "/".join("-" if v is None else f"{v:.4g}" for v in vals))
+            out.append(f"  {est}/{mode}: {'  '.join(cells)}; {c['poorly_observed']}, σ {c['weakest_sigma_N']:.3g} N")
+    rel = s.get("relative_error", {})
+    if rel:
+        out.append("relative Fx error |ΔFx|/|Fx| (Ref [6]: up to 28 % with the axial compression ignored): "
+                   "at the peak / max over the ramp (|Fx| >= 20 % of peak)")
+        out += [f"  {est}: " + ", ".join(f"{m} {100 * v['at_peak']:.1f}/{100 * v['max_ramp']:.1f} %"
+                                         for m, v in modes.items() if v["at_peak"] is not None and v["max_ramp"] is not None)
+                for est, modes in rel.items()]
+    return out
 
 
 add_arguments, main = entry_points(__name__)

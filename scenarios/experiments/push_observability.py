@@ -1,0 +1,133 @@
+"""The push's observability report: each estimator's predicted force spread beside the measured one.
+
+For every constant-curvature observer (IFS, EIFS, EFOGM × Lc mode) the lab's sensor noise
+(mocap position σ_p, orientation σ_o, gauge σ_F of the config) is propagated through the
+observer's own equations, linearised at the peak of the push (the twin's noise-free pose,
+tensions and push at the peak sample held still; :func:`estimators.observability.propagated_covariance`).
+Beside it: a seeded Monte-Carlo of the same equations on that still pose with white noise
+(the nonlinear answer: EFOGM's Q_f = tanh(ΔL̇/v_s)·… saturates when σ(ΔL̇) ≫ v_s, where the
+first-order covariance overstates it), and the spread measured on the twin: the standard
+deviation of the force error over the samples at the peak (|F| ≥ 99 % of it), linear trend
+removed. SAFE and SAFE-Fz0 report their own covariance; its value at the peak is used.
+
+The poorly observed direction is the largest eigenvector of the predicted force covariance,
+named by :func:`estimators.observability.direction_name`; each sensor's share of the
+variance along it names the noise that dominates.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from estimators import MeasurementLog
+from estimators.lc_simulated import SimulatedLc
+from estimators.observability import (SENSORS, direction_name, noisy_log, observability, propagated_covariance,
+                                      stationary_log)
+
+__all__ = ["BURN_IN_S", "RESPONSE_S", "MONTE_CARLO_SAMPLES", "peak_mask", "observability_summary"]
+
+RESPONSE_S = 1.0            # s of impulse response after the perturbed sample (EFOGM forgets in ~5/Kp)
+MONTE_CARLO_SAMPLES = 1200  # noisy samples of the equations' Monte-Carlo (σ to ~2–7 %)
+BURN_IN_S = 1.0             # s before the perturbed sample: EFOGM's residual starts at 0 (e^{−Kp t} of it left)
+_AXES = ("x", "y", "z")
+
+
+class _SimulatedAsOracle:
+    """An observer in ``simulated`` mode as its ``oracle`` twin fed the simulated Lc: the same
+    numbers (estimators.lc_modes), with one online simulation per distinct gauge record shared
+    by every estimator (the simulation reads only the time, the gauges and the known push)."""
+
+    def __init__(self, oracle, model, cache: dict) -> None:
+        self.oracle, self.model, self.cache = oracle, model, cache
+
+    def batch(self, log: MeasurementLog):
+        key = log.tensions.tobytes()
+        if key not in self.cache:
+            self.cache[key] = SimulatedLc(self.model).batch(log.time, log.tensions, log.true_wrench)
+        return self.oracle.batch(dataclasses.replace(log, true_q=self.cache[key]))
+
+
+def peak_mask(window: np.ndarray, true_force: np.ndarray) -> np.ndarray:
+    """(N,) bool: the window's samples with |F| ≥ 99 % of its peak; true_force (N, 3) N."""
+    f = np.linalg.norm(true_force, axis=1)
+    return window & (f >= 0.99 * np.max(f[window]))
+
+
+def _measured_spread(error: np.ndarray, mask: np.ndarray, t: np.ndarray) -> dict | None:
+    """σ of the error (N, 3) N over ``mask``, each axis' linear trend in time removed."""
+    if mask.sum() < 10:
+        return None
+    e, tt = error[mask], t[mask] - t[mask].mean()
+    a = np.column_stack([np.ones_like(tt), tt])
+    resid = e - a @ np.linalg.lstsq(a, e, rcond=None)[0]
+    return {ax: float(resid[:, k].std()) for k, ax in enumerate(_AXES)}
+
+
+def _entry(cov: dict, disc_axis: np.ndarray, samples, measured) -> dict:
+    rep = observability(cov["total"])
+    d = rep.weakest_direction
+    share = {s: float(d @ cov[s][:3, :3] @ d) for s in SENSORS if s in cov}
+    total = sum(share.values()) or 1.0
+    out = {"sigma_predicted_N": dict(zip(_AXES, rep.force_sigma.tolist())),
+           "weakest_direction": d.tolist(), "weakest_sigma_N": rep.weakest_sigma,
+           "strongest_sigma_N": rep.strongest_sigma, "poorly_observed": direction_name(d, disc_axis),
+           "variance_share": {s: v / total for s, v in share.items()}, "error_std_N": measured}
+    if samples is not None:   # (S, 3) N: the equations' Monte-Carlo
+        mc = np.zeros((6, 6))
+        mc[:3, :3] = np.cov(samples, rowvar=False)
+        rep_mc = observability(mc)
+        out["sigma_monte_carlo_N"] = dict(zip(_AXES, rep_mc.force_sigma.tolist()))
+        out["poorly_observed_monte_carlo"] = direction_name(rep_mc.weakest_direction, disc_axis)
+    return out
+
+
+def observability_summary(config, run, observers: dict, estimates: dict, scores: dict, *, model,
+                          seed: int) -> dict:
+    """{estimator: {Lc mode: entry}} (module doc); ``observers``: fresh ones, keyed as ``estimates``.
+
+    Entry: ``sigma_predicted_N`` {x, y, z} (first order), ``sigma_monte_carlo_N`` and
+    ``poorly_observed_monte_carlo`` (the equations with white noise, seed ``seed``; CC observers), ``error_std_N`` (measured on the twin at the
+    peak), ``weakest_direction`` (3,), ``weakest_sigma_N``, ``strongest_sigma_N``,
+    ``poorly_observed`` (in words), ``variance_share`` {sensor: fraction along the weakest direction}.
+    """
+    log = run.log
+    mask = peak_mask(run.window, log.true_wrench[:, :3])
+    k = int(np.flatnonzero(mask)[-1])
+    rot = log.true_tip_rotation[k]
+    noise = {"position_noise": config.mocap_position_noise, "orientation_noise": config.mocap_orientation_noise,
+             "tension_noise": config.tension_noise}
+    start = max(1, int(round(BURN_IN_S * config.mocap_rate)))  # > 0: the constant mode's Lc is sample 0's
+    still = stationary_log(log.true_tip_position[k], rot, log.true_tensions[k], rate=config.mocap_rate,
+                           duration=BURN_IN_S + RESPONSE_S, wrench=log.true_wrench[k], q=log.true_q[k])
+    long = stationary_log(log.true_tip_position[k], rot, log.true_tensions[k], rate=config.mocap_rate,
+                          duration=(MONTE_CARLO_SAMPLES + start - 1) / config.mocap_rate,
+                          wrench=log.true_wrench[k], q=log.true_q[k])
+    noisy = noisy_log(long, seed=seed, **noise)
+    cache: dict = {}
+    out: dict = {}
+    for key, est in estimates.items():
+        measured = _measured_spread(scores[key].error, mask, run.t)
+        cov = getattr(est, "covariance", None)
+        if cov is not None:   # SAFE, SAFE-Fz0: the filter's own covariance at the peak
+            entry = _entry({"total": cov[k]}, rot[:, 2], None, measured)
+        else:
+            obs = observers[key]
+            if key.lc_mode == "simulated":
+                oracle = type(obs)(model, **_oracle_kwargs(obs))
+                obs = _SimulatedAsOracle(oracle, model, cache)
+            c = propagated_covariance(obs, still, start, **noise)
+            entry = _entry(c, rot[:, 2], obs.batch(noisy).wrench[start:, :3], measured)
+        out.setdefault(key.estimator, {})[key.lc_mode] = entry
+    return out
+
+
+def _oracle_kwargs(obs) -> dict:
+    """The keyword arguments that rebuild ``obs`` (IFS / EIFS / EFOGM) in the oracle Lc mode."""
+    kw = {"lc_mode": "oracle", "q_source": obs.lc.q_source, "prior": obs.prior,
+          "tension_tolerance": obs.tension_tolerance}
+    if obs.name == "EFOGM":
+        kw.update(gain=obs.gain, velocity_cutoff_hz=obs.velocity_cutoff_hz, friction=obs.friction,
+                  friction_cutoff_hz=obs.friction_cutoff_hz, friction_deadband=obs.friction_deadband)
+    return kw
