@@ -61,4 +61,5 @@ def test_relative_error_closed_form():
     # the peak samples are those with |F| >= 99 % of it: their mean 0.03/|Fx| is within 1 % of 2 %
     assert r["at_peak"] == pytest.approx(0.02, rel=0.01) and r["at_peak"] > 0.02
     assert r["max_full_scale"] == pytest.approx(0.02)
-    assert r["max_ramp"] == pytest.approx(0.03 / 0.3)
+    # the first ramp sample at or above the 0.3 N floor lies in [0.300, 0.305] N (5 mN grid)
+    assert 0.03 / 0.305 - 1e-12 <= r["max_ramp"] <= 0.03 / 0.3 + 1e-12
