@@ -26,10 +26,11 @@ from estimators.lc_simulated import SimulatedLc
 from estimators.observability import (SENSORS, direction_name, noisy_log, observability, propagated_covariance,
                                       stationary_log)
 
-__all__ = ["BURN_IN_S", "RESPONSE_S", "MONTE_CARLO_SAMPLES", "peak_mask", "observability_summary"]
+__all__ = ["BURN_IN_S", "RESPONSE_S", "MONTE_CARLO_SAMPLES", "MONTE_CARLO_MAX_S", "peak_mask", "observability_summary"]
 
 RESPONSE_S = 1.0            # s of impulse response after the perturbed sample (EFOGM forgets in ~5/Kp)
-MONTE_CARLO_SAMPLES = 1200  # noisy samples of the equations' Monte-Carlo (σ to ~2–7 %)
+MONTE_CARLO_SAMPLES = 1200  # noisy samples of the equations' Monte-Carlo (σ to ~2–7 %) ...
+MONTE_CARLO_MAX_S = 20.0    # ... at most this long (bounded work at a low mocap rate)
 BURN_IN_S = 1.0             # s before the perturbed sample: EFOGM's residual starts at 0 (e^{−Kp t} of it left)
 _AXES = ("x", "y", "z")
 
@@ -87,10 +88,12 @@ def observability_summary(config, run, observers: dict, estimates: dict, scores:
                           seed: int) -> dict:
     """{estimator: {Lc mode: entry}} (module doc); ``observers``: fresh ones, keyed as ``estimates``.
 
-    Entry: ``sigma_predicted_N`` {x, y, z} (first order), ``sigma_monte_carlo_N`` and
-    ``poorly_observed_monte_carlo`` (the equations with white noise, seed ``seed``; CC observers), ``error_std_N`` (measured on the twin at the
-    peak), ``weakest_direction`` (3,), ``weakest_sigma_N``, ``strongest_sigma_N``,
-    ``poorly_observed`` (in words), ``variance_share`` {sensor: fraction along the weakest direction}.
+    Entry: ``sigma_predicted_N`` {x, y, z} (first order); ``sigma_monte_carlo_N`` and
+    ``poorly_observed_monte_carlo`` (the equations with white noise, seed ``seed``; CC observers,
+    absent if a noisy gauge reads below the observers' tolerance); ``error_std_N`` (measured on
+    the twin at the peak; None with fewer than 10 peak samples); ``weakest_direction`` (3,),
+    ``weakest_sigma_N``, ``strongest_sigma_N``, ``poorly_observed`` (in words),
+    ``variance_share`` {sensor: fraction of the variance along the weakest direction}.
     """
     log = run.log
     mask = peak_mask(run.window, log.true_wrench[:, :3])
@@ -101,8 +104,9 @@ def observability_summary(config, run, observers: dict, estimates: dict, scores:
     start = max(1, int(round(BURN_IN_S * config.mocap_rate)))  # > 0: the constant mode's Lc is sample 0's
     still = stationary_log(log.true_tip_position[k], rot, log.true_tensions[k], rate=config.mocap_rate,
                            duration=BURN_IN_S + RESPONSE_S, wrench=log.true_wrench[k], q=log.true_q[k])
+    n_mc = max(2, min(MONTE_CARLO_SAMPLES, int(MONTE_CARLO_MAX_S * config.mocap_rate)))
     long = stationary_log(log.true_tip_position[k], rot, log.true_tensions[k], rate=config.mocap_rate,
-                          duration=(MONTE_CARLO_SAMPLES + start - 1) / config.mocap_rate,
+                          duration=(n_mc + start - 1) / config.mocap_rate,
                           wrench=log.true_wrench[k], q=log.true_q[k])
     noisy = noisy_log(long, seed=seed, **noise)
     cache: dict = {}
@@ -118,7 +122,11 @@ def observability_summary(config, run, observers: dict, estimates: dict, scores:
                 oracle = type(obs)(model, **_oracle_kwargs(obs))
                 obs = _SimulatedAsOracle(oracle, model, cache)
             c = propagated_covariance(obs, still, start, **noise)
-            entry = _entry(c, rot[:, 2], obs.batch(noisy).wrench[start:, :3], measured)
+            try:
+                samples = obs.batch(noisy).wrench[start:, :3]
+            except ValueError:   # a gauge's noise below the observers' tension tolerance
+                samples = None
+            entry = _entry(c, rot[:, 2], samples, measured)
         out.setdefault(key.estimator, {})[key.lc_mode] = entry
     return out
 
