@@ -30,6 +30,8 @@ def test_bad_config():
         load_config(monte_carlo.CONFIG, None, {"robots": monte_carlo.MAX_ROBOTS + 1})
     with pytest.raises(ValueError, match="calibration"):
         load_config(monte_carlo.CONFIG, None, {"calibration": "cal.toml"})
+    with pytest.raises(ValueError, match="calibration_weights_g"):
+        load_config(monte_carlo.CONFIG, None, {"calibration_weights_g": [100.0, 200.0]})
 
 
 @pytest.fixture(scope="module")

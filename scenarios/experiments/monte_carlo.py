@@ -73,6 +73,10 @@ class MonteCarloConfig(XPushConfig):
         if self.calibration:
             raise ValueError(f"config key 'calibration' = {self.calibration!r}: the Monte-Carlo calibrates every "
                              "robot on its own separate run; leave it \"\"")
+        try:
+            calibrate.CalibrateConfig(weights_g=self.calibration_weights_g)
+        except ValueError as exc:
+            raise ValueError(f"config key 'calibration_weights_g': {exc}") from None
 
 
 CONFIG = MonteCarloConfig
