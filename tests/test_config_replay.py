@@ -11,7 +11,8 @@ from scenarios.cli.registry import COMMANDS
 from scenarios.io.config import config_to_toml, load_run_config
 
 CONFIGS = Path(__file__).parents[1] / "scenarios" / "configs"
-SCENARIOS = ("x-push", "push", "hanging-weights", "step-response", "error-budget", "estimate", "calibrate")
+SCENARIOS = ("x-push", "push", "hanging-weights", "step-response", "error-budget", "estimate", "calibrate",
+             "monte-carlo")
 
 
 @pytest.mark.parametrize("command", SCENARIOS)
