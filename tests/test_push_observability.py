@@ -36,7 +36,7 @@ def test_summary_names_a_direction_for_every_observer(short_push, robot7):
     for est, modes in out.items():
         for mode, entry in modes.items():
             assert entry["poorly_observed"].startswith(("Fx", "Fy", "Fz"))
-            assert ("sigma_monte_carlo_N" in entry) == (est in ("IFS", "EIFS", "EFOGM"))
+            assert ("sigma_monte_carlo_N" in entry) == (est in ("IFS", "EIFS", "EFOGM") and mode != "simulated")
             assert entry["weakest_sigma_N"] >= entry["strongest_sigma_N"] >= 0.0
     assert out["IFS"]["constant"]["sigma_predicted_N"]["z"] == 0.0   # IFS's prior: Fz = 0
     share = out["EIFS"]["constant"]["variance_share"]

@@ -89,8 +89,8 @@ def observability_summary(config, run, observers: dict, estimates: dict, scores:
     """{estimator: {Lc mode: entry}} (module doc); ``observers``: fresh ones, keyed as ``estimates``.
 
     Entry: ``sigma_predicted_N`` {x, y, z} (first order); ``sigma_monte_carlo_N`` and
-    ``poorly_observed_monte_carlo`` (the equations with white noise, seed ``seed``; CC observers,
-    absent if a noisy gauge reads below the observers' tolerance); ``error_std_N`` (measured on
+    ``poorly_observed_monte_carlo`` (the equations with white noise, seed ``seed``; CC observers
+    but the ``simulated`` Lc mode; absent if a noisy gauge reads below the observers' tolerance); ``error_std_N`` (measured on
     the twin at the peak; None with fewer than 10 peak samples); ``weakest_direction`` (3,),
     ``weakest_sigma_N``, ``strongest_sigma_N``, ``poorly_observed`` (in words),
     ``variance_share`` {sensor: fraction of the variance along the weakest direction}.
@@ -122,10 +122,12 @@ def observability_summary(config, run, observers: dict, estimates: dict, scores:
                 oracle = type(obs)(model, **_oracle_kwargs(obs))
                 obs = _SimulatedAsOracle(oracle, model, cache)
             c = propagated_covariance(obs, still, start, **noise)
+            samples = None   # simulated Lc: no Monte-Carlo (its online RK4 would be ~half the report's time)
             try:
-                samples = obs.batch(noisy).wrench[start:, :3]
+                if key.lc_mode != "simulated":
+                    samples = obs.batch(noisy).wrench[start:, :3]
             except ValueError:   # a gauge's noise below the observers' tension tolerance
-                samples = None
+                pass
             entry = _entry(c, rot[:, 2], samples, measured)
         out.setdefault(key.estimator, {})[key.lc_mode] = entry
     return out
