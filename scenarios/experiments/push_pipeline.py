@@ -25,6 +25,7 @@ from estimators.log_file import save_log
 from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OBSERVERS
 from scenarios.experiments.attribution import attribution_scores
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
+from scenarios.experiments import push_report as report
 from scenarios.experiments.lab import TENSION_TOLERANCE, check_gauges as _check_gauges, step_times, to_log
 from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
@@ -394,6 +395,8 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
     result = timed("result build", to_result, config, robot=robot, seed=seed, name=name, run=run, law=law,
                    estimates=estimates, scores=scores, q_model=q_model, params=params.summary(),
                    attribution=attribution)
+    timed("report", report.add_to_summary, result.summary, config, run, observers(config, model), estimates, scores,
+          model, seed)
     if params.calibration is not None:  # the calibration used, beside summary.json
         result.attachments[CALIBRATION_FILE] = params.calibration.to_toml()
     return result
