@@ -66,7 +66,7 @@ def _series_start(par, off):
     return odd, odd + nf, int(par[off + 3])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def segment_forms(par, x, ws):
     """(A, dA, C0, dC0, ddC0, G, dG, H, dH)(x) of estimators._inertia: the Taylor series below
     the switch (Horner in x², nine chains side by side), the closed forms above it."""
@@ -189,12 +189,12 @@ def stiffness(par, b, lc, trig):
     return kb, kg, kl + par[KA] * (lc - par[L0])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _add(x, y):
     return (x[0] + y[0], x[1] + y[1], x[2] + y[2], x[3] + y[3], x[4] + y[4], x[5] + y[5])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def body(par, b, lc, ws):
     """γ-independent entries (bb, gg, LL, bg, bL, gL) of M, their ∂β and ∂Lc (three 6-tuples;
     :meth:`~estimators._inertia.InertiaModel.body`: eq 16, 20 and the discs)."""
@@ -239,7 +239,7 @@ def _discs(par, b, lc, ws):
             (2 * md * lc * jj, 2 * md * lc * q1, 0.0, 0.0, md * jg, 0.0))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def drive(par, b, trig, lc):
     """Σ_j w_j D_j D_jᵀ (eq 21 + hanging weights) entries and their ∂β, ∂γ, ∂Lc (four 6-tuples);
     trig: :func:`cable_trig` of γ."""
@@ -261,14 +261,14 @@ def drive(par, b, trig, lc):
     return m, db, dg, dl
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _quadratic(e, v):
     """½ vᵀ E v for symmetric entries e = (bb, gg, LL, bg, bL, gL)."""
     return 0.5 * (e[0] * v[0] * v[0] + e[1] * v[1] * v[1] + e[2] * v[2] * v[2]) + e[3] * v[0] * v[1] \
         + e[4] * v[0] * v[2] + e[5] * v[1] * v[2]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def momentum_and_rate(par, q, qd, trig, ws):
     """p = M q̇ (eq 34) and Cᵀq̇ = ½ q̇ᵀ (∂M/∂q_k) q̇ (discrepancy 5): two 3-tuples;
     trig: :func:`cable_trig` of γ."""
@@ -280,7 +280,7 @@ def momentum_and_rate(par, q, qd, trig, ws):
     return p, (_quadratic(_add(bb, db), qd), _quadratic(dg, qd), _quadratic(_add(bl, dl), qd))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _shrink(v, deadband):
     """sign(v) max(|v| − deadband, 0)."""
     if v > deadband:
@@ -297,7 +297,7 @@ def friction(par, b, qd, f_tot, dmat):
     return friction_deadband(par, b, qd, f_tot, dmat, 0.0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def friction_deadband(par, b, qd, f_tot, dmat, deadband):
     """:func:`friction` with each sliding speed shrunk by ``deadband`` m/s towards 0,
     ΔL̇_j → sign(ΔL̇_j) max(|ΔL̇_j| − deadband, 0) (0: :func:`friction`). → 3-tuple."""

@@ -23,19 +23,32 @@ IFS, EIFS, EFOGM = 0, 1, 2
 OK, TIME_NOT_INCREASING, SINGULAR = 0, 1, 2
 #: settings: kind, Kp 1/s, f_c Hz, friction (0/1), δ, ρ, closed form applies (0/1; diagonal
 #: Se, estimators._projection_closed), Se (36, row-major), Se·Wse (6), Wse (6), EFOGM friction:
-#: sliding-trend cut-off Hz (0: q̇ itself), deadband m/s
+#: sliding-trend cut-off Hz (0: q̇ itself), deadband m/s | closed form: free components (3, ascending,
+#: padded with 0), their count, 1/s_k of the weighted diagonal entries (6; 0 where free)
 KIND, GAIN, CUTOFF, FRICTION, DELTA, RHO, CLOSED, SE, SW, WSE = 0, 1, 2, 3, 4, 5, 6, 7, 43, 49
-FRICTION_CUTOFF, DEADBAND = 55, 56
-SETTINGS_SIZE = 57
+FRICTION_CUTOFF, DEADBAND, FREE, NFREE, SINV = 55, 56, 57, 60, 61
+SETTINGS_SIZE = 67
 _EPS = 1e-10  # as estimators._projection_closed._EPS
-#: state: started, t_prev s, q_prev (3), q̇ (3) | EFOGM: p_prev (3), u_prev (3), r (3), q̇ trend (3)
-STARTED, T_PREV, Q_PREV, QD, P_PREV, U_PREV, R, QS = 0, 1, 2, 5, 8, 11, 14, 17
-VELOCITY_STATE_SIZE, STATE_SIZE = 8, 20
+#: state: started, t_prev s, q_prev (3), q̇ (3), q̇ filter's last (exponent, e^exponent) | EFOGM: p_prev (3),
+#: u_prev (3), r (3), q̇ trend (3), the last (exponent, e^exponent) of the residual and of the trend
+STARTED, T_PREV, Q_PREV, QD, DECAY_QD, P_PREV, U_PREV, R, QS, DECAY_R, DECAY_QS = 0, 1, 2, 5, 8, 10, 13, 16, 19, 22, 24
+VELOCITY_STATE_SIZE, STATE_SIZE = 10, 26
 ROW_FLOOR = 1e-13  # as estimators.projection.ROW_FLOOR
 WS_SIZE = 112  # as estimators._kernels.WS_SIZE
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
+def _decay(state, slot, x):
+    """e^x, reusing state[slot + 1] when x equals the last exponent state[slot] (a steady sampling
+    rate: the same Δt every sample); the value is e^x either way."""
+    if x == state[slot] and state[slot + 1] != 0.0:
+        return state[slot + 1]
+    a = math.exp(x)
+    state[slot], state[slot + 1] = x, a
+    return a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def velocity_step(state, t, q, cutoff_hz):
     """Causal q̇ (estimators.velocity) into state[QD:QD + 3]: v = Δq/Δt (γ wrapped to
     (−π, π]), q̇_k = a q̇_{k−1} + (1 − a) v, a = e^{−2π f_c Δt}; q̇_0 = 0. State unchanged on error."""
@@ -43,11 +56,12 @@ def velocity_step(state, t, q, cutoff_hz):
         dt = t - state[T_PREV]
         if not dt > 0:
             return TIME_NOT_INCREASING
-        a = math.exp(-2 * math.pi * cutoff_hz * dt)
+        a = _decay(state, DECAY_QD, -2 * math.pi * cutoff_hz * dt)
         for i in range(3):
             d = q[i] - state[Q_PREV + i]
-            if i == 1:
-                d = (d + math.pi) % (2 * math.pi) - math.pi
+            if i == 1:  # (d + π) mod 2π − π; x mod 2π = x exactly for 0 ≤ x < 2π
+                x = d + math.pi
+                d = (x if 0.0 <= x < 2 * math.pi else x % (2 * math.pi)) - math.pi
             state[QD + i] = a * state[QD + i] + (1 - a) * (d / dt)
     state[STARTED], state[T_PREV] = 1.0, t
     for i in range(3):
@@ -67,7 +81,7 @@ def velocity_series(time, q, cutoff_hz, state, out):
     return OK, -1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def static_tau(par, q, f, trig):
     """Eq 33 (sign per discrepancy 2): τ̂e = K(q) − D(q) F; → (τ̂e, D row-major)."""
     k = stiffness(par, q[0], q[2], trig)
@@ -76,7 +90,7 @@ def static_tau(par, q, f, trig):
             k[2] - (d[6] * f[0] + d[7] * f[1] + d[8] * f[2])), d
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def efogm_step(par, cfg, state, t, q, f, trig, ws, out):
     """r_k = a r_{k−1} + (1 − a)[(p_k − p_{k−1})/Δt − (u_k + u_{k−1})/2], a = e^{−Kp Δt},
     p = M q̇ (eq 34), u = Cᵀq̇ − K − Q_f + D F (discrepancy 5); r_0 = 0. out (3,) = r."""
@@ -92,7 +106,7 @@ def efogm_step(par, cfg, state, t, q, f, trig, ws, out):
     if cfg[FRICTION] != 0.0 and par[MU] != 0.0:
         # sliding from the slow trend of q̇: q̇s_k = b q̇s_{k−1} + (1 − b) q̇_k, b = e^{−2π f_s Δt}
         if cfg[FRICTION_CUTOFF] > 0.0 and started:
-            b = math.exp(-2 * math.pi * cfg[FRICTION_CUTOFF] * (t - t_prev))
+            b = _decay(state, DECAY_QS, -2 * math.pi * cfg[FRICTION_CUTOFF] * (t - t_prev))
             for i in range(3):
                 state[QS + i] = b * state[QS + i] + (1 - b) * qd[i]
         else:
@@ -104,7 +118,7 @@ def efogm_step(par, cfg, state, t, q, f, trig, ws, out):
     u = (u0, u1, u2)
     if started:
         dt = t - t_prev
-        a = math.exp(-cfg[GAIN] * dt)
+        a = _decay(state, DECAY_R, -cfg[GAIN] * dt)
         for i in range(3):
             state[R + i] = a * state[R + i] + (1 - a) * ((p[i] - state[P_PREV + i]) / dt
                                                          - 0.5 * (u[i] + state[U_PREV + i]))
@@ -189,30 +203,34 @@ def project(cfg, jac, m, tau, ws, out):
     return SINGULAR
 
 
-@njit(cache=True, error_model="numpy")
-def _dot3(w, i, j):
-    return w[i] * w[j] + w[i + 1] * w[j + 1] + w[i + 2] * w[j + 2]
+@njit(cache=True, error_model="numpy", inline="always")
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@njit(cache=True, error_model="numpy")
-def _cross3(w, i, j, out):
-    w[out] = w[i + 1] * w[j + 2] - w[i + 2] * w[j + 1]
-    w[out + 1] = w[i + 2] * w[j] - w[i] * w[j + 2]
-    w[out + 2] = w[i] * w[j + 1] - w[i + 1] * w[j]
+@njit(cache=True, error_model="numpy", inline="always")
+def _cross(a, b):
+    return a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
 
 
-# closed-form scratch in ws (the KKT area, unused until the closed form fails):
-# js (3 × 6, row-scaled J_epᵀ), r, c_0, c_1, c_2 (free columns of js), u, t, free, weighted
-_JS, _R, _C, _U, _T, _FREE, _WEIGHTED = WS_KKT, WS_KKT + 18, WS_KKT + 21, WS_KKT + 30, WS_KKT + 33, \
-    WS_KKT + 36, WS_KKT + 42
+@njit(cache=True, error_model="numpy", inline="always")
+def _scaled_row(jac, i, norm, tau_i, w):
+    """Row i of J_epᵀ over its norm and r_i = τ̂e_i/norm − (row · Wse), summed in k order."""
+    row = (jac[i] / norm, jac[3 + i] / norm, jac[6 + i] / norm, jac[9 + i] / norm, jac[12 + i] / norm,
+           jac[15 + i] / norm)
+    r = tau_i / norm
+    for k in range(6):
+        r -= row[k] * w[k]
+    return row, r
 
 
-@njit(cache=True, error_model="numpy")
-def project_closed(cfg, jac, m, tau, ws, out):
+@njit(cache=True, error_model="numpy", inline="always")
+def project_closed(cfg, jac, m, tau, out):
     """Eq 31 in closed form for a diagonal Se (:mod:`estimators._projection_closed`, one sample):
     |free| = m: J_U x_U = r by Cramer's rule; |free| = 2, m = 3: x_P = S_P⁻¹ a (uᵀr)/(aᵀS_P⁻¹a),
     u = c₁ × c₂, a = J_Pᵀ u, then x_U from the 2×2 normal equations. False where ill-posed
-    (then the KKT route decides). r = τ̂e − J Wse; vectors of length m padded with zeros."""
+    (then the KKT route decides). r = τ̂e − J Wse; rows beyond m are zero. Free columns and
+    S_P⁻¹ come precomputed in cfg (FREE, NFREE, SINV); no workspace."""
     s0 = s1 = s2 = 0.0
     for k in range(6):
         s0 += jac[3 * k] * jac[3 * k]
@@ -222,74 +240,65 @@ def project_closed(cfg, jac, m, tau, ws, out):
     big = max(n0, n1, n2 if m == 3 else 0.0)
     if not (n0 > ROW_FLOOR * big and n1 > ROW_FLOOR * big and n2 > ROW_FLOOR * big):
         return False  # a row the KKT route drops (β ≈ 0)
-    for i in range(3):
-        ni = n0 if i == 0 else (n1 if i == 1 else n2)
-        acc = tau[i] / ni if i < m else 0.0
-        for k in range(6):
-            v = jac[3 * k + i] / ni if i < m else 0.0
-            ws[_JS + 6 * i + k] = v
-            acc -= v * cfg[WSE + k]
-        ws[_R + i] = acc
-    nf = nw = 0
+    w = (cfg[WSE], cfg[WSE + 1], cfg[WSE + 2], cfg[WSE + 3], cfg[WSE + 4], cfg[WSE + 5])
+    row0, r0 = _scaled_row(jac, 0, n0, tau[0], w)
+    row1, r1 = _scaled_row(jac, 1, n1, tau[1], w)
+    if m == 3:
+        row2, r2 = _scaled_row(jac, 2, n2, tau[2], w)
+    else:
+        row2, r2 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 0.0
+    r = (r0, r1, r2)
+    nf, f0, f1, f2 = int(cfg[NFREE]), int(cfg[FREE]), int(cfg[FREE + 1]), int(cfg[FREE + 2])
+    c0 = (row0[f0], row1[f0], row2[f0])
+    c1 = (row0[f1], row1[f1], row2[f1]) if nf > 1 else (0.0, 0.0, 0.0)
+    c2 = (row0[f2], row1[f2], row2[f2]) if nf > 2 else (0.0, 0.0, 0.0)
     for k in range(6):
-        if cfg[SE + 7 * k] == 0.0:
-            ws[_FREE + nf] = k
-            nf += 1
-        else:
-            ws[_WEIGHTED + nw] = k
-            nw += 1
-    for f in range(3):
-        for i in range(3):
-            ws[_C + 3 * f + i] = ws[_JS + 6 * i + int(ws[_FREE + f])] if f < nf else 0.0
-    for k in range(6):
-        out[k] = cfg[WSE + k]
-    c0, c1, c2 = _C, _C + 3, _C + 6
+        out[k] = w[k]
     if nf == m and m == 3:
-        _cross3(ws, c1, c2, _U)
-        det = _dot3(ws, c0, _U)
-        if not abs(det) > _EPS * math.sqrt(_dot3(ws, c0, c0)) * math.sqrt(_dot3(ws, _U, _U)):
+        u = _cross(c1, c2)
+        det = _dot(c0, u)
+        if not abs(det) > _EPS * math.sqrt(_dot(c0, c0)) * math.sqrt(_dot(u, u)):
             return False
-        out[int(ws[_FREE])] += _dot3(ws, _R, _U) / det
-        _cross3(ws, _R, c2, _T)
-        out[int(ws[_FREE + 1])] += _dot3(ws, c0, _T) / det
-        _cross3(ws, c1, _R, _T)
-        out[int(ws[_FREE + 2])] += _dot3(ws, c0, _T) / det
+        out[f0] += _dot(r, u) / det
+        out[f1] += _dot(c0, _cross(r, c2)) / det
+        out[f2] += _dot(c0, _cross(c1, r)) / det
         return True
     if nf == m:
-        det = ws[c0] * ws[c1 + 1] - ws[c0 + 1] * ws[c1]
-        if not abs(det) > _EPS * math.sqrt(_dot3(ws, c0, c0)) * math.sqrt(_dot3(ws, c1, c1)):
+        det = c0[0] * c1[1] - c0[1] * c1[0]
+        if not abs(det) > _EPS * math.sqrt(_dot(c0, c0)) * math.sqrt(_dot(c1, c1)):
             return False
-        out[int(ws[_FREE])] += (ws[_R] * ws[c1 + 1] - ws[_R + 1] * ws[c1]) / det
-        out[int(ws[_FREE + 1])] += (ws[c0] * ws[_R + 1] - ws[c0 + 1] * ws[_R]) / det
+        out[f0] += (r[0] * c1[1] - r[1] * c1[0]) / det
+        out[f1] += (c0[0] * r[1] - c0[1] * r[0]) / det
         return True
-    _cross3(ws, c0, c1, _U)  # ⟂ range(J_U)
-    uu, g11, g12, g22 = _dot3(ws, _U, _U), _dot3(ws, c0, c0), _dot3(ws, c0, c1), _dot3(ws, c1, c1)
+    u = _cross(c0, c1)  # ⟂ range(J_U)
+    uu, g11, g12, g22 = _dot(u, u), _dot(c0, c0), _dot(c0, c1), _dot(c1, c1)
     denom = smax = 0.0
-    for q in range(nw):
-        k = int(ws[_WEIGHTED + q])
-        a = ws[_JS + k] * ws[_U] + ws[_JS + 6 + k] * ws[_U + 1] + ws[_JS + 12 + k] * ws[_U + 2]
-        denom += 1.0 / cfg[SE + 7 * k] * a * a
-        smax = max(smax, 1.0 / cfg[SE + 7 * k])
+    for k in range(6):
+        sk = cfg[SINV + k]  # 1/s_k for a weighted component, 0 for a free one
+        if sk != 0.0:
+            a = row0[k] * u[0] + row1[k] * u[1] + row2[k] * u[2]
+            denom += sk * a * a
+            smax = max(smax, sk)
     if not (uu > _EPS * g11 * g22 and denom > _EPS * uu * smax):
         return False
-    ur = _dot3(ws, _U, _R)
-    for i in range(3):
-        ws[_T + i] = ws[_R + i]  # res = r − J_P x_P
-    for q in range(nw):
-        k = int(ws[_WEIGHTED + q])
-        a = ws[_JS + k] * ws[_U] + ws[_JS + 6 + k] * ws[_U + 1] + ws[_JS + 12 + k] * ws[_U + 2]
-        xk = 1.0 / cfg[SE + 7 * k] * a * (ur / denom)
-        out[k] += xk
-        for i in range(3):
-            ws[_T + i] -= ws[_JS + 6 * i + k] * xk
-    b1, b2 = _dot3(ws, c0, _T), _dot3(ws, c1, _T)
+    ur = _dot(u, r)
+    t0, t1, t2 = r  # res = r − J_P x_P
+    for k in range(6):
+        sk = cfg[SINV + k]
+        if sk != 0.0:
+            a = row0[k] * u[0] + row1[k] * u[1] + row2[k] * u[2]
+            xk = sk * a * (ur / denom)
+            out[k] += xk
+            t0, t1, t2 = t0 - row0[k] * xk, t1 - row1[k] * xk, t2 - row2[k] * xk
+    res = (t0, t1, t2)
+    b1, b2 = _dot(c0, res), _dot(c1, res)
     det = g11 * g22 - g12 * g12
-    out[int(ws[_FREE])] += (g22 * b1 - g12 * b2) / det
-    out[int(ws[_FREE + 1])] += (g11 * b2 - g12 * b1) / det
+    out[f0] += (g22 * b1 - g12 * b2) / det
+    out[f1] += (g11 * b2 - g12 * b1) / det
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def observer_sample(par, cfg, state, t, q, f, ws, tau_out, wrench_out):
     """One update: τ̂e into tau_out (3,), F̂e into wrench_out (6,); ws: workspace
     (:data:`WS_SIZE`); → status code."""
@@ -304,7 +313,7 @@ def observer_sample(par, cfg, state, t, q, f, ws, tau_out, wrench_out):
         tau_out[0], tau_out[1], tau_out[2] = tau
     jac = jacobian(q[0], trig, q[2])
     m = 2 if kind == IFS else 3  # IFS: Fx, Fy only
-    if cfg[CLOSED] != 0.0 and project_closed(cfg, jac, m, tau_out, ws, wrench_out):
+    if cfg[CLOSED] != 0.0 and project_closed(cfg, jac, m, tau_out, wrench_out):
         return OK
     return project(cfg, jac, m, tau_out, ws, wrench_out)
 

@@ -60,6 +60,11 @@ def _settings(kind: int, prior: Prior, *, gain=0.0, cutoff_hz=0.0, friction=Fals
     cfg[ok.SE:ok.SE + 36] = prior.selection.ravel()
     cfg[ok.SW:ok.SW + 6] = prior.selection @ prior.target
     cfg[ok.WSE:ok.WSE + 6] = prior.target
+    diagonal = np.diag(prior.selection)
+    free = np.flatnonzero(diagonal == 0.0)[:3]
+    cfg[ok.FREE:ok.FREE + free.size] = free
+    cfg[ok.NFREE] = np.count_nonzero(diagonal == 0.0)
+    cfg[ok.SINV:ok.SINV + 6] = [0.0 if s == 0.0 else 1.0 / s for s in diagonal]
     return cfg
 
 
