@@ -7,6 +7,10 @@ prior (:class:`Prior`, ``PAPER_PRIOR``), the measurement types (:class:`Measurem
 :func:`save_log`; schema in :mod:`estimators.log_file`).
 """
 
+from models.jit_cache import clear_stale_cache
+
+clear_stale_cache(__file__)  # numba caches stale after a change in another kernel file
+
 from .measurement import Measurement, MeasurementLog, Truth
 from .analytic_model import AnalyticModel, Trajectory
 from .modulus import MODULUS_LAWS, ModulusLaw, modulus_law

@@ -9,9 +9,11 @@ closed-form/Taylor evaluation of the σ-integrals (:mod:`estimators._trigforms`)
 (no allocation); the form banks and eq 31's KKT system use a caller's workspace ``ws``
 (float64, ≥ WS_SIZE), allocated once per update or per batch.
 
-numba caches compiled code per source file: after editing this module, the callers'
-caches (estimators/__pycache__/*.nbi, *.nbc) are rebuilt only if their own file changed;
-delete them when changing a kernel signature or the slot layout.
+numba keys each cached function on its own source file only; ``estimators/__init__.py``
+clears the package's numba cache when any kernel source changed (:mod:`models.jit_cache`),
+so editing a kernel here recompiles its callers in the other files too. The observer-level
+terms (M q̇ and Cᵀq̇ with the forms behind them, Q_f) are ``inline="always"``: numba pastes
+them into the one per-sample observer loop (:mod:`estimators._observer_kernels`).
 """
 
 from __future__ import annotations

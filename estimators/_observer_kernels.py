@@ -7,6 +7,12 @@ update loop exactly. Inputs are the q and tensions the observers build
 (:attr:`estimators.analytic_model.AnalyticModel.record`) and an observer's packed settings
 (layout below). The vectorised model methods and :func:`estimators.projection.project_wrench`
 are the reference these kernels are tested against (tests/test_observer_kernels.py).
+
+The per-sample pieces (:func:`velocity_step`, :func:`static_tau`, :func:`efogm_step`,
+:func:`project_closed`, :func:`observer_sample`) are ``inline="always"`` (pasted in numba's
+IR), so :func:`observer_batch` is one compiled loop without calls on the closed-form path;
+LLVM alone kept the larger helpers as calls, 1.2–1.5× the time per sample. Eq 31's closed
+form works on locals (no workspace traffic); the KKT fallback keeps its workspace.
 """
 
 from __future__ import annotations
