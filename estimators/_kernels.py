@@ -12,8 +12,10 @@ closed-form/Taylor evaluation of the σ-integrals (:mod:`estimators._trigforms`)
 numba keys each cached function on its own source file only; ``estimators/__init__.py``
 clears the package's numba cache when any kernel source changed (:mod:`models.jit_cache`),
 so editing a kernel here recompiles its callers in the other files too. The observer-level
-terms (M q̇ and Cᵀq̇ with the forms behind them, Q_f) are ``inline="always"``: numba pastes
-them into the one per-sample observer loop (:mod:`estimators._observer_kernels`).
+terms (M q̇ with Cᵀq̇, Q_f) are ``inline="always"``: numba pastes them into the one
+per-sample observer loop (:mod:`estimators._observer_kernels`). Inlining ``body`` /
+``drive`` too saved another ~10 % of EFOGM's time per sample but doubled the cold compile
+(it is inlined into every right-hand side of :mod:`estimators._dynamics` as well).
 """
 
 from __future__ import annotations
@@ -68,7 +70,7 @@ def _series_start(par, off):
     return odd, odd + nf, int(par[off + 3])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def segment_forms(par, x, ws):
     """(A, dA, C0, dC0, ddC0, G, dG, H, dH)(x) of estimators._inertia: the Taylor series below
     the switch (Horner in x², nine chains side by side), the closed forms above it."""
@@ -191,12 +193,12 @@ def stiffness(par, b, lc, trig):
     return kb, kg, kl + par[KA] * (lc - par[L0])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _add(x, y):
     return (x[0] + y[0], x[1] + y[1], x[2] + y[2], x[3] + y[3], x[4] + y[4], x[5] + y[5])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def body(par, b, lc, ws):
     """γ-independent entries (bb, gg, LL, bg, bL, gL) of M, their ∂β and ∂Lc (three 6-tuples;
     :meth:`~estimators._inertia.InertiaModel.body`: eq 16, 20 and the discs)."""
@@ -241,7 +243,7 @@ def _discs(par, b, lc, ws):
             (2 * md * lc * jj, 2 * md * lc * q1, 0.0, 0.0, md * jg, 0.0))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def drive(par, b, trig, lc):
     """Σ_j w_j D_j D_jᵀ (eq 21 + hanging weights) entries and their ∂β, ∂γ, ∂Lc (four 6-tuples);
     trig: :func:`cable_trig` of γ."""
@@ -263,7 +265,7 @@ def drive(par, b, trig, lc):
     return m, db, dg, dl
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _quadratic(e, v):
     """½ vᵀ E v for symmetric entries e = (bb, gg, LL, bg, bL, gL)."""
     return 0.5 * (e[0] * v[0] * v[0] + e[1] * v[1] * v[1] + e[2] * v[2] * v[2]) + e[3] * v[0] * v[1] \

@@ -112,17 +112,23 @@ def numba_subpath(package_dir: str | Path) -> str:
     return "_".join([os.path.split(directory)[-1], hashlib.sha1(directory.encode()).hexdigest()])
 
 
-def cache_dirs(package_dir: str | Path) -> list[Path]:
-    """The existing directories numba may keep this package's compiled kernels in."""
+def cache_dirs(package_dir: str | Path, *, create: bool = False) -> list[Path]:
+    """The existing directories numba may keep this package's compiled kernels in; ``create``:
+    make the one numba writes to first (``$NUMBA_CACHE_DIR/<subpath>`` if set, else the in-tree
+    ``__pycache__``), so a cache started after the check carries the current stamp."""
     package_dir = Path(package_dir).resolve()
-    candidates = [package_dir / "__pycache__"]
     from numba.core import config  # the package importing this helper compiles with numba anyway
     from numba.misc.appdirs import AppDirs
 
-    if config.CACHE_DIR:
-        candidates.append(Path(config.CACHE_DIR) / numba_subpath(package_dir))
-    candidates.append(Path(AppDirs(appname="numba", appauthor=False).user_cache_dir) / numba_subpath(package_dir))
-    return [d for d in candidates if d.is_dir()]
+    in_tree = package_dir / "__pycache__"
+    user_dir = Path(config.CACHE_DIR) / numba_subpath(package_dir) if config.CACHE_DIR else None
+    user_wide = Path(AppDirs(appname="numba", appauthor=False).user_cache_dir) / numba_subpath(package_dir)
+    if create:
+        try:
+            (user_dir or in_tree).mkdir(parents=True, exist_ok=True)
+        except OSError:
+            pass  # not writable: numba falls back to another place, checked below if it exists
+    return [d for d in (in_tree, user_dir, user_wide) if d is not None and d.is_dir()]
 
 
 def clear_stale_cache(package_file: str | Path) -> list[Path]:
@@ -131,7 +137,7 @@ def clear_stale_cache(package_file: str | Path) -> list[Path]:
     package_dir = Path(package_file).resolve().parent
     digest = None
     deleted = []
-    for directory in cache_dirs(package_dir):
+    for directory in cache_dirs(package_dir, create=True):
         stamp = directory / STAMP_NAME
         digest = digest or sources_digest(package_dir)
         try:

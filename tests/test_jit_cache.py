@@ -74,6 +74,18 @@ def test_numba_cache_dir_is_guarded_too(project, tmp_path, monkeypatch):
     assert (cache / subpath / jit_cache.STAMP_NAME).read_text().strip() == jit_cache.sources_digest(project)
 
 
+def test_a_fresh_cache_dir_is_stamped_before_numba_writes_to_it(project, tmp_path, monkeypatch):
+    """A cache numba starts after the check must survive the next check (warm start stays warm)."""
+    from numba.core import config
+
+    cache = tmp_path / "fresh-cache"
+    monkeypatch.setattr(config, "CACHE_DIR", str(cache))
+    assert jit_cache.clear_stale_cache(project / "__init__.py") == []
+    nbi, nbc, _ = _fake_cache(cache / jit_cache.numba_subpath(project))                # numba compiles
+    assert jit_cache.clear_stale_cache(project / "__init__.py") == []
+    assert nbi.exists() and nbc.exists()
+
+
 def test_the_real_packages_are_guarded():
     root = Path(__file__).resolve().parents[1]
     est = {p.relative_to(root).as_posix() for p in jit_cache.kernel_sources(root / "estimators")}
