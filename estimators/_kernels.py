@@ -14,8 +14,9 @@ clears the package's numba cache when any kernel source changed (:mod:`models.ji
 so editing a kernel here recompiles its callers in the other files too. The observer-level
 terms (M q̇ with Cᵀq̇, Q_f) are ``inline="always"``: numba pastes them into the one
 per-sample observer loop (:mod:`estimators._observer_kernels`). Inlining ``body`` /
-``drive`` too saved another ~10 % of EFOGM's time per sample but doubled the cold compile
-(it is inlined into every right-hand side of :mod:`estimators._dynamics` as well).
+``drive`` too saved another ~10 % of EFOGM's time per sample but raised the cold compile
+of the estimators' first calls from 30 to 49 CPU s (they would be inlined into every
+right-hand side of :mod:`estimators._dynamics` as well), so they stay calls.
 """
 
 from __future__ import annotations
