@@ -9,9 +9,14 @@ closed-form/Taylor evaluation of the σ-integrals (:mod:`estimators._trigforms`)
 (no allocation); the form banks and eq 31's KKT system use a caller's workspace ``ws``
 (float64, ≥ WS_SIZE), allocated once per update or per batch.
 
-numba caches compiled code per source file: after editing this module, the callers'
-caches (estimators/__pycache__/*.nbi, *.nbc) are rebuilt only if their own file changed;
-delete them when changing a kernel signature or the slot layout.
+numba keys each cached function on its own source file only; ``estimators/__init__.py``
+clears the package's numba cache when any kernel source changed (:mod:`models.jit_cache`),
+so editing a kernel here recompiles its callers in the other files too. The observer-level
+terms (M q̇ with Cᵀq̇, Q_f) are ``inline="always"``: numba pastes them into the one
+per-sample observer loop (:mod:`estimators._observer_kernels`). Inlining ``body`` /
+``drive`` too saved another ~10 % of EFOGM's time per sample but raised the cold compile
+of the estimators' first calls from 30 to 49 CPU s (they would be inlined into every
+right-hand side of :mod:`estimators._dynamics` as well), so they stay calls.
 """
 
 from __future__ import annotations
@@ -269,7 +274,7 @@ def _quadratic(e, v):
         + e[4] * v[0] * v[2] + e[5] * v[1] * v[2]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def momentum_and_rate(par, q, qd, trig, ws):
     """p = M q̇ (eq 34) and Cᵀq̇ = ½ q̇ᵀ (∂M/∂q_k) q̇ (discrepancy 5): two 3-tuples;
     trig: :func:`cable_trig` of γ."""
@@ -281,7 +286,7 @@ def momentum_and_rate(par, q, qd, trig, ws):
     return p, (_quadratic(_add(bb, db), qd), _quadratic(dg, qd), _quadratic(_add(bl, dl), qd))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _shrink(v, deadband):
     """sign(v) max(|v| − deadband, 0)."""
     if v > deadband:
@@ -298,7 +303,7 @@ def friction(par, b, qd, f_tot, dmat):
     return friction_deadband(par, b, qd, f_tot, dmat, 0.0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def friction_deadband(par, b, qd, f_tot, dmat, deadband):
     """:func:`friction` with each sliding speed shrunk by ``deadband`` m/s towards 0,
     ΔL̇_j → sign(ΔL̇_j) max(|ΔL̇_j| − deadband, 0) (0: :func:`friction`). → 3-tuple."""
