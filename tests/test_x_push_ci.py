@@ -9,9 +9,11 @@ once per test session into a temporary cache), orientation-based q, arc routing 
 5 s ramp, MAE over the push window (pre-roll excluded), |ΔF| in N, measured on seeds 0/1/2:
     IFS (every Lc mode)  0.0588 / 0.0578 / 0.0577
     EIFS   constant 0.2705 / 0.2540 / 0.2559   model 0.2184 / 0.2184 / 0.2187
-           oracle 0.1967 / 0.1319 / 0.1631     simulated 0.0735 / 0.0724 / 0.0738
-    EFOGM  constant 0.2846 / 0.2672 / 0.2693   model 0.2344 / 0.2338 / 0.2339
-           oracle 0.1813 / 0.1201 / 0.1496     simulated 0.0728 / 0.0723 / 0.0726
+           oracle 0.1967 / 0.1319 / 0.1631     simulated 0.0731 / 0.0720 / 0.0733
+    EFOGM  constant 0.2854 / 0.2680 / 0.2702   model 0.2353 / 0.2347 / 0.2347
+           oracle 0.1815 / 0.1206 / 0.1500     simulated 0.0733 / 0.0728 / 0.0729
+(the calibration includes its step response: EFOGM's model carries the identified bending
+inertia and damping, docs/calibration.md).
 Each threshold is the largest measurement × 1.25, rounded up, so a regression of more than
 ~20 % fails while noise and float-level platform changes do not. The seed-to-seed spread is
 ≤ 7 % except with the twin's own Lc (``oracle``, up to 50 %): there the Fz error comes from the
@@ -61,13 +63,16 @@ def test_ignoring_axial_compression_hurts(result):
             assert mae[est]["constant"]["norm"] > 1.3 * mae[est][tracked]["norm"]
 
 
-def test_efogm_beats_eifs_with_real_time_lc(result):
-    """Paper: EFOGM beats EIFS with real-time Lc (0.0293 vs 0.0866 N). Reproduced on |ΔF| with the
-    paper's real-time Lc (``simulated``) on every seed, by a margin of only 0.1–1.6 % (0.0723–0.0728
-    vs 0.0724–0.0738 N); on Fx it is reversed (EFOGM 0.054–0.055 vs EIFS 0.036–0.037 N). NOT
-    reproduced, and not asserted: the paper's tie with constant Lc (EFOGM ~5 % worse here)."""
+def test_efogm_ties_eifs_with_real_time_lc(result):
+    """Paper: EFOGM beats EIFS with real-time Lc (0.0293 vs 0.0866 N). NOT reproduced with the
+    calibrated parameters: with the paper's real-time Lc (``simulated``) the two tie on |ΔF|
+    (EFOGM 0.0733 / 0.0728 / 0.0729 vs EIFS 0.0731 / 0.0720 / 0.0733 N on seeds 0–2, within
+    1.1 %), and on Fx EFOGM is worse (0.055–0.056 vs 0.036–0.037 N). With the nominal parameters
+    EFOGM was ahead (|ΔF| 0.060 vs 0.072 N, docs/estimators.md). Asserted: the tie, within 3 %,
+    so that a change that separates them (either way) is noticed."""
     mae = result.summary["mae_N"]
-    assert mae["EFOGM"]["simulated"]["norm"] < mae["EIFS"]["simulated"]["norm"]
+    ratio = mae["EFOGM"]["simulated"]["norm"] / mae["EIFS"]["simulated"]["norm"]
+    assert abs(ratio - 1.0) < 0.03, ratio
 
 
 def test_mocap_lc_is_unusable(result):
