@@ -267,21 +267,43 @@ def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step):
 
     f_stage_of(times (S,)) → (S, 3) actuator tensions N and w_stage_of (None or the same
     → (S, 6)) give the forcing at all stage times at once. Returns (t, q, qd, nfev).
+    The intervals are integrated in runs of about STAGE_CHUNK stage times, the state carried
+    over exactly (an interval's forcing depends on that interval alone), so memory does not
+    grow with the span integrated.
     """
-    par, l0 = model.record.packed, model.params.length
+    l0 = model.params.length
     substeps = np.maximum(1, np.ceil(np.diff(t_eval) / step - 1e-9)).astype(np.int64)
+    y = np.empty((t_eval.size, 6))
+    y[0] = _initial_state(q0, qd0, l0)
+    stages = np.cumsum(2 * substeps)  # stage times up to the end of each interval
+    nfev, start = 0, 0
+    while start < substeps.size:  # the intervals [start, stop) of t_eval
+        done = stages[start - 1] if start else 0
+        stop = max(start + 1, int(np.searchsorted(stages, done + STAGE_CHUNK, "right")))
+        nfev += _rk4_run(model, y, t_eval, substeps, start, stop, f_stage_of, w_stage_of)
+        start = stop
+    if not np.all(np.isfinite(y)):
+        raise RuntimeError(f"simulate: RK4 diverged with step {step!r} s (reduce step)")
+    q, qd = _split_state(y, l0)
+    return t_eval.copy(), q, qd, int(nfev)
+
+
+STAGE_CHUNK = 1 << 16  # stage times per run of intervals: forcing buffers 2**16 x 9 float64 = 4.7 MB
+
+
+def _rk4_run(model, y, t_eval, substeps, start, stop, f_stage_of, w_stage_of) -> int:
+    """RK4 over the intervals [start, stop) of t_eval from the state y[start] (6,); fills
+    y[start + 1 : stop + 1] in place. Returns the number of right-hand-side evaluations."""
     starts = [t_eval[k] + (np.arange(2 * m) / (2 * m)) * (t_eval[k + 1] - t_eval[k])
-              for k, m in enumerate(substeps)]
-    times = np.concatenate(starts + [t_eval[-1:]])
+              for k, m in zip(range(start, stop), substeps[start:stop])]
+    times = np.concatenate(starts + [t_eval[stop:stop + 1]])
     f_stage = np.ascontiguousarray(model.total_tensions(f_stage_of(times)), dtype=float)
     w_stage = np.zeros((times.size, 6)) if w_stage_of is None else \
         np.ascontiguousarray(w_stage_of(times), dtype=float)
     if f_stage.shape != (times.size, 3) or w_stage.shape != (times.size, 6):
         raise ValueError(f"simulate: forcing at {times.size} stage times must have shapes "
                          f"({times.size}, 3) and ({times.size}, 6), got {f_stage.shape}, {w_stage.shape}")
-    y, nfev = _rk4(par, _initial_state(q0, qd0, l0), t_eval, substeps, f_stage, w_stage, w_stage_of is not None,
-                   REFINE)
-    if not np.all(np.isfinite(y)):
-        raise RuntimeError(f"simulate: RK4 diverged with step {step!r} s (reduce step)")
-    q, qd = _split_state(y, l0)
-    return t_eval.copy(), q, qd, int(nfev)
+    out, nfev = _rk4(model.record.packed, y[start], t_eval[start:stop + 1], substeps[start:stop], f_stage, w_stage,
+                     w_stage_of is not None, REFINE)
+    y[start + 1:stop + 1] = out[1:]
+    return nfev

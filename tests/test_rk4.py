@@ -81,3 +81,25 @@ def test_rk4_input_checks():
     with pytest.raises(ValueError, match="shape"):
         model.simulate([0.0, 0.01], q0, np.zeros(3), lambda t: np.zeros(3), method="RK4", step=1e-3,
                        vectorized=True)
+
+
+def test_rk4_in_runs_equals_one_run_bit_for_bit(monkeypatch):
+    """The integration split into runs of a few intervals (bounded memory) gives exactly the
+    numbers of one run over all of them: the state is carried over, each interval's forcing is
+    its own. Friction, a push ramp and the E(β) jump of eq46 included; uneven intervals."""
+    from estimators import _dynamics
+
+    model = AnalyticModel(P7, modulus="eq46", hanging_masses=(0.5, 0.0, 0.0))
+    q0 = model.solve_static(np.zeros(3))
+    t = np.cumsum(np.r_[0.0, np.random.default_rng(0).uniform(2e-3, 9e-3, 300)])
+
+    def wrench(times):
+        return np.outer(np.clip(times / t[-1], 0, 1) * 1.5, [1.0, 0, 0, 0, 0, 0])
+
+    def run(chunk):
+        monkeypatch.setattr(_dynamics, "STAGE_CHUNK", chunk)
+        return model.simulate(t, q0, np.zeros(3), np.zeros(3), wrench, method="RK4", step=1e-3, vectorized=True)
+
+    whole, runs = run(10**9), run(37)
+    assert np.max(whole.q[:, 0]) > 0.2  # crosses the modulus break
+    assert np.array_equal(whole.q, runs.q) and np.array_equal(whole.qd, runs.qd) and whole.nfev == runs.nfev
