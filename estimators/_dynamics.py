@@ -237,15 +237,26 @@ def _initial_state(q0, qd0, l0):
     return y0
 
 
+def _start(q0, qd0, l0, start_state):
+    """The integrator's initial y (6,): from q0, qd0, or a given state (checked)."""
+    if start_state is None:
+        return _initial_state(q0, qd0, l0)
+    y = np.asarray(start_state, dtype=float)
+    if y.shape != (6,) or not np.all(np.isfinite(y)):
+        raise ValueError(f"start_state must be a finite (6,) state [β, γ, Lc − L0, β̇, γ̇, L̇c], got {y!r}")
+    return y.copy()
+
+
 def _split_state(y, l0):
     y = y.copy()
     y[:, 2] += l0
     return y[:, :3], y[:, 3:]
 
 
-def integrate(model, t_eval, q0, qd0, f_of, w_of, *, rtol, atol, method):
+def integrate(model, t_eval, q0, qd0, f_of, w_of, *, rtol, atol, method, start_state=None):
     """solve_ivp on y = [β, γ, Lc − L0, β̇, γ̇, L̇c] (Lc shifted so rtol acts on its variation),
-    the compiled kernel as right-hand side. f_of(t) → (3,) N, w_of None or w_of(t) → (6,)."""
+    the compiled kernel as right-hand side. f_of(t) → (3,) N, w_of None or w_of(t) → (6,).
+    start_state: y (6,) to start from instead of q0, qd0. Returns (t, q, qd, nfev, y at t[-1])."""
     par, l0 = model.record.packed, model.params.length
     no_wrench = np.zeros(6)
 
@@ -253,20 +264,22 @@ def integrate(model, t_eval, q0, qd0, f_of, w_of, *, rtol, atol, method):
         w = no_wrench if w_of is None else np.asarray(w_of(t), dtype=float)
         return _rate(par, y, model.total_tensions(f_of(t)), w, w_of is not None)
 
-    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), _initial_state(q0, qd0, l0), method=method,
+    sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), _start(q0, qd0, l0, start_state), method=method,
                     t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"simulate: solve_ivp failed: {sol.message}")
     q, qd = _split_state(sol.y.T, l0)
-    return sol.t, q, qd, int(sol.nfev)
+    return sol.t, q, qd, int(sol.nfev), sol.y[:, -1].copy()
 
 
-def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step):
+def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step, start_state=None):
     """Fixed-step RK4: every t_eval interval split into ⌈Δt/step⌉ equal steps (a step across
     a jump of E(β) redone in REFINE substeps).
 
     f_stage_of(times (S,)) → (S, 3) actuator tensions N and w_stage_of (None or the same
-    → (S, 6)) give the forcing at all stage times at once. Returns (t, q, qd, nfev).
+    → (S, 6)) give the forcing at all stage times at once. ``start_state``: the integrator's
+    state y (6,) = [β, γ, Lc − L0, β̇, γ̇, L̇c] to start from instead of q0, qd0 (an earlier
+    run's last one: continuing exactly). Returns (t, q, qd, nfev, y at t_eval[-1]).
     The intervals are integrated in runs of about STAGE_CHUNK stage times, the state carried
     over exactly (an interval's forcing depends on that interval alone), so memory does not
     grow with the span integrated.
@@ -274,7 +287,7 @@ def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step):
     l0 = model.params.length
     substeps = np.maximum(1, np.ceil(np.diff(t_eval) / step - 1e-9)).astype(np.int64)
     y = np.empty((t_eval.size, 6))
-    y[0] = _initial_state(q0, qd0, l0)
+    y[0] = _start(q0, qd0, l0, start_state)
     stages = np.cumsum(2 * substeps)  # stage times up to the end of each interval
     nfev, start = 0, 0
     while start < substeps.size:  # the intervals [start, stop) of t_eval
@@ -285,7 +298,7 @@ def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step):
     if not np.all(np.isfinite(y)):
         raise RuntimeError(f"simulate: RK4 diverged with step {step!r} s (reduce step)")
     q, qd = _split_state(y, l0)
-    return t_eval.copy(), q, qd, int(nfev)
+    return t_eval.copy(), q, qd, int(nfev), y[-1].copy()
 
 
 STAGE_CHUNK = 1 << 16  # stage times per run of intervals: forcing buffers 2**16 x 9 float64 = 4.7 MB

@@ -38,12 +38,13 @@ __all__ = ["AnalyticModel", "Trajectory"]
 
 @dataclass(frozen=True)
 class Trajectory:
-    """simulate() output: t (N,) s, q (N, 3), qd (N, 3); nfev right-hand-side calls."""
+    """simulate() output: t (N,) s, q (N, 3), qd (N, 3); nfev RHS calls; end_state: y (6,) at t[-1]."""
 
     t: np.ndarray
     q: np.ndarray
     qd: np.ndarray
     nfev: int
+    end_state: np.ndarray | None = None
 
 
 def _array(name, value, last: int, like: np.ndarray | None = None, nonneg: bool = False):
@@ -364,7 +365,7 @@ class AnalyticModel:
 
     def simulate(self, t_eval, q0, qd0, tensions, wrench=None, *, rtol: float = 1e-8,
                  atol: float = 1e-11, method: str = "DOP853", step: float | None = None,
-                 vectorized: bool = False) -> Trajectory:
+                 vectorized: bool = False, start_state=None) -> Trajectory:
         """Integrate eq 29 from t_eval[0] to t_eval[-1]; the states at t_eval.
 
         tensions: (3,) N or a callable t → (3,). wrench: None, (6,) or a callable t → (6,).
@@ -375,7 +376,8 @@ class AnalyticModel:
         most ``step`` s (each t_eval interval split evenly), fully compiled, its cost set by
         the step count alone. RK4 is stable for step · ω_max < 2.8 (ω_max the fastest mode,
         rad/s, or friction's rate v ↦ Q_f/M near zero sliding speed); its error is O(step⁴).
-        RuntimeError if the solver fails or RK4 diverges.
+        RuntimeError if the solver fails or RK4 diverges. start_state: an earlier ``end_state``
+        to continue from instead of q0, qd0 (exactly: they would round Lc − L0).
         """
         t_eval = np.asarray(t_eval, dtype=float)
         if t_eval.ndim != 1 or len(t_eval) < 2 or np.any(np.diff(t_eval) <= 0):
@@ -389,10 +391,10 @@ class AnalyticModel:
         f0 = f_of(t_eval[:1])[0] if vectorized else f_of(t_eval[0])
         _array("tensions(t0)", f0, 3, nonneg=True)
         if method == "RK4":
-            t, q, qd, nfev = _dynamics.integrate_rk4(self, t_eval, q0, qd0, *_dynamics.stacked(f_of, w_of, vectorized),
-                                                     step=float(step))
+            t, q, qd, nfev, end = _dynamics.integrate_rk4(self, t_eval, q0, qd0, *_dynamics.stacked(
+                f_of, w_of, vectorized), step=float(step), start_state=start_state)
         else:
-            t, q, qd, nfev = _dynamics.integrate(self, t_eval, q0, qd0, *_dynamics.single(f_of, w_of, vectorized),
-                                                 rtol=rtol, atol=atol, method=method)
-        return Trajectory(t=t, q=q, qd=qd, nfev=nfev)
+            t, q, qd, nfev, end = _dynamics.integrate(self, t_eval, q0, qd0, *_dynamics.single(f_of, w_of, vectorized),
+                                                      rtol=rtol, atol=atol, method=method, start_state=start_state)
+        return Trajectory(t=t, q=q, qd=qd, nfev=nfev, end_state=end)
 

@@ -110,8 +110,11 @@ class LcSelector:
             q[2] = m.truth.q[2]
         return q
 
-    def q_batch(self, log: MeasurementLog) -> np.ndarray:
-        """(N, 3) for a whole log; the same numbers as :meth:`q` sample by sample."""
+    def q_batch(self, log: MeasurementLog, *, reset: bool = True) -> np.ndarray:
+        """(N, 3) for a whole log; the same numbers as :meth:`q` sample by sample.
+
+        ``reset=False``: ``log`` continues the samples already seen (the ``simulated`` mode's
+        integration goes on from the last of them instead of starting at rest)."""
         q = np.array(log.q_position if self.q_source == "position" else log.q_orientation)
         if self.lc_mode == "constant":
             q[:, 2] = self._nominal(log.tensions[0])
@@ -120,7 +123,7 @@ class LcSelector:
         elif self.lc_mode == "simulated":
             if log.true_wrench is None:
                 raise ValueError("lc_mode = 'simulated' needs the known push (true_wrench)")
-            q[:, 2] = self._simulation.batch(log.time, log.tensions, log.true_wrench)[:, 2]
+            q[:, 2] = self._simulation.batch(log.time, log.tensions, log.true_wrench, reset=reset)[:, 2]
         elif self.lc_mode == "oracle":
             if log.true_q is None:
                 raise ValueError("lc_mode = 'oracle' needs the true q (truth.q; simulation only)")

@@ -43,7 +43,7 @@ class SimulatedLc:
 
     def reset(self) -> None:
         self._t = None
-        self._q = self._qd = self._f = self._w = None
+        self._q = self._qd = self._f = self._w = self._state = None
 
     def update(self, time: float, tensions, wrench) -> np.ndarray:
         """q (3,) at ``time`` s given the gauge tensions (3,) N and the known push wrench (6,)."""
@@ -59,23 +59,36 @@ class SimulatedLc:
             traj = self.model.simulate(np.array([self._t, time]), self._q, self._qd,
                                        _interp(self._t, time, self._f, f), _interp(self._t, time, self._w, w),
                                        method="RK4", step=self.step, vectorized=True)
-            self._q, self._qd = traj.q[-1], traj.qd[-1]
+            self._q, self._qd, self._state = traj.q[-1], traj.qd[-1], traj.end_state
         self._t, self._f, self._w = float(time), f, w
         return self._q.copy()
 
-    def batch(self, time, tensions, wrench) -> np.ndarray:
-        """q (N, 3) for a whole log: time (N,) s, tensions (N, 3) N, wrench (N, 6); as :meth:`update`."""
+    def batch(self, time, tensions, wrench, *, reset: bool = True) -> np.ndarray:
+        """q (N, 3) for a whole log: time (N,) s, tensions (N, 3) N, wrench (N, 6); as :meth:`update`.
+
+        ``reset=False`` after earlier samples: the integration continues from the last of them
+        (the integrator's own state and the inputs), so consecutive segments give exactly the
+        numbers of one batch."""
         t = np.asarray(time, dtype=float)
         f = np.clip(np.asarray(tensions, dtype=float), 0.0, None)
         w = np.asarray(wrench, dtype=float)
-        self.reset()
-        q0 = self.update(t[0], f[0], w[0])
-        if len(t) == 1:
-            return q0[None, :]
+        resume = not reset and self._t is not None
+        if resume:
+            if not t[0] > self._t:
+                raise ValueError(f"time[0] = {t[0]!r} must be after the previous sample's {self._t!r}")
+            t, f, w = np.r_[self._t, t], np.vstack([self._f, f]), np.vstack([self._w, w])
+            q0, qd0 = self._q, self._qd
+        else:
+            self.reset()
+            q0, qd0 = self.update(t[0], f[0], w[0]), np.zeros(3)
+            if len(t) == 1:
+                return q0[None, :]
 
         def of(x):
             return lambda times: np.stack([np.interp(times, t, x[:, k]) for k in range(x.shape[1])], axis=1)
 
-        traj = self.model.simulate(t, q0, np.zeros(3), of(f), of(w), method="RK4", step=self.step, vectorized=True)
+        traj = self.model.simulate(t, q0, qd0, of(f), of(w), method="RK4", step=self.step, vectorized=True,
+                                   start_state=self._state if resume else None)
         self._t, self._q, self._qd, self._f, self._w = float(t[-1]), traj.q[-1], traj.qd[-1], f[-1], w[-1]
-        return traj.q
+        self._state = traj.end_state
+        return traj.q[1:] if resume else traj.q

@@ -12,6 +12,7 @@ reference force/torque sensor gives the wrench alone, a plain lab log none. nump
 
 from __future__ import annotations
 
+import copy
 from dataclasses import InitVar, dataclass, field
 from functools import cached_property
 
@@ -141,6 +142,19 @@ class MeasurementLog:
 
     def __len__(self) -> int:
         return self.time.size
+
+    def segment(self, start: int, stop: int) -> "MeasurementLog":
+        """Samples [start, stop) as a log sharing this one's arrays (views, q included: the
+        same numbers as the whole log's rows, nothing recomputed or copied)."""
+        n = self.time.size
+        if not (isinstance(start, (int, np.integer)) and isinstance(stop, (int, np.integer)) and 0 <= start < stop <= n):
+            raise ValueError(f"segment [{start!r}, {stop!r}) is out of range: need 0 <= start < stop <= {n}")
+        out = copy.copy(self)
+        for name in ("time", "tip_position", "tip_rotation", "tensions", "q_position", "q_orientation", *TRUTH_FIELDS):
+            value = getattr(self, name)
+            if value is not None:
+                setattr(out, name, value[start:stop])
+        return out
 
     @classmethod
     def from_measurements(cls, measurements) -> "MeasurementLog":

@@ -9,7 +9,8 @@ Every observer has ``reset()`` and ``update(measurement) → Estimate``; ``batch
 :class:`~estimators.measurement.MeasurementLog`. Both run one compiled kernel per sample
 (:func:`estimators._observer_kernels.observer_sample`; the batch is a compiled loop over
 it), so a batch gives exactly the numbers of ``reset()`` followed by ``update`` on every
-sample.
+sample, and ``batch(segment, reset=False)`` over consecutive segments of a log
+(``MeasurementLog.segment``) exactly the numbers of one batch over the whole log.
 
 ``ESTIMATORS`` holds these three; ``OBSERVERS`` adds the shape-aware SAFE
 (:mod:`estimators.shape`) and SAFE-Fz0 (SAFE with IFS's prior), which take no Lc mode.
@@ -109,10 +110,13 @@ class _Observer:
             _raise(code, f"got t = {measurement.time!r} after {t_prev!r}")
         return Estimate(time=measurement.time, wrench=wrench, tau=tau, q=q)
 
-    def batch(self, log: MeasurementLog) -> EstimateLog:
+    def batch(self, log: MeasurementLog, *, reset: bool = True) -> EstimateLog:
+        """Every sample of ``log``; ``reset=False`` continues from the state the previous samples
+        left (a log run in consecutive segments gives the numbers of one batch over it)."""
         _check_tensions(log.tensions, self.tension_tolerance)
-        self.reset()
-        q = np.ascontiguousarray(self.lc.q_batch(log))
+        if reset:
+            self.reset()
+        q = np.ascontiguousarray(self.lc.q_batch(log, reset=reset))
         n = len(log.time)
         tau, wrench = np.empty((n, 3)), np.empty((n, 6))
         code, row = ok.observer_batch(self._par, self._cfg, self._state, np.ascontiguousarray(log.time, dtype=float),

@@ -228,9 +228,11 @@ class SAFE:
         return CovEstimate(time=time, wrench=w, tau=tau, q=q_cc,
                            covariance=self.basis @ self.cov @ self.basis.T)
 
-    def batch(self, log: MeasurementLog) -> CovEstimateLog:
-        """reset(), then update on every sample of ``log``, stacked."""
-        self.reset()
+    def batch(self, log: MeasurementLog, *, reset: bool = True) -> CovEstimateLog:
+        """reset() (unless ``reset`` is False: continue from the previous samples), then update
+        on every sample of ``log``, stacked."""
+        if reset:
+            self.reset()
         out = [self.update(log[i]) for i in range(len(log))]
         return CovEstimateLog(time=log.time.copy(), wrench=np.array([e.wrench for e in out]),
                               tau=np.array([e.tau for e in out]), q=np.array([e.q for e in out]),

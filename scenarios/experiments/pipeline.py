@@ -55,7 +55,8 @@ class ForceScore:
     """An estimate's tip-force error against the truth.
 
     Attributes:
-        error: (N, 3) N, estimated − true force, every sample.
+        error: (N, 3) N, estimated − true force, every sample (None when scored in segments:
+            ``scenarios.experiments.push_stream``).
         mae: (3,) N, mean |error| per axis over the scored window.
         mae_norm: N, mean |ΔF| (Euclidean norm of the error) over the window.
     """

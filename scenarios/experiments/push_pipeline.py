@@ -18,12 +18,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
-from estimators.lc_modes import LC_MODES, USES_KNOWN_PUSH
+from estimators.lc_modes import LC_MODES
 from estimators.log_file import save_log
 from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OBSERVERS
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
 from scenarios.experiments.lab import step_times, to_log
 from scenarios.experiments.materials import twin_material as _twin_material
+from scenarios.experiments import push_stream
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
                                             estimate, score_covariance, score_forces, validity_warnings)
 from scenarios.io import names
@@ -317,17 +318,7 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
               scores: dict, q_model: np.ndarray | None, params: dict | None = None) -> ScenarioResult:
     """Series (named by ``scenarios.io.names``), frames with the estimated forces, summary, MAE table."""
     log, t = run.log, run.t
-    q_measured = log.q_position if config.q_source == "position" else log.q_orientation  # what the estimators use
-    series = {}
-    for k in range(3):
-        series[names.q(k, "true")] = log.true_q[:, k]
-        series[names.q(k, "measured")] = q_measured[:, k]
-    for j in range(3):
-        series[names.tension(j + 1, "true")] = log.true_tensions[:, j]
-        series[names.tension(j + 1, "measured")] = log.tensions[:, j]
-    true_f = log.true_wrench[:, :3]
-    for a, ax in enumerate(AXES):
-        series[names.force(ax, "true")] = true_f[:, a]
+    series = push_stream.lab_series(log, _q_measured(config, log))
     mae: dict = {}
     covariance: dict = {}
     for key, out in estimates.items():
@@ -341,7 +332,7 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
         if consistency is not None:  # an observer reporting its covariance (SAFE)
             for a, ax in enumerate(AXES):
                 series[names.force_sigma(ax, key.label)] = np.sqrt(np.maximum(out.covariance[:, a, a], 0.0))
-        if key.estimator == "EIFS" or (key.estimator == "EFOGM" and "EIFS" not in config.estimators):
+        if key.estimator == _lc_series_from(config):
             series[names.q("Lc", key.lc_mode)] = out.q[:, 2]
     for fr in run.frames:
         k = int(np.argmin(np.abs(t - fr.time)))
@@ -351,23 +342,23 @@ def to_result(config: PushConfig, *, robot, seed: int, name: str, run: PushRun, 
     if q_model is not None:
         for k in range(3):
             series[names.q(k, "analytic")] = q_model[:, k]
-    window = run.window
-    summary = {"robot": robot.name, "direction": run.direction.tolist(), "twin_material": run.material,
-               "estimator_modulus": law, "routing": config.routing, "q_source": config.q_source,
-               "prior": config.prior, "n_samples": len(t), "n_samples_mae": int(window.sum()),
-               "mae_window_s": [float(t[window][0]), float(t[window][-1])],
-               "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
-               "mae_N": mae, "error_statistics_N": {e: {m: scores[ObserverKey(e, m)].statistics for m in modes}
-                                                    for e, modes in mae.items()},
-               "lc_modes_using_known_push": [m for m in config.lc_modes if m in USES_KNOWN_PUSH],
-               "covariance": covariance, "as_built": run.as_built}
-    if params is not None:
-        summary["estimator_params"] = params
+    summary = push_stream.summary(config, robot=robot, run=run, law=law, mae=mae, scores=scores,
+                                  covariance=covariance, params=params)
     header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
     rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
     return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
                           time=t, series=series, frames=run.frames, summary=summary, tables={"mae": (header, rows)},
                           lab_log=log, warnings=validity_warnings(robot, log.true_q[:, 0]))
+
+
+def _q_measured(config: PushConfig, log: MeasurementLog) -> np.ndarray:
+    """(N, 3) the q the estimators use (``q_source``)."""
+    return log.q_position if config.q_source == "position" else log.q_orientation
+
+
+def _lc_series_from(config: PushConfig) -> str:
+    """The estimator whose Lc per mode is written as q/Lc/<mode> (EIFS, else EFOGM)."""
+    return "EIFS" if "EIFS" in config.estimators else "EFOGM"
 
 
 def save_lab_log(result: ScenarioResult, path) -> None:
@@ -377,18 +368,20 @@ def save_lab_log(result: ScenarioResult, path) -> None:
 
 
 def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) -> ScenarioResult:
-    """Run one push experiment on ``robot`` (RobotParams): simulate → estimate → score → result."""
+    """Run one push experiment on ``robot`` (RobotParams): simulate → estimate → score → result, the
+    middle stages in segments (``scenarios.experiments.push_stream``: memory flat in simulated time)."""
     progress = progress or (lambda *_: None)
     run = simulate(config, robot=robot, seed=seed, progress=progress)
     progress(1.0, f"estimator parameters: {config.estimator_params}")
     params = estimator_parameters(config, robot, run.material, seed)
     law, model = params.law, params.model
-    estimates = estimate(corrected_log(run.log, params), observers(config, model))
-    scores = score(run, estimates)
+    streamed = push_stream.estimate_and_score(run, corrected_log(run.log, params), observers(config, model),
+                                              q_measured=_q_measured(config, run.log),
+                                              lc_series_from=_lc_series_from(config))
     q_model = None
     if config.simulate_model:
         progress(1.0, "analytic dynamic simulation")
         sim_law = law if params.source == "nominal" else params.model.modulus
         q_model = simulate_model(config, params.model.params, sim_law, run.direction, run.t)
-    return to_result(config, robot=robot, seed=seed, name=name, run=run, law=law, estimates=estimates,
-                     scores=scores, q_model=q_model, params=params.summary())
+    return push_stream.to_result(config, robot=robot, seed=seed, name=name, run=run, law=law, streamed=streamed,
+                                 q_model=q_model, params=params.summary())

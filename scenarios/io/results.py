@@ -13,18 +13,17 @@ import csv
 import io
 import json
 import math
-import os
 import re
-import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from models.validation import number
 from scenarios.io import names
+from scenarios.io.series_files import atomic_stream, write_group_csv, write_tidy
+from scenarios.io.spool import SeriesSpool
 
 __all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "atomic_write", "to_jsonable",
            "format_text_table", "tidy_table",
@@ -115,7 +114,8 @@ class ScenarioResult:
         config: JSON-able description of the run (scenario config, robot, seed).
         time: (N,) s, the default time base of ``series``.
         series: {key: (N,) or (M_g,) array}; aligned with ``time`` or with
-            ``group_time[group]`` if the key's group has its own base.
+            ``group_time[group]`` if the key's group has its own base. A long run's
+            series may be a :class:`~scenarios.io.spool.SeriesSpool` (columns on disk).
         frames: subsampled 3D snapshots, increasing time.
         summary: JSON-able headline numbers (written at the top level of summary.json).
         tables: {name: (header list[str], rows list[list])}, printed and written as CSV.
@@ -152,13 +152,19 @@ class ScenarioResult:
         for g, t in [("(default)", self.time), *self.group_time.items()]:
             if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
                 raise ValueError(f"time base {g!r} must be finite and non-decreasing")
+        spooled = isinstance(self.series, SeriesSpool)  # on disk: checked by size, not read
         series = {}
-        for key, value in self.series.items():
+        for key in self.series:
             if not isinstance(key, str) or not re.fullmatch(r"[A-Za-z0-9_.\-]+(/[A-Za-z0-9_.\-]+)*", key):
                 raise ValueError(f"series key {key!r} must be like 'group/quantity/source'")
             base = self.time_of(key)
-            series[key] = _arr(f"series[{key}]", value, (base.size,))
-        self.series = series
+            if spooled:
+                if self.series.size(key) != base.size:
+                    raise ValueError(f"series[{key}] must have shape ({base.size},), got ({self.series.size(key)},)")
+            else:
+                series[key] = _arr(f"series[{key}]", self.series[key], (base.size,))
+        if not spooled:
+            self.series = series
         for name, table in self.tables.items():
             header, rows = table
             if any(len(r) != len(header) for r in rows):
@@ -208,17 +214,7 @@ def _safe_name(name: str) -> str:
 
 def atomic_write(path: Path, text: str | bytes) -> None:
     """Write via a temp file in the same directory + rename: readers never see half a file."""
-    tmp = path.parent / f".{path.name}.{uuid.uuid4().hex}.tmp"  # O_EXCL, umask permissions
-    binary = isinstance(text, bytes)
-    try:
-        with (open(tmp, "xb") if binary else open(tmp, "x", encoding="utf-8", newline="")) as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_stream(path, lambda fh: fh.write(text), binary=isinstance(text, bytes))
 
 
 def _csv_text(header: list, rows) -> str:
@@ -251,12 +247,6 @@ def tidy_table(result: ScenarioResult) -> pa.Table:
                          else pa.array(v, type=pa.float64())) for k, v in arrays.items()})
 
 
-def _parquet_bytes(table: pa.Table) -> bytes:
-    sink = pa.BufferOutputStream()
-    pq.write_table(table, sink, compression="zstd")
-    return sink.getvalue().to_pybytes()
-
-
 def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path]:
     """Write ``summary.json``, ``<group>.csv`` per series group (wide), ``series.parquet``
     (every series in long form, :func:`tidy_table`) and ``table_<name>.csv``.
@@ -264,7 +254,9 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
     summary.json = {"scenario", "config", **result.summary, ["warnings",] "tables", "files"}.
     CSV: first column ``time_s``, one column per series key, named with its unit by
     ``scenarios.io.names.column`` (full precision).
-    Everything is serialised before anything is written; every file is replaced atomically.
+    The summary and tables are serialised before anything is written; the series are streamed
+    (CSV rows and Parquet row groups a block at a time, so a long run's series are never all
+    in memory); every file is replaced atomically.
 
     Returns:
         {file name: path} of the files written. Raises ValueError if ``out_dir`` cannot be created or written,
@@ -276,18 +268,16 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
         raise ValueError(f"summary key(s) {clash} are reserved in {SUMMARY_FILE}")
     files: dict[str, str] = {}
     texts: dict[str, str | bytes] = {}
+    streams: dict[str, tuple] = {}  # series files, written row block by row block
     for group, keys in result.groups().items():
-        t = result.time_of(keys[0])
-        cols = [result.series[k] for k in keys]
-        rows = ([_fmt(t[i])] + [_fmt(c[i]) for c in cols] for i in range(t.size))
         fname = f"{_safe_name(group)}.csv"
         header = [names.column(k) for k in keys]
         if len(set(header)) != len(header):
             raise ValueError(f"series group {group!r}: keys {keys} give clashing CSV columns {header}")
-        texts[fname] = _csv_text([names.TIME_COLUMN, *header], rows)
+        streams[fname] = (lambda fh, keys=keys: write_group_csv(fh, result, keys), False)
         files[f"series/{group}"] = fname
     if result.series:
-        texts[TIDY_FILE] = _parquet_bytes(tidy_table(result))
+        streams[TIDY_FILE] = (lambda fh: write_tidy(fh, result), True)
         files["series/long"] = TIDY_FILE
     for name, (header, rows) in result.tables.items():
         fname = f"table_{_safe_name(name)}.csv"
@@ -315,6 +305,9 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
     written = {}
     try:
         # series and tables first, summary last: a complete summary.json means a complete run
+        for fname, (write, binary) in streams.items():
+            atomic_stream(out / fname, write, binary=binary)
+            written[fname] = out / fname
         for fname in sorted(texts, key=lambda n: n == SUMMARY_FILE):
             atomic_write(out / fname, texts[fname])
             written[fname] = out / fname

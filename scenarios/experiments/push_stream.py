@@ -1,0 +1,229 @@
+"""The push experiment's estimate, score and to_result stages over the log in segments.
+
+Memory stays flat in simulated time: every observer runs over one segment of SEGMENT samples
+at a time, its state carried to the next (``batch(segment, reset=False)``: the numbers of one
+batch over the whole log); each segment's errors go into running sums (MAE, RMS, max per axis
+and of |ΔF|, for the window and each phase; the covariance consistency) and its estimated
+series to a :class:`~scenarios.io.spool.SeriesSpool` on disk, so no EstimateLog, error array
+or estimated series of the whole run is ever held. The scores equal
+:func:`scenarios.experiments.pipeline.score_forces` / ``score_covariance`` up to the order
+of summation (~1e-15 relative); the series are the same numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from estimators.lc_modes import USES_KNOWN_PUSH
+from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, validity_warnings
+from scenarios.io import names
+from scenarios.io.config import config_to_dict
+from scenarios.io.results import ScenarioResult
+from scenarios.io.spool import SeriesSpool
+
+__all__ = ["SEGMENT", "ErrorStats", "CovarianceStats", "Streamed", "estimate_and_score", "lab_series",
+           "summary", "to_result"]
+
+SEGMENT = 4096  # samples per segment (34 s at the default 120 Hz)
+
+
+class ErrorStats:
+    """Running MAE, RMS and max of |error| per axis and of |ΔF| over the samples added:
+    :func:`scenarios.experiments.pipeline.error_statistics` of all of them at once."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.abs_sum, self.sq_sum, self.max = np.zeros(4), np.zeros(4), np.full(4, -np.inf)
+
+    def add(self, error: np.ndarray, mask: np.ndarray) -> None:
+        """error (M, 3) N, mask (M,) bool: the samples that count."""
+        e = error[mask]
+        if e.shape[0] == 0:
+            return
+        # |e_x|, |e_y|, |e_z|, |ΔF|, each summed as one column (numpy's pairwise sum, as np.mean)
+        cols = [np.abs(e[:, a]) for a in range(3)] + [np.linalg.norm(e, axis=1)]
+        self.n += e.shape[0]
+        self.abs_sum += [c.sum() for c in cols]
+        self.sq_sum += [(c ** 2).sum() for c in cols]
+        self.max = np.maximum(self.max, [c.max() for c in cols])
+
+    def statistics(self) -> dict[str, dict[str, float]] | None:
+        """{"mae" | "rms" | "max": {"x", "y", "z", "norm"}} N, or None if nothing was added."""
+        if self.n == 0:
+            return None
+        keys = (*AXES, "norm")
+        return {"mae": {k: float(v) for k, v in zip(keys, self.abs_sum / self.n)},
+                "rms": {k: float(v) for k, v in zip(keys, np.sqrt(self.sq_sum / self.n))},
+                "max": {k: float(v) for k, v in zip(keys, self.max)}}
+
+
+class CovarianceStats:
+    """Running ``score_covariance``: mean predicted σ, error std and RMS per free axis, mean NEES.
+
+    A free axis has a predicted variance > 0; which axes are free is fixed by the observer's
+    prior, and a segment disagreeing with the earlier ones is an error."""
+
+    def __init__(self) -> None:
+        self.n, self.free = 0, None
+        self.sigma_sum, self.mean, self.m2, self.sq_sum = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+        self.nees_sum = 0.0
+
+    def add(self, covariance: np.ndarray, error: np.ndarray, mask: np.ndarray) -> None:
+        """covariance (M, 6, 6), error (M, 3) N, mask (M,) bool."""
+        p, e = covariance[mask][:, :3, :3], error[mask]
+        m = e.shape[0]
+        if m == 0:
+            return
+        var = np.diagonal(p, axis1=1, axis2=2)
+        free = tuple(a for a in range(3) if np.max(var[:, a]) > 0.0)
+        if self.free is None:
+            self.free = free
+        elif free != self.free:
+            raise ValueError(f"the estimate's free force axes changed from {self.free} to {free} within the window")
+        ef, pf = e[:, free], p[:, free][:, :, free]
+        self.nees_sum += float(np.einsum("ni,ni->n", ef, np.linalg.solve(pf, ef[..., None])[..., 0]).sum())
+        self.sigma_sum += np.sqrt(np.maximum(var, 0.0)).sum(axis=0)
+        mean = e.mean(axis=0)  # Chan et al.: merge (n, mean, M2) of the segment into the running ones
+        delta, total = mean - self.mean, self.n + m
+        self.m2 += ((e - mean) ** 2).sum(axis=0) + delta ** 2 * (self.n * m / total)
+        self.mean += delta * (m / total)
+        self.sq_sum += (e ** 2).sum(axis=0)
+        self.n = total
+
+    def result(self) -> dict | None:
+        """As ``score_covariance``: {"sigma_mean_N", "error_std_N", "error_rms_N": {axis: N},
+        "nees_mean", "nees_dof"}; None if nothing was added."""
+        if self.n == 0:
+            return None
+        per_axis = {"sigma_mean_N": self.sigma_sum / self.n, "error_std_N": np.sqrt(self.m2 / self.n),
+                    "error_rms_N": np.sqrt(self.sq_sum / self.n)}
+        out = {k: {AXES[a]: float(v[a]) for a in self.free} for k, v in per_axis.items()}
+        return {**out, "nees_mean": self.nees_sum / self.n, "nees_dof": len(self.free)}
+
+
+@dataclass
+class Streamed:
+    """The estimate and score stages' output.
+
+    Attributes:
+        scores: {ObserverKey: ForceScore} (``error`` None: it is not kept).
+        covariance: {ObserverKey: score_covariance dict} for the observers reporting one.
+        series: the lab's series (held, views of the log) then every estimated one (spooled).
+    """
+
+    scores: dict
+    covariance: dict
+    series: SeriesSpool
+
+
+def lab_series(log, q_measured: np.ndarray) -> dict[str, np.ndarray]:
+    """The log's series (views, not copies): q true / measured, tensions true / measured, true force."""
+    series = {}
+    for k in range(3):
+        series[names.q(k, "true")] = log.true_q[:, k]
+        series[names.q(k, "measured")] = q_measured[:, k]
+    for j in range(3):
+        series[names.tension(j + 1, "true")] = log.true_tensions[:, j]
+        series[names.tension(j + 1, "measured")] = log.tensions[:, j]
+    for a, ax in enumerate(AXES):
+        series[names.force(ax, "true")] = log.true_wrench[:, a]
+    return series
+
+
+def _frame_samples(t: np.ndarray, frames: list) -> np.ndarray:
+    """(F,) index of the sample nearest each frame's time (the first of equally near ones)."""
+    ft = np.array([fr.time for fr in frames], dtype=float)
+    hi = np.clip(np.searchsorted(t, ft), 0, t.size - 1)
+    lo = np.clip(hi - 1, 0, t.size - 1)
+    return np.where(np.abs(t[hi] - ft) < np.abs(t[lo] - ft), hi, lo)
+
+
+def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_series_from: str,
+                       segment: int = SEGMENT) -> Streamed:
+    """Every observer over ``log`` (the lab log as the estimators see it) in segments.
+
+    Args:
+        run: the simulate stage's ``PushRun`` (window, phases, frames, time base).
+        q_measured: (N, 3) the measured q written as ``q/*/measured``.
+        lc_series_from: the estimator whose Lc per mode is written as ``q/Lc/<mode>``.
+    The frames get the estimated force arrows (all but the measured-Lc modes, ~100 N off).
+    """
+    n, true_f = len(log), log.true_wrench[:, :3]
+    masks = {"all": run.window, **run.phases}
+    spool = SeriesSpool()
+    for key, values in lab_series(log, q_measured).items():
+        spool.put(key, values)
+    errors = {key: {m: ErrorStats() for m in masks} for key in observers}
+    consistency: dict = {}
+    frame_at = _frame_samples(run.t, run.frames) if run.frames else np.zeros(0, dtype=int)
+    for start in range(0, n, segment):
+        stop = min(n, start + segment)
+        seg, err_f = log.segment(start, stop), true_f[start:stop]
+        in_seg = np.flatnonzero((frame_at >= start) & (frame_at < stop))
+        for key, obs in observers.items():
+            out = obs.batch(seg, reset=start == 0)
+            err = out.wrench[:, :3] - err_f
+            for m, mask in masks.items():
+                errors[key][m].add(err, mask[start:stop])
+            for a, ax in enumerate(AXES):
+                spool.append(names.force(ax, key.label), out.wrench[:, a])  # error = this − force/<ax>/true
+            spool.append(names.error_norm(key.estimator, key.lc_mode), np.linalg.norm(err, axis=1))
+            cov = getattr(out, "covariance", None)
+            if cov is not None:  # an observer reporting its covariance (SAFE)
+                consistency.setdefault(key, CovarianceStats()).add(cov, err, run.window[start:stop])
+                for a, ax in enumerate(AXES):
+                    spool.append(names.force_sigma(ax, key.label), np.sqrt(np.maximum(cov[:, a, a], 0.0)))
+            if key.estimator == lc_series_from:
+                spool.append(names.q("Lc", key.lc_mode), out.q[:, 2])
+            if key.lc_mode != "measured":  # ~100 N of mocap-Lc noise: it would swamp the 3D view
+                for i in in_seg:
+                    fr = run.frames[i]
+                    fr.forces[key.label] = (fr.tip_position, out.wrench[frame_at[i] - start, :3].copy())
+    scores = {}
+    for key, acc in errors.items():
+        stats = {m: a.statistics() for m, a in acc.items()}
+        mae = stats["all"]["mae"]
+        scores[key] = ForceScore(error=None, mae=np.array([mae[ax] for ax in AXES]), mae_norm=mae["norm"],
+                                 statistics=stats)
+    covariance = {key: c.result() for key, c in consistency.items() if c.result() is not None}
+    return Streamed(scores=scores, covariance=covariance, series=spool)
+
+
+def summary(config, *, robot, run, law: str, mae: dict, scores: dict, covariance: dict, params) -> dict:
+    """The push experiment's summary.json body (headline numbers, MAE, statistics, covariance)."""
+    t, window, true_f = run.t, run.window, run.log.true_wrench[:, :3]
+    out = {"robot": robot.name, "direction": run.direction.tolist(), "twin_material": run.material,
+           "estimator_modulus": law, "routing": config.routing, "q_source": config.q_source,
+           "prior": config.prior, "n_samples": len(t), "n_samples_mae": int(window.sum()),
+           "mae_window_s": [float(t[window][0]), float(t[window][-1])],
+           "duration_s": float(t[-1] - t[0]), "peak_force_N": float(np.max(np.linalg.norm(true_f, axis=1))),
+           "mae_N": mae, "error_statistics_N": {e: {m: scores[ObserverKey(e, m)].statistics for m in modes}
+                                                for e, modes in mae.items()},
+           "lc_modes_using_known_push": [m for m in config.lc_modes if m in USES_KNOWN_PUSH],
+           "covariance": covariance, "as_built": run.as_built}
+    if params is not None:
+        out["estimator_params"] = params
+    return out
+
+
+def to_result(config, *, robot, seed: int, name: str, run, law: str, streamed: Streamed,
+              q_model: np.ndarray | None, params: dict | None = None) -> ScenarioResult:
+    """As ``push_pipeline.to_result``, from the streamed stages (series on disk)."""
+    mae, covariance = {}, {}
+    for key, sc in streamed.scores.items():
+        mae.setdefault(key.estimator, {})[key.lc_mode] = sc.as_dict()
+        if key in streamed.covariance:
+            covariance.setdefault(key.estimator, {})[key.lc_mode] = streamed.covariance[key]
+    if q_model is not None:
+        for k in range(3):
+            streamed.series.put(names.q(k, "analytic"), q_model[:, k])
+    body = summary(config, robot=robot, run=run, law=law, mae=mae, scores=streamed.scores, covariance=covariance,
+                   params=params)
+    header = ["estimator", "lc_mode", "mae_x_N", "mae_y_N", "mae_z_N", "mae_norm_N"]
+    rows = [[e, m, v["x"], v["y"], v["z"], v["norm"]] for e, modes in mae.items() for m, v in modes.items()]
+    return ScenarioResult(name=name, config={"scenario": config_to_dict(config), "robot": robot.name, "seed": seed},
+                          time=run.t, series=streamed.series, frames=run.frames, summary=body,
+                          tables={"mae": (header, rows)}, lab_log=run.log,
+                          warnings=validity_warnings(robot, run.log.true_q[:, 0]))
