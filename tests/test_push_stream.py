@@ -12,7 +12,7 @@ from scenarios.experiments import push_pipeline, push_stream
 from scenarios.experiments.pipeline import error_statistics, score_covariance, score_forces
 from scenarios.io import names, series_files
 from scenarios.io.recording import synthetic_result
-from scenarios.io.results import write_outputs
+from scenarios.io.results import FrameKeeper, write_outputs
 from scenarios.io.spool import SeriesSpool
 
 
@@ -160,3 +160,16 @@ def test_spool_checks_and_cleans_up():
     assert not folder.exists() and len(spool) == 0
     with pytest.raises(KeyError):
         spool[names.force("x", "true")]
+
+
+@pytest.mark.parametrize("offered", [5, 8, 9, 100, 1000])
+def test_frame_keeper_thins_evenly_within_its_limit(offered):
+    keeper = FrameKeeper(limit=8)
+    kept = [i for i in range(offered) if keeper.offer(i)]
+    assert list(keeper) == [i for i in kept if i % keeper.stride == 0] and len(keeper) <= 8
+    if offered <= 8:
+        assert list(keeper) == list(range(offered))
+    else:
+        assert keeper[0] == 0 and set(np.diff(keeper)) == {keeper.stride} and len(keeper) > 8 // 2
+    with pytest.raises(ValueError, match="frame limit"):
+        FrameKeeper(limit=1)

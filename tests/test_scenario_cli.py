@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from scenarios.io import results as results_mod
+from scenarios.io import series_files
 from scenarios.io.results import Frame, FrameSampler, ScenarioResult, write_outputs
 from scenarios.cli.common import Progress, add_common_arguments, run_scenario, script_main
 
@@ -71,7 +71,7 @@ def test_write_outputs_is_atomic(tmp_path, monkeypatch):
     def failing_replace(src, dst):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(results_mod.os, "replace", failing_replace)
+    monkeypatch.setattr(series_files.os, "replace", failing_replace)
     with pytest.raises(ValueError, match="cannot be written: No space left"):
         write_outputs(_result(summary={"n": 4}), tmp_path)
     monkeypatch.undo()

@@ -106,4 +106,5 @@ def corrected_log(log: MeasurementLog, params: EstimatorParams) -> MeasurementLo
     """``log`` with the gauge correction of a calibration applied to its raw tensions (N, 3) N."""
     if params.calibration is None:
         return log
-    return dataclasses.replace(log, tensions=np.ascontiguousarray(params.calibration.gauges.correct(log.tensions)))
+    return dataclasses.replace(log, tensions=np.ascontiguousarray(params.calibration.gauges.correct(log.tensions)),
+                               copy=False)  # the other columns shared, not copied

@@ -30,7 +30,7 @@ from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScor
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.recording import stream_frame
-from scenarios.io.results import Frame, FrameSampler, ScenarioResult
+from scenarios.io.results import Frame, FrameKeeper, FrameSampler, ScenarioResult
 from twin import Twin
 
 __all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers",
@@ -171,7 +171,7 @@ class PushRun:
 
     Attributes:
         log: the lab's measurements (raw sensors + truth), time in twin time.
-        frames: 3D snapshots, time relative to the push start ``t0``.
+        frames: 3D snapshots, time relative to the push start ``t0`` (a FrameKeeper: bounded count).
         t: (N,) s, sample times relative to ``t0`` (the settled twin), exact on the twin's step grid.
         t0: s, twin time when the pre-roll starts.
         material: the twin's NiTi law actually used ("auto" resolved).
@@ -230,7 +230,7 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
                            tension_noise=config.tension_noise, hanging_masses=tuple(_weights(config)), seed=seed)
     twin.settle()
     t0, total = twin.time, _duration(config)
-    sampler, frames = FrameSampler(config.frame_interval_s), []
+    sampler, frames = FrameSampler(config.frame_interval_s), FrameKeeper()
 
     def on_sample(tw, sample):
         t = sample.time - t0
@@ -239,7 +239,7 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
         if sampler.due(t):
             frame = Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])})
             frame.time -= t0
-            frames.append(frame)
+            frames.offer(frame)  # at most FrameKeeper.limit kept; every one streamed live
             stream_frame(frame)
         # the push for the next interval, evaluated at its midpoint
         f = push_profile(config, np.array([t + 0.5 / config.mocap_rate]))[0]

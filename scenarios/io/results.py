@@ -20,12 +20,12 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from models.validation import number
+from models.validation import integer, number
 from scenarios.io import names
 from scenarios.io.series_files import atomic_stream, write_group_csv, write_tidy
 from scenarios.io.spool import SeriesSpool
 
-__all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "atomic_write", "to_jsonable",
+__all__ = ["Frame", "ScenarioResult", "FrameSampler", "FrameKeeper", "write_outputs", "atomic_write", "to_jsonable",
            "format_text_table", "tidy_table",
            "SUMMARY_FILE", "TIDY_FILE"]
 
@@ -102,6 +102,31 @@ class FrameSampler:
         if t + slack < self._next:
             return False
         self._next = (math.floor((t + slack) / self.interval) + 1) * self.interval
+        return True
+
+
+class FrameKeeper(list):
+    """The 3D frames a run keeps for its result: at most ``limit``, evenly thinned once more are
+    offered (every 2^k-th frame offered, k doubling the spacing each time the limit is reached),
+    so a long run's frames take bounded memory. The frames offered but not kept may still have
+    been streamed live (``scenarios.io.recording.stream_frame``)."""
+
+    def __init__(self, limit: int = 2048) -> None:
+        super().__init__()
+        self.limit = integer("frame limit", limit, 2)
+        self.stride, self.offered = 1, 0
+
+    def offer(self, frame: "Frame") -> bool:
+        """Keep ``frame`` if it falls on the current spacing; True if kept."""
+        i, self.offered = self.offered, self.offered + 1
+        if i % self.stride:
+            return False
+        if len(self) == self.limit:  # keep every other one: offered indices 0, 2s, 4s, ...
+            del self[1::2]
+            self.stride *= 2
+            if i % self.stride:
+                return False
+        self.append(frame)
         return True
 
 
