@@ -297,8 +297,9 @@ def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step, start
         start = stop
     if not np.all(np.isfinite(y)):
         raise RuntimeError(f"simulate: RK4 diverged with step {step!r} s (reduce step)")
-    q, qd = _split_state(y, l0)
-    return t_eval.copy(), q, qd, int(nfev), y[-1].copy()
+    end = y[-1].copy()
+    y[:, 2] += l0  # q, qd as views of y (as _split_state, without a copy of the whole run)
+    return t_eval.copy(), y[:, :3], y[:, 3:], int(nfev), end
 
 
 STAGE_CHUNK = 1 << 16  # stage times per run of intervals: forcing buffers 2**16 x 9 float64 = 4.7 MB

@@ -111,7 +111,7 @@ class FrameKeeper(list):
     so a long run's frames take bounded memory. The frames offered but not kept may still have
     been streamed live (``scenarios.io.recording.stream_frame``)."""
 
-    def __init__(self, limit: int = 2048) -> None:
+    def __init__(self, limit: int = 1024) -> None:
         super().__init__()
         self.limit = integer("frame limit", limit, 2)
         self.stride, self.offered = 1, 0

@@ -22,7 +22,7 @@ from scenarios.io.spool import read_rows
 
 __all__ = ["write_group_csv", "write_tidy", "atomic_stream", "ROWS_PER_WRITE", "ROW_GROUP"]
 
-ROWS_PER_WRITE = 1 << 12  # CSV rows formatted at a time
+ROWS_PER_WRITE = 1 << 11  # CSV rows formatted at a time (~60 columns: ~4 MB of Python floats)
 ROW_GROUP = 1 << 17  # long-form rows per Parquet row group (~4 MB of buffers)
 _TIDY_SCHEMA = pa.schema([*((k, pa.dictionary(pa.int32(), pa.string())) for k in ("group", "quantity", "unit", "source")),
                           ("time_s", pa.float64()), ("value", pa.float64())])
