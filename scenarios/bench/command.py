@@ -22,8 +22,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--quick", action="store_true", help="smaller problem sizes (smoke test)")
     parser.add_argument("--minutes", type=float, default=10.0,
                         help="memory: simulated minutes of the long x-push (0.5..60, default 10)")
-    parser.add_argument("--stages", nargs="+", default=["simulate", "x-push"], choices=["simulate", "x-push"],
-                        help="memory: cases to measure (default both)")
+    parser.add_argument("--stages", nargs="+", default=["simulate", "x-push", "job"],
+                        choices=["simulate", "x-push", "job"],
+                        help="memory: cases to measure: simulate stage, x-push run, whole CLI job with --out "
+                             "and --rrd (default all)")
 
 
 def main(args) -> int:

@@ -187,7 +187,7 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
         mae = stats["all"]["mae"]
         scores[key] = ForceScore(error=None, mae=np.array([mae[ax] for ax in AXES]), mae_norm=mae["norm"],
                                  statistics=stats)
-    covariance = {key: c.result() for key, c in consistency.items() if c.result() is not None}
+    covariance = {key: r for key, c in consistency.items() if (r := c.result()) is not None}
     return Streamed(scores=scores, covariance=covariance, series=spool)
 
 
