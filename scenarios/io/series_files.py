@@ -55,7 +55,9 @@ def _tidy_row_group(result, pieces: list[tuple[str, int, int]]) -> pa.Table:
 
 def write_tidy(fh, result) -> None:
     """:func:`scenarios.io.results.tidy_table` written in row groups of ROW_GROUP rows (never the whole table at once)."""
-    with pq.ParquetWriter(fh, _TIDY_SCHEMA, compression="zstd") as writer:
+    # dictionary pages for the label columns only: with them on the float columns too the
+    # writer's memory grows with the number of row groups (~0.8 MB each, measured)
+    with pq.ParquetWriter(fh, _TIDY_SCHEMA, compression="zstd", use_dictionary=list(_TIDY_SCHEMA.names[:4])) as writer:
         pieces, rows = [], 0
         for key in result.series:
             n, start = result.time_of(key).size, 0
