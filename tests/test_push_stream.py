@@ -12,7 +12,7 @@ from scenarios.experiments import push_pipeline, push_stream
 from scenarios.experiments.pipeline import error_statistics, score_covariance, score_forces
 from scenarios.io import names, series_files
 from scenarios.io.recording import synthetic_result
-from scenarios.io.results import FrameKeeper, write_outputs
+from scenarios.io.results import FrameKeeper, tidy_table, write_outputs
 from scenarios.io.spool import SeriesSpool
 
 
@@ -138,7 +138,7 @@ def test_spooled_series_write_the_same_files(tmp_path, monkeypatch):
         assert f.read_bytes() == (tmp_path / "spool" / f.name).read_bytes(), f.name
     a, b = pq.read_table(tmp_path / "mem" / "series.parquet"), pq.ParquetFile(tmp_path / "spool" / "series.parquet")
     assert b.metadata.num_row_groups > 10 and b.schema_arrow == a.schema
-    assert b.read().to_pylist() == a.to_pylist()
+    assert b.read().to_pylist() == a.to_pylist() == tidy_table(mem).to_pylist()  # the in-memory long form
     assert pickle.loads(pickle.dumps(spool)).keys() == mem.series.keys()
     assert all(np.array_equal(spool[k], mem.series[k]) for k in mem.series)
 
