@@ -20,8 +20,8 @@ __all__ = ["SimulatedLc", "DEFAULT_STEP", "shared_batches"]
 
 DEFAULT_STEP = 1e-4  # s, RK4 step (the x-push analytic simulation's)
 
-# per open shared_batches() block: [(model, step, time, tensions, wrench, q, q̇)]
-_SHARED: list[list] = []
+# per open shared_batches() block: {(id(model), step): (model, inputs, q, q̇, end state)}
+_SHARED: list[dict] = []
 
 
 @contextmanager
@@ -29,7 +29,7 @@ def shared_batches():
     """Inside the block, :meth:`SimulatedLc.batch` computes the simulation once per model, step
     and inputs: observers that share a model run the same one on the same log (IFS, EIFS,
     EFOGM in mode "simulated"). The inputs must not change inside the block."""
-    _SHARED.append([])
+    _SHARED.append({})
     try:
         yield
     finally:
@@ -60,7 +60,7 @@ class SimulatedLc:
 
     def reset(self) -> None:
         self._t = None
-        self._q = self._qd = self._f = self._w = None
+        self._q = self._qd = self._f = self._w = self._state = None
 
     def update(self, time: float, tensions, wrench) -> np.ndarray:
         """q (3,) at ``time`` s given the gauge tensions (3,) N and the known push wrench (6,)."""
@@ -76,35 +76,55 @@ class SimulatedLc:
             traj = self.model.simulate(np.array([self._t, time]), self._q, self._qd,
                                        _interp(self._t, time, self._f, f), _interp(self._t, time, self._w, w),
                                        method="RK4", step=self.step, vectorized=True)
-            self._q, self._qd = traj.q[-1], traj.qd[-1]
+            self._q, self._qd, self._state = traj.q[-1], traj.qd[-1], traj.end_state
         self._t, self._f, self._w = float(time), f, w
         return self._q.copy()
 
-    def batch(self, time, tensions, wrench) -> np.ndarray:
-        """q (N, 3) for a whole log: time (N,) s, tensions (N, 3) N, wrench (N, 6); as :meth:`update`."""
+    def batch(self, time, tensions, wrench, *, reset: bool = True) -> np.ndarray:
+        """q (N, 3) for a whole log: time (N,) s, tensions (N, 3) N, wrench (N, 6); as :meth:`update`.
+
+        ``reset=False`` after earlier samples: the integration continues from the last of them
+        (the integrator's own state and the inputs), so consecutive segments give exactly the
+        numbers of one batch."""
         t = np.asarray(time, dtype=float)
         f = np.clip(np.asarray(tensions, dtype=float), 0.0, None)
         w = np.asarray(wrench, dtype=float)
-        self.reset()
-        q0 = self.update(t[0], f[0], w[0])
-        if len(t) == 1:
-            return q0[None, :]
-        q, qd = self._simulate_log(t, f, w, q0)
+        resume = not reset and self._t is not None
+        if resume:
+            if not t[0] > self._t:
+                raise ValueError(f"time[0] = {t[0]!r} must be after the previous sample's {self._t!r}")
+            t, f, w = np.r_[self._t, t], np.vstack([self._f, f]), np.vstack([self._w, w])
+            q0, qd0, start = self._q, self._qd, self._state
+        else:
+            self.reset()
+            q0, qd0, start = self.update(t[0], f[0], w[0]), np.zeros(3), None
+            if len(t) == 1:
+                return q0[None, :]
+        q, qd, end = self._simulate_log(t, f, w, q0, qd0, start)
         self._t, self._q, self._qd, self._f, self._w = float(t[-1]), q[-1], qd[-1], f[-1], w[-1]
-        return q
+        self._state = end
+        return q[1:] if resume else q
 
-    def _simulate_log(self, t: np.ndarray, f: np.ndarray, w: np.ndarray, q0: np.ndarray):
-        """q, q̇ (N, 3) over the log; inside :func:`shared_batches`, an earlier batch's of the
-        same model, step and inputs."""
-        shared = _SHARED[-1] if _SHARED else []
-        for model, step, *inputs, q, qd in shared:
-            if (model is self.model and step == self.step
-                    and all(np.array_equal(a, b) for a, b in zip(inputs, (t, f, w)))):
-                return q.copy(), qd.copy()
+    def _simulate_log(self, t, f, w, q0, qd0, start):
+        """q, q̇ (N, 3) and the integrator's end state over the log (segment); inside
+        :func:`shared_batches`, the last batch's of the same model and step if its inputs and
+        start state are the same (one entry per model and step: memory stays flat in segments)."""
+        shared = _SHARED[-1] if _SHARED else None
+        key = (t, f, w, q0, qd0, start)
+        hit = shared.get((id(self.model), self.step)) if shared is not None else None
+        if hit is not None and hit[0] is self.model and all(map(_same, hit[1], key)):
+            return hit[2].copy(), hit[3].copy(), None if hit[4] is None else hit[4].copy()
 
         def of(x):
             return lambda times: np.stack([np.interp(times, t, x[:, k]) for k in range(x.shape[1])], axis=1)
 
-        traj = self.model.simulate(t, q0, np.zeros(3), of(f), of(w), method="RK4", step=self.step, vectorized=True)
-        shared.append((self.model, self.step, t, f, w, traj.q, traj.qd))
-        return traj.q.copy(), traj.qd.copy()
+        traj = self.model.simulate(t, q0, qd0, of(f), of(w), method="RK4", step=self.step, vectorized=True,
+                                   start_state=start)
+        end = traj.end_state
+        if shared is not None:
+            shared[(id(self.model), self.step)] = (self.model, key, traj.q, traj.qd, end)
+        return traj.q.copy(), traj.qd.copy(), None if end is None else end.copy()
+
+
+def _same(a, b) -> bool:
+    return a is b or (a is not None and b is not None and np.array_equal(a, b))

@@ -6,7 +6,8 @@ from estimators import AnalyticModel
 from estimators.observability import noisy_log, stationary_log
 from estimators.observers import EFOGM, EIFS
 from scenarios.experiments import push_pipeline
-from scenarios.experiments.push_observability import _oracle_kwargs, _SimulatedAsOracle, observability_summary
+from scenarios.experiments.push_observability import (_oracle_kwargs, _SimulatedAsOracle, observability_summary,
+                                                      peak_inputs, peak_mask)
 
 
 def test_simulated_mode_as_oracle_fed_the_simulation_is_the_same_observer(model7):
@@ -29,7 +30,8 @@ def test_simulated_mode_as_oracle_fed_the_simulation_is_the_same_observer(model7
 def test_summary_names_a_direction_for_every_observer(short_push, robot7):
     config, run, law, estimates, scores = short_push
     model = push_pipeline.estimator_model(config, robot7)[1]
-    out = observability_summary(config, run, push_pipeline.observers(config, model), estimates, scores,
+    peak_error, peak_cov = peak_inputs(estimates, scores, peak_mask(run.window, run.log.true_wrench[:, :3]))
+    out = observability_summary(config, run, push_pipeline.observers(config, model), peak_error, peak_cov,
                                 model=model, seed=0)
     keys = {(k.estimator, k.lc_mode) for k in estimates}
     assert {(e, m) for e, modes in out.items() for m in modes} == keys

@@ -63,3 +63,42 @@ def test_relative_error_closed_form():
     assert r["max_full_scale"] == pytest.approx(0.02)
     # the first ramp sample at or above the 0.3 N floor lies in [0.300, 0.305] N (5 mN grid)
     assert 0.03 / 0.305 - 1e-12 <= r["max_ramp"] <= 0.03 / 0.3 + 1e-12
+
+
+def test_collector_in_segments_equals_the_whole_run():
+    """The report's Collector, fed uneven segments, gives the relative errors of
+    :func:`relative_errors` on the whole arrays and the same peak errors and covariance as
+    :func:`peak_inputs` (the streamed push keeps no whole-run estimate)."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from scenarios.experiments.pipeline import ForceScore, ObserverKey
+    from scenarios.experiments.push_observability import peak_inputs, peak_mask
+    from scenarios.experiments.push_report import Collector, relative_errors
+
+    rng = np.random.default_rng(4)
+    n = 997
+    wrench = np.zeros((n, 6))
+    wrench[:, 0] = np.concatenate([np.linspace(0.0, 1.5, 700), np.full(n - 700, 1.5)]) + 0.01 * rng.standard_normal(n)
+    window = np.ones(n, dtype=bool)
+    window[:50] = False
+    run = SimpleNamespace(log=SimpleNamespace(true_wrench=wrench), window=window)
+    keys = [ObserverKey("EIFS", "constant"), ObserverKey("SAFE", "shape")]
+    err = {k: 0.05 * rng.standard_normal((n, 3)) for k in keys}
+    cov = rng.standard_normal((n, 6, 6))
+    est = {keys[0]: SimpleNamespace(), keys[1]: SimpleNamespace(covariance=cov)}
+    col = Collector(run)
+    for a, b in ((0, 13), (13, 500), (500, 501), (501, n)):
+        for k in keys:
+            col.add(k, a, err[k][a:b], SimpleNamespace(covariance=cov[a:b]) if k == keys[1] else SimpleNamespace())
+    scores = {k: ForceScore(err[k], np.zeros(3), 0.0) for k in keys}
+    peak = peak_mask(window, wrench[:, :3])
+    whole = relative_errors(scores, wrench[:, :3], window, peak)
+    for k in keys:
+        for name, v in col.relative_errors()[k.estimator][k.lc_mode].items():
+            assert v == pytest.approx(whole[k.estimator][k.lc_mode][name], rel=1e-12)
+    peak_error, peak_cov = peak_inputs(est, scores, peak)
+    streamed = col.errors_at_peak()
+    assert all(np.array_equal(streamed[k], peak_error[k]) for k in keys)
+    assert list(col.peak_covariance) == [keys[1]] and np.array_equal(col.peak_covariance[keys[1]], peak_cov[keys[1]])

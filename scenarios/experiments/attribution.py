@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from scenarios.experiments.pipeline import estimate, score_forces
+from scenarios.experiments.push_stream import stream_scores
 
 __all__ = ["ATTRIBUTED", "attribution_scores"]
 
@@ -33,8 +33,7 @@ def attribution_scores(config, run, *, parameters, observers) -> dict | None:
         return None
     cfg = dataclasses.replace(config, estimator_params=config.attribution_params, estimators=names)
     params = parameters(cfg)
-    scores = score_forces(estimate(run.log, observers(cfg, params.model)), run.log.true_wrench[:, :3], run.window,
-                          phases=run.phases)
+    scores = stream_scores(run, run.log, observers(cfg, params.model))  # in segments: flat memory
     mae: dict = {}
     for key, sc in scores.items():
         mae.setdefault(key.estimator, {})[key.lc_mode] = sc.as_dict()

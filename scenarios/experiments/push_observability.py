@@ -26,7 +26,8 @@ from estimators.lc_simulated import SimulatedLc
 from estimators.observability import (SENSORS, direction_name, noisy_log, observability, propagated_covariance,
                                       stationary_log)
 
-__all__ = ["BURN_IN_S", "RESPONSE_S", "MONTE_CARLO_SAMPLES", "MONTE_CARLO_MAX_S", "peak_mask", "observability_summary"]
+__all__ = ["BURN_IN_S", "RESPONSE_S", "MONTE_CARLO_SAMPLES", "MONTE_CARLO_MAX_S", "peak_mask", "observability_summary",
+           "peak_inputs"]
 
 RESPONSE_S = 1.0            # s of impulse response after the perturbed sample (EFOGM forgets in ~5/Kp)
 MONTE_CARLO_SAMPLES = 1200  # noisy samples of the equations' Monte-Carlo (σ to ~2–7 %) ...
@@ -56,11 +57,11 @@ def peak_mask(window: np.ndarray, true_force: np.ndarray) -> np.ndarray:
     return window & (f >= 0.99 * np.max(f[window]))
 
 
-def _measured_spread(error: np.ndarray, mask: np.ndarray, t: np.ndarray) -> dict | None:
-    """σ of the error (N, 3) N over ``mask``, each axis' linear trend in time removed."""
-    if mask.sum() < 10:
+def _measured_spread(e: np.ndarray, t: np.ndarray) -> dict | None:
+    """σ of the error (M, 3) N at the times t (M,) s, each axis' linear trend in time removed."""
+    if len(e) < 10:
         return None
-    e, tt = error[mask], t[mask] - t[mask].mean()
+    tt = t - t.mean()
     a = np.column_stack([np.ones_like(tt), tt])
     resid = e - a @ np.linalg.lstsq(a, e, rcond=None)[0]
     return {ax: float(resid[:, k].std()) for k, ax in enumerate(_AXES)}
@@ -84,9 +85,13 @@ def _entry(cov: dict, disc_axis: np.ndarray, samples, measured) -> dict:
     return out
 
 
-def observability_summary(config, run, observers: dict, estimates: dict, scores: dict, *, model,
+def observability_summary(config, run, observers: dict, peak_error: dict, peak_covariance: dict, *, model,
                           seed: int) -> dict:
-    """{estimator: {Lc mode: entry}} (module doc); ``observers``: fresh ones, keyed as ``estimates``.
+    """{estimator: {Lc mode: entry}} (module doc); ``observers``: fresh ones, keyed as ``peak_error``.
+
+    ``peak_error``: {key: (M, 3) N} each estimate's error at the peak samples (:func:`peak_mask`);
+    ``peak_covariance``: {key: (6, 6)} the covariance at the last peak sample of the observers
+    that report one (SAFE). :func:`peak_inputs` makes both from whole-run estimates and scores.
 
     Entry: ``sigma_predicted_N`` {x, y, z} (first order); ``sigma_monte_carlo_N`` and
     ``poorly_observed_monte_carlo`` (the equations with white noise, seed ``seed``; CC observers
@@ -111,11 +116,10 @@ def observability_summary(config, run, observers: dict, estimates: dict, scores:
     noisy = noisy_log(long, seed=seed, **noise)
     cache: dict = {}
     out: dict = {}
-    for key, est in estimates.items():
-        measured = _measured_spread(scores[key].error, mask, run.t)
-        cov = getattr(est, "covariance", None)
-        if cov is not None:   # SAFE, SAFE-Fz0: the filter's own covariance at the peak
-            entry = _entry({"total": cov[k]}, rot[:, 2], None, measured)
+    for key, err in peak_error.items():
+        measured = _measured_spread(err, run.t[mask])
+        if key in peak_covariance:   # SAFE, SAFE-Fz0: the filter's own covariance at the peak
+            entry = _entry({"total": peak_covariance[key]}, rot[:, 2], None, measured)
         else:
             obs = observers[key]
             if key.lc_mode == "simulated":
@@ -131,6 +135,15 @@ def observability_summary(config, run, observers: dict, estimates: dict, scores:
             entry = _entry(c, rot[:, 2], samples, measured)
         out.setdefault(key.estimator, {})[key.lc_mode] = entry
     return out
+
+
+def peak_inputs(estimates: dict, scores: dict, mask: np.ndarray) -> tuple[dict, dict]:
+    """(peak_error, peak_covariance) of :func:`observability_summary` from whole-run estimates
+    {key: EstimateLog} and scores {key: ForceScore}; mask: (N,) bool, :func:`peak_mask`."""
+    k = int(np.flatnonzero(mask)[-1])
+    covs = {key: np.array(est.covariance[k]) for key, est in estimates.items()
+            if getattr(est, "covariance", None) is not None}
+    return {key: scores[key].error[mask] for key in estimates}, covs
 
 
 def _oracle_kwargs(obs) -> dict:

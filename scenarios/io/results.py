@@ -13,20 +13,19 @@ import csv
 import io
 import json
 import math
-import os
 import re
-import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
-from models.validation import number
+from models.validation import integer, number
 from scenarios.io import names
+from scenarios.io.series_files import atomic_stream, write_group_csv, write_tidy
+from scenarios.io.spool import SeriesSpool
 
-__all__ = ["Frame", "ScenarioResult", "FrameSampler", "write_outputs", "atomic_write", "to_jsonable",
+__all__ = ["Frame", "ScenarioResult", "FrameSampler", "FrameKeeper", "write_outputs", "atomic_write", "to_jsonable",
            "format_text_table", "tidy_table",
            "SUMMARY_FILE", "TIDY_FILE"]
 
@@ -106,6 +105,31 @@ class FrameSampler:
         return True
 
 
+class FrameKeeper(list):
+    """The 3D frames a run keeps for its result: at most ``limit``, evenly thinned once more are
+    offered (every 2^k-th frame offered, k doubling the spacing each time the limit is reached),
+    so a long run's frames take bounded memory. The frames offered but not kept may still have
+    been streamed live (``scenarios.io.recording.stream_frame``)."""
+
+    def __init__(self, limit: int = 1024) -> None:
+        super().__init__()
+        self.limit = integer("frame limit", limit, 2)
+        self.stride, self.offered = 1, 0
+
+    def offer(self, frame: "Frame") -> bool:
+        """Keep ``frame`` if it falls on the current spacing; True if kept."""
+        i, self.offered = self.offered, self.offered + 1
+        if i % self.stride:
+            return False
+        if len(self) == self.limit:  # keep every other one: offered indices 0, 2s, 4s, ...
+            del self[1::2]
+            self.stride *= 2
+            if i % self.stride:
+                return False
+        self.append(frame)
+        return True
+
+
 @dataclass
 class ScenarioResult:
     """Everything a scenario run produced.
@@ -115,7 +139,8 @@ class ScenarioResult:
         config: JSON-able description of the run (scenario config, robot, seed).
         time: (N,) s, the default time base of ``series``.
         series: {key: (N,) or (M_g,) array}; aligned with ``time`` or with
-            ``group_time[group]`` if the key's group has its own base.
+            ``group_time[group]`` if the key's group has its own base. A long run's
+            series may be a :class:`~scenarios.io.spool.SeriesSpool` (columns on disk).
         frames: subsampled 3D snapshots, increasing time.
         summary: JSON-able headline numbers (written at the top level of summary.json).
         tables: {name: (header list[str], rows list[list])}, printed and written as CSV.
@@ -152,13 +177,19 @@ class ScenarioResult:
         for g, t in [("(default)", self.time), *self.group_time.items()]:
             if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
                 raise ValueError(f"time base {g!r} must be finite and non-decreasing")
+        spooled = isinstance(self.series, SeriesSpool)  # on disk: checked by size, not read
         series = {}
-        for key, value in self.series.items():
+        for key in self.series:
             if not isinstance(key, str) or not re.fullmatch(r"[A-Za-z0-9_.\-]+(/[A-Za-z0-9_.\-]+)*", key):
                 raise ValueError(f"series key {key!r} must be like 'group/quantity/source'")
             base = self.time_of(key)
-            series[key] = _arr(f"series[{key}]", value, (base.size,))
-        self.series = series
+            if spooled:
+                if self.series.size(key) != base.size:
+                    raise ValueError(f"series[{key}] must have shape ({base.size},), got ({self.series.size(key)},)")
+            else:
+                series[key] = _arr(f"series[{key}]", self.series[key], (base.size,))
+        if not spooled:
+            self.series = series
         for name, table in self.tables.items():
             header, rows = table
             if any(len(r) != len(header) for r in rows):
@@ -208,17 +239,7 @@ def _safe_name(name: str) -> str:
 
 def atomic_write(path: Path, text: str | bytes) -> None:
     """Write via a temp file in the same directory + rename: readers never see half a file."""
-    tmp = path.parent / f".{path.name}.{uuid.uuid4().hex}.tmp"  # O_EXCL, umask permissions
-    binary = isinstance(text, bytes)
-    try:
-        with (open(tmp, "xb") if binary else open(tmp, "x", encoding="utf-8", newline="")) as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_stream(path, lambda fh: fh.write(text), binary=isinstance(text, bytes))
 
 
 def _csv_text(header: list, rows) -> str:
@@ -231,15 +252,6 @@ def _csv_text(header: list, rows) -> str:
 
 def _fmt(v) -> str | object:
     return repr(float(v)) if isinstance(v, (float, np.floating)) else v
-
-
-def _csv_rows(columns: list, block: int = 4096):
-    """The rows of equal-length (N,) ``columns``, each cell as :func:`_fmt` gives it; converted
-    a block of rows at a time (float columns through ``tolist``, not element by element)."""
-    columns = [np.asarray(c) for c in columns]
-    for i in range(0, len(columns[0]) if columns else 0, block):
-        yield from zip(*(list(map(repr, c[i:i + block].tolist())) if c.dtype.kind == "f"
-                         else [_fmt(v) for v in c[i:i + block]] for c in columns))
 
 
 def tidy_table(result: ScenarioResult) -> pa.Table:
@@ -260,12 +272,6 @@ def tidy_table(result: ScenarioResult) -> pa.Table:
                          else pa.array(v, type=pa.float64())) for k, v in arrays.items()})
 
 
-def _parquet_bytes(table: pa.Table) -> bytes:
-    sink = pa.BufferOutputStream()
-    pq.write_table(table, sink, compression="zstd")
-    return sink.getvalue().to_pybytes()
-
-
 def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path]:
     """Write ``summary.json``, ``<group>.csv`` per series group (wide), ``series.parquet``
     (every series in long form, :func:`tidy_table`) and ``table_<name>.csv``.
@@ -273,7 +279,9 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
     summary.json = {"scenario", "config", **result.summary, ["warnings",] "tables", "files"}.
     CSV: first column ``time_s``, one column per series key, named with its unit by
     ``scenarios.io.names.column`` (full precision).
-    Everything is serialised before anything is written; every file is replaced atomically.
+    The summary and tables are serialised before anything is written; the series are streamed
+    (CSV rows and Parquet row groups a block at a time, so a long run's series are never all
+    in memory); every file is replaced atomically.
 
     Returns:
         {file name: path} of the files written. Raises ValueError if ``out_dir`` cannot be created or written,
@@ -285,18 +293,16 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
         raise ValueError(f"summary key(s) {clash} are reserved in {SUMMARY_FILE}")
     files: dict[str, str] = {}
     texts: dict[str, str | bytes] = {}
+    streams: dict[str, tuple] = {}  # series files, written row block by row block
     for group, keys in result.groups().items():
-        t = result.time_of(keys[0])
-        cols = [result.series[k] for k in keys]
-        rows = _csv_rows([t, *cols])
         fname = f"{_safe_name(group)}.csv"
         header = [names.column(k) for k in keys]
         if len(set(header)) != len(header):
             raise ValueError(f"series group {group!r}: keys {keys} give clashing CSV columns {header}")
-        texts[fname] = _csv_text([names.TIME_COLUMN, *header], rows)
+        streams[fname] = (lambda fh, keys=keys: write_group_csv(fh, result, keys), False)
         files[f"series/{group}"] = fname
     if result.series:
-        texts[TIDY_FILE] = _parquet_bytes(tidy_table(result))
+        streams[TIDY_FILE] = (lambda fh: write_tidy(fh, result), True)
         files["series/long"] = TIDY_FILE
     for name, (header, rows) in result.tables.items():
         fname = f"table_{_safe_name(name)}.csv"
@@ -324,6 +330,9 @@ def write_outputs(result: ScenarioResult, out_dir: str | Path) -> dict[str, Path
     written = {}
     try:
         # series and tables first, summary last: a complete summary.json means a complete run
+        for fname, (write, binary) in streams.items():
+            atomic_stream(out / fname, write, binary=binary)
+            written[fname] = out / fname
         for fname in sorted(texts, key=lambda n: n == SUMMARY_FILE):
             atomic_write(out / fname, texts[fname])
             written[fname] = out / fname
