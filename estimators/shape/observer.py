@@ -23,7 +23,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import cho_solve
 
 from models import RobotParams
 from models.validation import boolean, integer, number
@@ -32,7 +31,8 @@ from .. import kinematics
 from ..measurement import Measurement, MeasurementLog
 from ..estimate import Estimate, EstimateLog
 from ..projection import Prior
-from .rod import DiscreteRod
+from ._observer_kernel import NEWTON_TOO_FAR, joseph, linearise
+from .rod import DiscreteRod, RodState
 
 __all__ = ["SAFE", "CovEstimate", "CovEstimateLog", "FORCE_PRIOR"]
 
@@ -52,15 +52,6 @@ class CovEstimateLog(EstimateLog):
     """:class:`EstimateLog` plus covariance (N, 6, 6)."""
 
     covariance: np.ndarray
-
-
-def _so3_log(r: np.ndarray) -> np.ndarray:
-    """Rotation vector (3,) rad of a rotation matrix (angle < π)."""
-    v = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    s = float(np.linalg.norm(v))
-    c = 0.5 * (np.trace(r) - 1.0)
-    angle = math.atan2(s, c)
-    return v if s < 1e-12 else v * (angle / s)
 
 
 def _prior_basis(prior: Prior) -> tuple[np.ndarray, np.ndarray]:
@@ -163,56 +154,48 @@ class SAFE:
         self.friction_state = phi_max * np.clip((st.cable_lengths - self.rod.robot.length) / self.presliding, -1, 1)
         self.q, _ = self.rod.solve_static(gauge + self.friction_state, self.wrench, q)
 
-    def _linearise(self, q, tensions, gauge, measurement):
-        """Newton step at q, its sensitivities, the innovation and R (module doc)."""
-        rod, b = self.rod, self.basis
-        st = rod.state(q, tensions, self.wrench)
-        factor = rod.factor(st.hessian)
-        step = cho_solve(factor, st.gradient, check_finite=False)
-        if np.abs(step[1::4]).max() + np.abs(step[2::4]).max() > self.newton_limit:
+    def _rod_args(self) -> tuple:
+        rod, law = self.rod, self.rod.moment
+        return (rod.n_sections, rod.k, rod.le, rod.hole_offsets, rod.k_axial, rod.k_twist, rod.k_cable_bend,
+                rod.ip_le, law.step, law.m, law.slope, law.u)
+
+    def _linearise(self, q, tensions, gauge, measurement, x0, p0):
+        """One IEKF iteration at q (compiled, module doc): (RodState, jac_b, q + dq, dq/dx, C, R, ν,
+        φ_max, gain K, Δx, χ² of ν)."""
+        wrench = self.wrench
+        args = (tensions, gauge, wrench, self.friction_state, self.basis, self.x, x0, p0,
+                np.ascontiguousarray(measurement.tip_position, dtype=float),
+                np.ascontiguousarray(measurement.tip_rotation, dtype=float), self.mu, self.tension_noise,
+                self.position_noise**2 + self.model_noise**2, self.orientation_noise**2, self.newton_limit)
+        out = linearise(q, *args, True, *self._rod_args())
+        if out[0] == NEWTON_TOO_FAR:
             # far from equilibrium (a load step, a stiff band of the law): converge first
-            q, st = rod.solve_static(tensions, self.wrench, q, tol=1e-10)
-            factor = rod.factor(st.hessian)
-        jac_b = rod.body_pose_jacobian(st)
-        # Newton step and the sensitivities to x and T share one factorisation
-        sol = cho_solve(factor, np.column_stack([-st.gradient, st.pose_jacobian.T @ b, -st.length_jacobian.T]),
-                        check_finite=False)
-        k = b.shape[1]
-        dq, dq_dx, dq_dt = sol[:, 0], sol[:, 1:1 + k], sol[:, 1 + k:]
-        c_mat, g_mat = jac_b @ dq_dx, jac_b @ dq_dt
-        pred = jac_b @ dq                                          # pose change of the Newton step
-        nu = np.concatenate([measurement.tip_position - st.tip_position - pred[:3],
-                             _so3_log(st.tip_rotation.T @ measurement.tip_rotation) - pred[3:]])
-        phi_max = gauge * np.expm1(self.mu * st.wrap_angles)
-        stick = np.where(phi_max > 0, 1.0 - np.abs(self.friction_state) / np.where(phi_max > 0, phi_max, 1.0), 0.0)
-        var_t = self.tension_noise**2 + (phi_max * stick) ** 2 / 3.0   # φ uniform over its free range when stuck
-        sp2 = self.position_noise**2 + self.model_noise**2
-        r_mat = np.diag([sp2] * 3 + [self.orientation_noise**2] * 3) + (g_mat * var_t) @ g_mat.T
-        return st, jac_b, q + dq, dq_dx, c_mat, r_mat, nu, phi_max
+            q, _ = self.rod.solve_static(tensions, wrench, q, tol=1e-10)
+            out = linearise(q, *args, False, *self._rod_args())
+        st = RodState()
+        (_, st.energy, st.gradient, st.hessian, st.tip_position, st.tip_rotation, st.pose_jacobian,
+         st.cable_lengths, st.length_jacobian, st.wrap_angles) = out[:10]
+        st.q = q
+        return (st,) + out[10:]
 
     def update(self, measurement: Measurement) -> CovEstimate:
-        gauge = self._tensions(measurement.tensions)
+        gauge = self._tensions(np.asarray(measurement.tensions, dtype=float))
         if self.q is None:
             self._start(gauge)
         else:  # predict: random walk
             self.cov = self.cov + self.process_noise**2 * (measurement.time - self._t) * np.eye(len(self.x))
         self._t = measurement.time
         tensions = gauge + self.friction_state
-        q_prev, x0, p0, k = self.q, self.x.copy(), self.cov, len(self.x)
+        q_prev, x0, p0 = self.q, self.x.copy(), np.ascontiguousarray(self.cov)
         for it in range(self.max_iterations):
             # iterated EKF: relinearise at x_i while the innovation is implausible (χ² gate)
-            st, jac_b, q_lin, dq_dx, c_mat, r_mat, nu, phi_max = self._linearise(self.q, tensions, gauge, measurement)
-            pc = p0 @ c_mat.T
-            s_mat = c_mat @ pc + r_mat
-            gain = np.linalg.solve(s_mat, pc.T).T                  # K = P Cᵀ S⁻¹
-            dx = x0 + gain @ (nu - c_mat @ (x0 - self.x)) - self.x
+            st, jac_b, q_lin, dq_dx, c_mat, r_mat, nu, phi_max, gain, dx, chi2 = self._linearise(
+                self.q, tensions, gauge, measurement, x0, p0)
             self.x = self.x + dx
             self.q = q_lin + dq_dx @ dx
-            if it == 0 and nu @ np.linalg.solve(s_mat, nu) <= self.gate or np.abs(dx).max() < 1e-5:
+            if it == 0 and chi2 <= self.gate or np.abs(dx).max() < 1e-5:
                 break
-        a = np.eye(k) - gain @ c_mat
-        self.cov = a @ p0 @ a.T + gain @ r_mat @ gain.T
-        self.cov = 0.5 * (self.cov + self.cov.T)
+        self.cov = joseph(p0, gain, c_mat, r_mat)
         dl = st.length_jacobian @ (self.q - q_prev)
         phi_next = self.friction_state + phi_max * dl / self.presliding
         self.friction_state = np.clip(phi_next, -phi_max, phi_max)
@@ -221,7 +204,7 @@ class SAFE:
     def _estimate(self, time: float, st, dpose: np.ndarray) -> CovEstimate:
         w = self.wrench
         rot = st.tip_rotation  # CC-equivalent q of the estimated shape: β, γ of the end disc
-        z = rot[:, 2] + rot @ np.cross(dpose[3:], np.array([0.0, 0.0, 1.0]))
+        z = rot[:, 2] + rot @ np.array([dpose[4], -dpose[3], 0.0])   # ω × e_z, ω = dpose[3:]
         beta, gamma = math.atan2(math.hypot(z[0], z[1]), z[2]), math.atan2(z[1], z[0])
         q_cc = np.array([beta, gamma, self.rod.robot.length + float(np.sum(self.q[0::4]))])
         tau = kinematics.jacobian(q_cc).T @ w                        # eq 28: τe = J_epᵀ Fe

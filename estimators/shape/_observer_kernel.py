@@ -1,0 +1,170 @@
+"""Compiled SAFE linearisation and Kalman step (numba), around the rod kernel of _kernel.py.
+
+One call per filter iteration: the rod state at q, the Cholesky factor of ∇²V (shifted if not
+positive definite, as DiscreteRod.factor), the Newton step and the sensitivities from one
+factorisation, the innovation, R, and the gain (observer.py's module doc). The numpy wrappers
+(cho_factor/cho_solve, np.where, np.diag, np.concatenate) cost more than the arithmetic on
+these small arrays. Checked against the numpy formulas in tests/test_shape_observer_kernel.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ._kernel import rod_state
+
+NEWTON_TOO_FAR = 1   # status of linearise: the Newton step bends a joint by more than the limit
+
+
+@numba.njit(cache=True)
+def cholesky(a):
+    """Lower L with L Lᵀ = a (n, n); (L, False) if a is not positive definite."""
+    n = a.shape[0]
+    low = np.zeros((n, n))
+    for j in range(n):
+        d = a[j, j]
+        for m in range(j):
+            d -= low[j, m] * low[j, m]
+        if not d > 0.0:
+            return low, False
+        d = math.sqrt(d)
+        low[j, j] = d
+        for i in range(j + 1, n):
+            s = a[i, j]
+            for m in range(j):
+                s -= low[i, m] * low[j, m]
+            low[i, j] = s / d
+    return low, True
+
+
+@numba.njit(cache=True)
+def factor(hess):
+    """Cholesky of H, or of H + s I with s = 1e-6 median|diag H|, ×10 until positive definite."""
+    low, ok = cholesky(hess)
+    if ok:
+        return low
+    n = hess.shape[0]
+    shift = 1e-6 * np.median(np.abs(np.diag(hess)))
+    while True:
+        shifted = hess.copy()
+        for i in range(n):
+            shifted[i, i] += shift
+        low, ok = cholesky(shifted)
+        if ok:
+            return low
+        shift *= 10.0
+
+
+@numba.njit(cache=True)
+def cho_solve(low, rhs):
+    """X (n, m) with L Lᵀ X = rhs (n, m)."""
+    n, m = rhs.shape
+    x = rhs.copy()
+    for c in range(m):
+        for i in range(n):                       # L y = b
+            s = x[i, c]
+            for j in range(i):
+                s -= low[i, j] * x[j, c]
+            x[i, c] = s / low[i, i]
+        for i in range(n - 1, -1, -1):           # Lᵀ x = y
+            s = x[i, c]
+            for j in range(i + 1, n):
+                s -= low[j, i] * x[j, c]
+            x[i, c] = s / low[i, i]
+    return x
+
+
+@numba.njit(cache=True)
+def so3_log(r):
+    """Rotation vector (3,) rad of a rotation matrix (angle < π)."""
+    v = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    s = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    c = 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)
+    if s < 1e-12:
+        return v
+    return v * (math.atan2(s, c) / s)
+
+
+@numba.njit(cache=True)
+def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas_pos, meas_rot,
+              mu, tension_noise, sp2, so2, newton_limit, check_newton,
+              n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab):
+    """One IEKF iteration at q (observer.py): status (0, or NEWTON_TOO_FAR when ``check_newton``
+    and the Newton step exceeds ``newton_limit``; the rest is then not computed), the rod state,
+    jac_b (6, nq), q + dq, dq/dx (nq, kx), C (6, kx), R (6, 6), ν (6,), φ_max (3,),
+    gain K (kx, 6), Δx (kx,) and χ² = νᵀS⁻¹ν."""
+    energy, grad, hess, tip, rot, pose, lengths, ljac, wrap = rod_state(
+        q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab, tensions, wrench, True)
+    nq, kx = q.shape[0], basis.shape[1]
+    low = factor(hess)
+    rhs = np.empty((nq, 1 + kx + 3))
+    for i in range(nq):
+        rhs[i, 0] = -grad[i]
+        for j in range(kx):
+            s = 0.0
+            for d in range(6):
+                s += pose[d, i] * basis[d, j]
+            rhs[i, 1 + j] = s                              # J_6ᵀ B
+        for j in range(3):
+            rhs[i, 1 + kx + j] = -ljac[j, i]               # −∂ℓᵀ
+    if check_newton:
+        big_a, big_b = 0.0, 0.0
+        newton = cho_solve(low, rhs[:, :1])
+        for e in range(nq // 4):
+            big_a = max(big_a, abs(newton[4 * e + 1, 0]))
+            big_b = max(big_b, abs(newton[4 * e + 2, 0]))
+        if big_a + big_b > newton_limit:
+            return (NEWTON_TOO_FAR, energy, grad, hess, tip, rot, pose, lengths, ljac, wrap, np.empty((6, nq)),
+                    q.copy(), np.empty((nq, kx)), np.empty((6, kx)), np.empty((6, 6)), np.empty(6), np.empty(3),
+                    np.empty((kx, 6)), np.empty(kx), 0.0)
+    sol = cho_solve(low, rhs)
+    jac_b = np.empty((6, nq))                              # [ṗ_tip; Rᵀ ω_tip]
+    for i in range(nq):
+        for d in range(3):
+            jac_b[d, i] = pose[d, i]
+            jac_b[3 + d, i] = rot[0, d] * pose[3, i] + rot[1, d] * pose[4, i] + rot[2, d] * pose[5, i]
+    proj = jac_b @ sol                                     # [pred | C | G]
+    c_mat = proj[:, 1:1 + kx].copy()
+    g_mat = proj[:, 1 + kx:]
+    rel = rot.T @ meas_rot
+    log_r = so3_log(rel)
+    nu = np.empty(6)
+    for d in range(3):
+        nu[d] = meas_pos[d] - tip[d] - proj[d, 0]
+        nu[3 + d] = log_r[d] - proj[3 + d, 0]
+    phi_max = np.empty(3)
+    var_t = np.empty(3)
+    for j in range(3):
+        phi_max[j] = gauge[j] * math.expm1(mu * wrap[j])
+        stick = 1.0 - abs(friction_state[j]) / phi_max[j] if phi_max[j] > 0 else 0.0
+        var_t[j] = tension_noise**2 + (phi_max[j] * stick) ** 2 / 3.0   # φ uniform over its free range
+    r_mat = np.zeros((6, 6))
+    for a in range(6):
+        r_mat[a, a] = sp2 if a < 3 else so2
+    for a in range(6):
+        for b in range(6):
+            s = 0.0
+            for j in range(3):
+                s += g_mat[a, j] * var_t[j] * g_mat[b, j]
+            r_mat[a, b] += s
+    q_lin = q + sol[:, 0]
+    dq_dx = sol[:, 1:1 + kx].copy()
+    # K = P Cᵀ S⁻¹, S = C P Cᵀ + R;  x ← x0 + K (ν − C (x0 − x))
+    pc = p0 @ c_mat.T
+    s_mat = c_mat @ pc + r_mat
+    gain = np.linalg.solve(s_mat, pc.T).T.copy()
+    dx = x0 + gain @ (nu - c_mat @ (x0 - x)) - x
+    chi2 = nu @ np.linalg.solve(s_mat, nu)
+    return (0, energy, grad, hess, tip, rot, pose, lengths, ljac, wrap, jac_b, q_lin, dq_dx, c_mat, r_mat,
+            nu, phi_max, gain, dx, chi2)
+
+
+@numba.njit(cache=True)
+def joseph(p0, gain, c_mat, r_mat):
+    """P ← (I − K C) P (I − K C)ᵀ + K R Kᵀ, symmetrised."""
+    a = np.eye(p0.shape[0]) - gain @ c_mat
+    cov = a @ p0 @ a.T + gain @ r_mat @ gain.T
+    return 0.5 * (cov + cov.T)

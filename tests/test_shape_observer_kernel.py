@@ -1,0 +1,116 @@
+"""The compiled SAFE iteration (estimators/shape/_observer_kernel.py) against independent answers.
+
+References: scipy's LAPACK Cholesky and solves, scipy's rotation vector, DiscreteRod.factor's
+diagonal shift, and the filter equations of estimators/shape/observer.py's module doc written
+out in numpy from the rod state (DiscreteRod.state_reference, the numpy rod).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import cho_factor, cho_solve
+from scipy.spatial.transform import Rotation
+
+from estimators.shape import SAFE, DiscreteRod
+from estimators.shape import _observer_kernel as kern
+from models import load_robot
+
+ROBOT = load_robot("paper-7disc")
+
+
+def _spd(n, seed):
+    a = np.random.default_rng(seed).normal(size=(n, n))
+    return a @ a.T + n * np.eye(n)
+
+
+def test_cholesky_and_solve_equal_lapack():
+    a = _spd(24, 1)
+    low, ok = kern.cholesky(a)
+    assert ok
+    assert np.allclose(low, np.tril(low), rtol=0, atol=0)
+    assert np.abs(low - np.linalg.cholesky(a)).max() <= 1e-13 * np.abs(low).max()
+    rhs = np.random.default_rng(2).normal(size=(24, 5))
+    ref = cho_solve(cho_factor(a), rhs)
+    assert np.abs(kern.cho_solve(low, rhs) - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_factor_shifts_an_indefinite_matrix_like_the_rod():
+    rod = DiscreteRod(ROBOT, elements_per_section=1)
+    a = _spd(rod.nq, 3)
+    a[5, 5] = -1.0                                  # not positive definite
+    assert not kern.cholesky(a)[1]
+    low = kern.factor(a)
+    c, lower = rod.factor(a)                       # the same shift rule, through LAPACK
+    ref = c if lower else c.T
+    assert np.abs(low - np.tril(ref)).max() <= 1e-12 * np.abs(ref).max()
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-14, 1e-3, 1.0, 3.0])
+def test_so3_log_equals_rotation_vector(angle):
+    axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    rot = Rotation.from_rotvec(angle * axis)
+    assert np.abs(kern.so3_log(rot.as_matrix()) - rot.as_rotvec()).max() <= 1e-12
+
+
+def _reference_iteration(safe, q, tensions, gauge, pos, rot_m, x0, p0):
+    """observer.py's linearise + gain step in numpy on the numpy rod."""
+    rod, b = safe.rod, safe.basis
+    st = rod.state_reference(q, tensions, safe.wrench)
+    c, lower = rod.factor(st.hessian)
+    jac_b = np.concatenate([st.pose_jacobian[:3], st.tip_rotation.T @ st.pose_jacobian[3:]])
+    sol = cho_solve((c, lower), np.column_stack([-st.gradient, st.pose_jacobian.T @ b, -st.length_jacobian.T]))
+    k = b.shape[1]
+    dq, dq_dx, dq_dt = sol[:, 0], sol[:, 1:1 + k], sol[:, 1 + k:]
+    c_mat, g_mat, pred = jac_b @ dq_dx, jac_b @ dq_dt, jac_b @ dq
+    nu = np.concatenate([pos - st.tip_position - pred[:3],
+                         Rotation.from_matrix(st.tip_rotation.T @ rot_m).as_rotvec() - pred[3:]])
+    phi_max = gauge * np.expm1(safe.mu * st.wrap_angles)
+    stick = np.where(phi_max > 0, 1 - np.abs(safe.friction_state) / np.where(phi_max > 0, phi_max, 1), 0)
+    var_t = safe.tension_noise**2 + (phi_max * stick) ** 2 / 3
+    sp2 = safe.position_noise**2 + safe.model_noise**2
+    r_mat = np.diag([sp2] * 3 + [safe.orientation_noise**2] * 3) + (g_mat * var_t) @ g_mat.T
+    s_mat = c_mat @ p0 @ c_mat.T + r_mat
+    gain = p0 @ c_mat.T @ np.linalg.inv(s_mat)
+    dx = x0 + gain @ (nu - c_mat @ (x0 - safe.x)) - safe.x
+    return dict(jac_b=jac_b, q_lin=q + dq, dq_dx=dq_dx, c_mat=c_mat, r_mat=r_mat, nu=nu, phi_max=phi_max,
+                gain=gain, dx=dx, chi2=nu @ np.linalg.solve(s_mat, nu))
+
+
+def test_linearise_equals_the_filter_equations_in_numpy():
+    safe = SAFE(ROBOT, modulus="eq46")
+    gauge = np.array([4.0, 0.5, 0.2])
+    safe._start(gauge)
+    safe.x = np.array([0.2, -0.1, 0.05])
+    safe.friction_state = np.array([0.1, -0.02, 0.0])
+    rng = np.random.default_rng(4)
+    q = safe.q + 1e-4 * rng.normal(size=safe.rod.nq)
+    tensions = gauge + safe.friction_state
+    ref_rot = Rotation.from_rotvec([0.01, -0.02, 0.005]).as_matrix()
+    st = safe.rod.state(q, tensions, safe.wrench)
+    pos, rot_m = st.tip_position + [1e-3, -2e-3, 5e-4], st.tip_rotation @ ref_rot
+    x0, p0 = safe.x + [0.01, 0.02, -0.03], np.diag([0.3, 0.2, 0.4]) + 0.01
+    out = kern.linearise(q, tensions, gauge, safe.wrench, safe.friction_state, safe.basis, safe.x, x0, p0, pos,
+                         rot_m, safe.mu, safe.tension_noise, safe.position_noise**2 + safe.model_noise**2,
+                         safe.orientation_noise**2, 1.0, True, *safe._rod_args())
+    assert out[0] == 0
+    names = ("jac_b", "q_lin", "dq_dx", "c_mat", "r_mat", "nu", "phi_max", "gain", "dx", "chi2")
+    ref = _reference_iteration(safe, q, tensions, gauge, pos, rot_m, x0, p0)
+    for name, got in zip(names, out[10:]):
+        want = ref[name]
+        assert np.abs(got - want).max() <= 1e-9 * max(np.abs(want).max(), 1e-300), name
+    assert np.all(np.asarray(ref["phi_max"]) > 0) and ref["chi2"] > 0     # the friction terms took part
+    too_far = kern.linearise(q, tensions, gauge, safe.wrench, safe.friction_state, safe.basis, safe.x, x0, p0,
+                             pos, rot_m, safe.mu, safe.tension_noise, 1e-8, 1e-4, 1e-12, True, *safe._rod_args())
+    assert too_far[0] == kern.NEWTON_TOO_FAR
+
+
+def test_joseph_equals_numpy():
+    rng = np.random.default_rng(6)
+    p0, r_mat = _spd(3, 7), _spd(6, 8)
+    gain, c_mat = rng.normal(size=(3, 6)), rng.normal(size=(6, 3))
+    a = np.eye(3) - gain @ c_mat
+    ref = a @ p0 @ a.T + gain @ r_mat @ gain.T
+    got = kern.joseph(p0, gain, c_mat, r_mat)
+    assert np.array_equal(got, got.T)
+    assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
