@@ -110,17 +110,16 @@ def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas
             rhs[i, 1 + j] = s                              # J_6ᵀ B
         for j in range(3):
             rhs[i, 1 + kx + j] = -ljac[j, i]               # −∂ℓᵀ
+    sol = cho_solve(low, rhs)             # [dq | dq/dx | dq/dT]: one factorisation
     if check_newton:
         big_a, big_b = 0.0, 0.0
-        newton = cho_solve(low, rhs[:, :1])
         for e in range(nq // 4):
-            big_a = max(big_a, abs(newton[4 * e + 1, 0]))
-            big_b = max(big_b, abs(newton[4 * e + 2, 0]))
+            big_a = max(big_a, abs(sol[4 * e + 1, 0]))
+            big_b = max(big_b, abs(sol[4 * e + 2, 0]))
         if big_a + big_b > newton_limit:
             return (NEWTON_TOO_FAR, energy, grad, hess, tip, rot, pose, lengths, ljac, wrap, np.empty((6, nq)),
                     q.copy(), np.empty((nq, kx)), np.empty((6, kx)), np.empty((6, 6)), np.empty(6), np.empty(3),
                     np.empty((kx, 6)), np.empty(kx), 0.0)
-    sol = cho_solve(low, rhs)
     jac_b = np.empty((6, nq))                              # [ṗ_tip; Rᵀ ω_tip]
     for i in range(nq):
         for d in range(3):

@@ -3,14 +3,15 @@
     python -m scenarios.bench.shape [--case x_push] [--repeat 3]
 
 The log: one case of :mod:`scenarios.experiments.shape_eval` (the whole twin run), one noise seed.
-Times are the best of ``repeat`` runs of ``update`` over every sample; SAFE's worst
-single update is reported too.
+Times are the best of ``repeat`` runs of ``update`` over every sample (mean per update), the
+median of all single updates over the runs, and each observer's worst single update.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import time
 
 
@@ -24,7 +25,7 @@ def main(argv=None) -> int:
     if args.case not in CASES or args.repeat < 1:
         ap.error(f"case = {args.case!r} must be one of {list(CASES)} and repeat = {args.repeat} >= 1")
     from estimators import AnalyticModel
-    from estimators.observers import EFOGM, EIFS
+    from estimators.observers import EFOGM, EIFS, SAFE_Fz0
     from estimators.shape import SAFE
     from models import load_robot
 
@@ -38,18 +39,21 @@ def main(argv=None) -> int:
     out = {"case": args.case, "samples": len(samples)}
     for name, make in (("EIFS", lambda: EIFS(model, q_source="orientation")),
                        ("EFOGM", lambda: EFOGM(model, q_source="orientation")),
-                       ("SAFE", lambda: SAFE(robot, modulus=LAW))):
-        best, worst = float("inf"), float("inf")
+                       ("SAFE", lambda: SAFE(robot, modulus=LAW)),
+                       ("SAFE-Fz0", lambda: SAFE_Fz0(robot, modulus=LAW))):
+        best, worst, single = float("inf"), float("inf"), []
         for _ in range(args.repeat):
             est, slowest = make(), 0.0
             start = time.perf_counter()
             for m in samples:
                 t0 = time.perf_counter()
                 est.update(m)
-                slowest = max(slowest, time.perf_counter() - t0)
+                single.append(time.perf_counter() - t0)
+                slowest = max(slowest, single[-1])
             best = min(best, (time.perf_counter() - start) / len(samples))
             worst = min(worst, slowest)
         out[f"{name}_ms_per_update"] = 1e3 * best
+        out[f"{name}_median_update_ms"] = 1e3 * statistics.median(single)
         out[f"{name}_worst_update_ms"] = 1e3 * worst
     out["SAFE_over_EIFS"] = out["SAFE_ms_per_update"] / out["EIFS_ms_per_update"]
     print(json.dumps(out, indent=1))
