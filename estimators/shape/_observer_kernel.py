@@ -60,20 +60,23 @@ def factor(hess):
 
 @numba.njit(cache=True)
 def cho_solve(low, rhs):
-    """X (n, m) with L Lᵀ X = rhs (n, m)."""
+    """X (n, m) with L Lᵀ X = rhs (n, m); all m columns per row pass."""
     n, m = rhs.shape
     x = rhs.copy()
-    for c in range(m):
-        for i in range(n):                       # L y = b
-            s = x[i, c]
-            for j in range(i):
-                s -= low[i, j] * x[j, c]
-            x[i, c] = s / low[i, i]
-        for i in range(n - 1, -1, -1):           # Lᵀ x = y
-            s = x[i, c]
-            for j in range(i + 1, n):
-                s -= low[j, i] * x[j, c]
-            x[i, c] = s / low[i, i]
+    for i in range(n):                           # L y = b
+        for j in range(i):
+            lij = low[i, j]
+            for c in range(m):
+                x[i, c] -= lij * x[j, c]
+        for c in range(m):
+            x[i, c] /= low[i, i]
+    for i in range(n - 1, -1, -1):               # Lᵀ x = y
+        for j in range(i + 1, n):
+            lji = low[j, i]
+            for c in range(m):
+                x[i, c] -= lji * x[j, c]
+        for c in range(m):
+            x[i, c] /= low[i, i]
     return x
 
 
