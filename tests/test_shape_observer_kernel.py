@@ -114,3 +114,20 @@ def test_joseph_equals_numpy():
     got = kern.joseph(p0, gain, c_mat, r_mat)
     assert np.array_equal(got, got.T)
     assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_finish_equals_numpy():
+    rng = np.random.default_rng(9)
+    p0, r_mat = _spd(3, 10), _spd(6, 11)
+    gain, c_mat = rng.normal(size=(3, 6)), rng.normal(size=(6, 3))
+    ljac, jac_b = rng.normal(size=(3, 12)), rng.normal(size=(6, 12))
+    q, q_prev, q_state = rng.normal(size=(3, 12))
+    phi, phi_max = np.array([0.1, -0.2, 0.0]), np.array([0.3, 0.25, 0.0])
+    for presliding, clipped in ((0.05, True), (50.0, False)):
+        cov, phi_new, dpose = kern.finish(p0, gain, c_mat, r_mat, ljac, jac_b, q, q_prev, q_state, phi, phi_max,
+                                          presliding)
+        assert np.abs(cov - kern.joseph(p0, gain, c_mat, r_mat)).max() == 0.0
+        free = phi + phi_max * (ljac @ (q - q_prev)) / presliding
+        assert np.any(np.abs(free) > phi_max) == clipped
+        assert np.abs(phi_new - np.clip(free, -phi_max, phi_max)).max() <= 1e-12
+        assert np.abs(dpose - jac_b @ (q - q_state)).max() <= 1e-12 * np.abs(dpose).max()

@@ -2,7 +2,8 @@
 
 One call per filter iteration: the rod state at q, the Cholesky factor of ∇²V (shifted if not
 positive definite, as DiscreteRod.factor), the Newton step and the sensitivities from one
-factorisation, the innovation, R, and the gain (observer.py's module doc). The numpy wrappers
+factorisation, the innovation, R, and the gain (observer.py's module doc); then one call for
+the covariance, the friction state and the shape's pose change. The numpy wrappers
 (cho_factor/cho_solve, np.where, np.diag, np.concatenate) cost more than the arithmetic on
 these small arrays. Checked against the numpy formulas in tests/test_shape_observer_kernel.py.
 """
@@ -170,3 +171,17 @@ def joseph(p0, gain, c_mat, r_mat):
     a = np.eye(p0.shape[0]) - gain @ c_mat
     cov = a @ p0 @ a.T + gain @ r_mat @ gain.T
     return 0.5 * (cov + cov.T)
+
+
+@numba.njit(cache=True)
+def finish(p0, gain, c_mat, r_mat, length_jac, jac_b, q, q_prev, q_state, friction_state, phi_max, presliding):
+    """After the last iteration: P (joseph), the friction state
+    φ ← clip(φ + φ_max Δℓ / δ, ±φ_max) with Δℓ = ∂ℓ (q − q_prev), and the pose change
+    jac_b (q − q_state) (6,) of the updated shape from the linearisation point."""
+    cov = joseph(p0, gain, c_mat, r_mat)
+    dl = length_jac @ (q - q_prev)
+    phi = np.empty(3)
+    for j in range(3):
+        v = friction_state[j] + phi_max[j] * dl[j] / presliding
+        phi[j] = min(max(v, -phi_max[j]), phi_max[j])
+    return cov, phi, jac_b @ (q - q_state)

@@ -31,7 +31,7 @@ from .. import kinematics
 from ..measurement import Measurement, MeasurementLog
 from ..estimate import Estimate, EstimateLog
 from ..projection import Prior
-from ._observer_kernel import NEWTON_TOO_FAR, joseph, linearise
+from ._observer_kernel import NEWTON_TOO_FAR, finish, linearise
 from .rod import DiscreteRod, RodState
 
 __all__ = ["SAFE", "CovEstimate", "CovEstimateLog", "FORCE_PRIOR"]
@@ -195,11 +195,9 @@ class SAFE:
             self.q = q_lin + dq_dx @ dx
             if it == 0 and chi2 <= self.gate or np.abs(dx).max() < 1e-5:
                 break
-        self.cov = joseph(p0, gain, c_mat, r_mat)
-        dl = st.length_jacobian @ (self.q - q_prev)
-        phi_next = self.friction_state + phi_max * dl / self.presliding
-        self.friction_state = np.clip(phi_next, -phi_max, phi_max)
-        return self._estimate(measurement.time, st, jac_b @ (self.q - st.q))
+        self.cov, self.friction_state, dpose = finish(p0, gain, c_mat, r_mat, st.length_jacobian, jac_b, self.q,
+                                                      q_prev, st.q, self.friction_state, phi_max, self.presliding)
+        return self._estimate(measurement.time, st, dpose)
 
     def _estimate(self, time: float, st, dpose: np.ndarray) -> CovEstimate:
         w = self.wrench
