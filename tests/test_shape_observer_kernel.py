@@ -131,3 +131,13 @@ def test_finish_equals_numpy():
         assert np.any(np.abs(free) > phi_max) == clipped
         assert np.abs(phi_new - np.clip(free, -phi_max, phi_max)).max() <= 1e-12
         assert np.abs(dpose - jac_b @ (q - q_state)).max() <= 1e-12 * np.abs(dpose).max()
+
+
+@pytest.mark.parametrize("moment", [0.0, 0.01])
+def test_compiled_statics_equal_the_rod_solve(moment):
+    safe = SAFE(ROBOT, modulus="eq46")
+    tensions, wrench = np.array([4.0, 0.5, 0.2]), np.array([0.3, -0.2, 0.1, moment, 0.0, 0.0])
+    q_ref, st = safe.rod.solve_static(tensions, wrench, tol=1e-10)
+    q, converged = kern.solve_static(np.zeros(safe.rod.nq), tensions, wrench, 1e-10, 100, *safe._rod_args())
+    assert converged and np.abs(st.gradient).max() <= 1e-8
+    assert np.abs(q - q_ref).max() <= 1e-12 * np.abs(q_ref).max()

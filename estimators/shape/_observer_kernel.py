@@ -93,6 +93,40 @@ def so3_log(r):
 
 
 @numba.njit(cache=True)
+def solve_static(q, tensions, wrench, tol, max_iter, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab,
+                 s_tab, u_tab):
+    """DiscreteRod.solve_static compiled: damped Newton from q (at most 0.1 rad per joint per
+    iteration, backtracking on V, or on |∇V − J_ωᵀM| with a tip moment) until the largest step
+    entry is below tol; (q, converged)."""
+    moment_free = wrench[3] == 0.0 and wrench[4] == 0.0 and wrench[5] == 0.0
+    nq = q.shape[0]
+    out = rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab, tensions, wrench, True)
+    energy, grad, hess = out[0], out[1], out[2]
+    merit = energy if moment_free else math.sqrt(np.sum(grad * grad))
+    for _ in range(max_iter):
+        dq = -cho_solve(factor(hess), grad.reshape(nq, 1))[:, 0]
+        big = 0.0
+        for i in range(nq):
+            if i % 4 != 0:
+                big = max(big, abs(dq[i]))
+        if big > 0.1:
+            dq *= 0.1 / big
+        alpha = 1.0
+        while True:
+            trial = q + alpha * dq
+            out = rod_state(trial, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab, tensions,
+                            wrench, True)
+            m_trial = out[0] if moment_free else math.sqrt(np.sum(out[1] * out[1]))
+            if m_trial <= merit + 1e-15 * abs(merit) or alpha < 1e-3:
+                break
+            alpha *= 0.5
+        q, grad, hess, merit = trial, out[1], out[2], m_trial
+        if np.abs(alpha * dq).max() < tol:
+            return q, True
+    return q, False
+
+
+@numba.njit(cache=True)
 def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas_pos, meas_rot,
               mu, tension_noise, sp2, so2, newton_limit, check_newton,
               n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab):

@@ -31,7 +31,7 @@ from .. import kinematics
 from ..measurement import Measurement, MeasurementLog
 from ..estimate import Estimate, EstimateLog
 from ..projection import Prior
-from ._observer_kernel import NEWTON_TOO_FAR, finish, linearise
+from ._observer_kernel import NEWTON_TOO_FAR, finish, linearise, solve_static
 from .rod import DiscreteRod, RodState
 
 __all__ = ["SAFE", "CovEstimate", "CovEstimateLog", "FORCE_PRIOR"]
@@ -170,7 +170,10 @@ class SAFE:
         out = linearise(q, *args, True, *self._rod_args())
         if out[0] == NEWTON_TOO_FAR:
             # far from equilibrium (a load step, a stiff band of the law): converge first
-            q, _ = self.rod.solve_static(tensions, wrench, q, tol=1e-10)
+            q, converged = solve_static(q, tensions, wrench, 1e-10, 100, *self._rod_args())
+            if not converged:
+                raise RuntimeError("SAFE: the rod statics did not converge in 100 Newton iterations "
+                                   f"(tensions {tensions.tolist()} N, wrench {wrench.tolist()})")
             out = linearise(q, *args, False, *self._rod_args())
         st = RodState()
         (_, st.energy, st.gradient, st.hessian, st.tip_position, st.tip_rotation, st.pose_jacobian,
