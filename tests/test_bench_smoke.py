@@ -49,7 +49,8 @@ def test_main_job_bench_json_shape(capsys):
     assert doc["bare_mj_step_s"]["state_finite"] is True
     assert doc["target"] == {"ratio": 4.0, "met": doc["ratio"] <= 4.0}
     stages = doc["stages"]
-    assert {"simulate", "estimate", "analytic simulation", "score", "result build"} <= set(stages)
+    # scoring runs inside "estimate", segment by segment (scenarios/experiments/push_stream.py)
+    assert {"simulate", "estimate", "analytic simulation", "result build", "report"} <= set(stages)
     assert {"EIFS/constant", "EFOGM/simulated", "SAFE/shape"} <= set(stages["estimate"]["observers"])
     assert sum(s["wall"] for s in stages.values()) <= doc["job_s"]["wall"] + 0.01
     assert doc["write_outputs_s"] > 0.0 and doc["import_s"] is None and doc["start_s"] is None

@@ -18,6 +18,7 @@ import numpy as np
 
 from estimators.lc_modes import USES_KNOWN_PUSH
 from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, validity_warnings
+from scenarios.experiments.stage_clock import stage
 from scenarios.io import names
 from scenarios.io.config import config_to_dict
 from scenarios.io.results import ScenarioResult
@@ -165,7 +166,8 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
         seg, err_f = log.segment(start, stop), true_f[start:stop]
         in_seg = np.flatnonzero((frame_at >= start) & (frame_at < stop))
         for key, obs in observers.items():
-            out = obs.batch(seg, reset=start == 0)
+            with stage(f"estimate: {key.label}"):
+                out = obs.batch(seg, reset=start == 0)
             err = out.wrench[:, :3] - err_f
             for m, mask in masks.items():
                 errors[key][m].add(err, mask[start:stop])
