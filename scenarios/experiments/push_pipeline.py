@@ -21,7 +21,6 @@ import numpy as np
 
 from estimators import AnalyticModel, MeasurementLog
 from estimators.lc_modes import LC_MODES
-from estimators.lc_simulated import shared_batches
 from estimators.log_file import save_log
 from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OBSERVERS
 from scenarios.experiments.attribution import attribution_scores
@@ -374,10 +373,9 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
         getattr(progress, "write", lambda text: progress(1.0, text))(f"calibration: {params.status}")
     law, model = params.law, params.model
     collector = report.Collector(run)
-    with shared_batches():   # the simulated Lc once per segment for the observers sharing a model
-        streamed = timed("estimate", push_stream.estimate_and_score, run, corrected_log(run.log, params),
-                         observers(config, model), q_measured=_q_measured(config, run.log),
-                         lc_series_from=_lc_series_from(config), report=collector)
+    streamed = timed("estimate", push_stream.estimate_and_score, run, corrected_log(run.log, params),
+                     observers(config, model), q_measured=_q_measured(config, run.log),
+                     lc_series_from=_lc_series_from(config), report=collector)
     attribution = None if params.source != "calibrated" else timed("attribution", lambda: attribution_scores(
         config, run, parameters=lambda c: estimator_parameters(c, robot, run.material, seed), observers=observers))
     q_model = None

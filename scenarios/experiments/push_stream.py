@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimators.lc_modes import USES_KNOWN_PUSH
+from estimators.lc_simulated import shared_batches
 from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, validity_warnings
 from scenarios.experiments.stage_clock import stage
 from scenarios.io import names
@@ -161,8 +162,7 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
     errors = {key: {m: ErrorStats() for m in masks} for key in observers}
     consistency: dict = {}
     frame_at = _frame_samples(run.t, run.frames) if run.frames else np.zeros(0, dtype=int)
-    for start in range(0, n, segment):
-        stop = min(n, start + segment)
+    for start, stop in _segments(n, segment):
         seg, err_f = log.segment(start, stop), true_f[start:stop]
         in_seg = np.flatnonzero((frame_at >= start) & (frame_at < stop))
         for key, obs in observers.items():
@@ -196,14 +196,21 @@ def stream_scores(run, log, observers: dict, segment: int = SEGMENT) -> dict:
     n, true_f = len(log), log.true_wrench[:, :3]
     masks = {"all": run.window, **run.phases}
     errors = {key: {m: ErrorStats() for m in masks} for key in observers}
-    for start in range(0, n, segment):
-        stop = min(n, start + segment)
+    for start, stop in _segments(n, segment):
         seg = log.segment(start, stop)
         for key, obs in observers.items():
             err = obs.batch(seg, reset=start == 0).wrench[:, :3] - true_f[start:stop]
             for m, mask in masks.items():
                 errors[key][m].add(err, mask[start:stop])
     return _scores(errors)
+
+
+def _segments(n: int, segment: int):
+    """(start, stop) of each segment, inside :func:`estimators.lc_simulated.shared_batches`: the
+    simulated Lc is integrated once per segment for the observers sharing a model."""
+    with shared_batches():
+        for start in range(0, n, segment):
+            yield start, min(n, start + segment)
 
 
 def _scores(errors: dict) -> dict:
