@@ -170,12 +170,12 @@ def test_live_frames_logged_once(tmp_path):
     rec = open_recording(rrd=path)
     live = LiveStream(rec)
     stream_frame(result.frames[0])  # no live stream active: a no-op
-    assert live.sent == {}
+    assert live.n_sent == 0 and result.frames[0].streamed is None
     with live.active():
         for frame, forces in zip(result.frames, live_forces):
             frame.forces = forces  # what the run loop knows: the true force only
             stream_frame(frame)
-    assert len(live.sent) == 5
+    assert live.n_sent == 5 and all(f.streamed == {"true"} for f in result.frames)
     for frame, forces in zip(result.frames, estimated):
         frame.forces = forces
     log_result(result, rec, live=live)

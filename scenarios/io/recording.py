@@ -247,14 +247,15 @@ def decimate(time: np.ndarray, rate: float | None) -> slice:
 
 class LiveStream:
     """3D frames logged while a scenario runs (``with live.active(): run(...)``);
-    remembers which frames and force labels went out so ``log_result`` adds only the rest."""
+    marks each frame with the force labels that went out (``Frame.streamed``), so
+    ``log_result`` adds only the rest; nothing per frame is kept here (memory flat in time)."""
 
     def __init__(self, recording, *, disc_radius: float = 0.03, disc_thickness: float = 0.003,
                  force_scale: float = 0.05) -> None:
         self.recording = recording
         self.geometry = {"disc_radius": disc_radius, "disc_thickness": disc_thickness,
                          "force_scale": force_scale}
-        self.sent: dict[int, set] = {}
+        self.n_sent = 0
 
     @contextlib.contextmanager
     def active(self):
@@ -265,11 +266,12 @@ class LiveStream:
             _LIVE.reset(token)
 
     def send(self, frame: Frame) -> None:
-        if not self.sent:
+        if not self.n_sent:
             log_static_geometry(self.recording, disc_radius=self.geometry["disc_radius"],
                                 disc_thickness=self.geometry["disc_thickness"], n_cables=len(frame.cables))
         _log_frame(self.recording, frame, **self.geometry)
-        self.sent[id(frame)] = set(frame.forces)
+        frame.streamed = frozenset(frame.forces)
+        self.n_sent += 1
 
 
 _LIVE: contextvars.ContextVar = contextvars.ContextVar("ctwin_live_stream", default=None)
@@ -310,12 +312,12 @@ def log_result(result: ScenarioResult, recording, *, disc_radius: float = 0.03,
         values = np.column_stack([result.series[k][keep] for k in ent.keys])
         rec.send_columns(ent.path, indexes=[rr.TimeColumn(TIMELINE, duration=t[keep])],
                          columns=rr.Scalars.columns(scalars=values))
-    sent = live.sent if live is not None else {}
-    if result.frames and not sent:
+    streamed = live is not None and live.n_sent > 0
+    if result.frames and not streamed:
         log_static_geometry(rec, disc_radius=disc_radius, disc_thickness=disc_thickness,
                             n_cables=len(result.frames[0].cables))
     for frame in result.frames:
-        done = sent.get(id(frame))
+        done = frame.streamed if streamed else None
         _log_frame(rec, frame, force_scale=force_scale, labels=None if done is None else set(frame.forces) - done)
     rec.log(SUMMARY, rr.TextDocument(summary_markdown(result), media_type=rr.MediaType.MARKDOWN), static=True)
     rec.send_blueprint(default_blueprint(entities, robot_length=robot_length), make_active=True, make_default=True)

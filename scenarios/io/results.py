@@ -64,6 +64,8 @@ class Frame:
     tip_position: np.ndarray
     tip_rotation: np.ndarray
     forces: dict = field(default_factory=dict)
+    # the force labels already logged by a live stream (None: not streamed), LiveStream.send
+    streamed: frozenset | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.time = float(self.time)
