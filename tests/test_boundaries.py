@@ -116,6 +116,8 @@ def test_pyproject_lists_every_package_and_the_entry_point_exists():
     listed = set(meta["tool"]["setuptools"]["packages"])
     found = {_module_name(p.parent / "__init__.py") for folder in ("models", "twin", "estimators", "scenarios")
              for p in (ROOT / folder).rglob("__init__.py")}
-    assert listed == found
+    data = {name for name in listed - found if name in meta["tool"]["setuptools"]["package-data"]}
+    assert all((ROOT / name.replace(".", "/")).is_dir() for name in data)  # data-only folders (no code)
+    assert listed - data == found
     module, func = meta["project"]["scripts"]["ctwin"].split(":")
     assert callable(getattr(importlib.import_module(module), func))
