@@ -26,6 +26,7 @@ it out.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -33,10 +34,11 @@ import numpy as np
 
 from models import validation
 
+from .lc_simulated import shared_batches
 from .measurement import MeasurementLog
 
 __all__ = ["ObservabilityReport", "predicted_wrench_covariance", "observability", "stationary_log",
-           "propagated_covariance", "noisy_log", "direction_name", "SENSORS"]
+           "propagated_covariance", "propagated_covariances", "noisy_log", "direction_name", "SENSORS"]
 
 SENSORS = ("mocap_position", "mocap_orientation", "gauges")  # the three noise blocks of s
 
@@ -50,6 +52,20 @@ def _rotvec_matrix(w: np.ndarray) -> np.ndarray:
     if a < 1e-12:
         return np.eye(3) + k + 0.5 * k @ k
     return np.eye(3) + np.sin(a) / a * k + (1.0 - np.cos(a)) / a**2 * (k @ k)
+
+
+def _rotvec_matrices(w: np.ndarray) -> np.ndarray:
+    """exp([w_k]×) (n, 3, 3) for w (n, 3) rad: :func:`_rotvec_matrix` of every row, the same
+    numbers (|w| as its dot product, a² as pow, the same sums in the same order)."""
+    a = np.sqrt(np.matmul(w[:, None, :], w[:, :, None])[:, 0, 0])
+    k = np.zeros((len(w), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
+    small = a < 1e-12
+    safe = np.where(small, 1.0, a)
+    s = np.where(small, 1.0, np.sin(safe) / safe)                          # 1 below 1e-12: I + k + k²/2
+    c = np.where(small, 0.5, (1.0 - np.cos(safe)) / np.float_power(safe, 2))
+    return np.eye(3) + s[:, None, None] * k + c[:, None, None] * (k @ k)
 
 
 def sensitivity(wrench_fn: Callable, position, rotation, tensions) -> np.ndarray:
@@ -147,7 +163,7 @@ def noisy_log(log: MeasurementLog, *, position_noise: float, orientation_noise: 
     rng = np.random.default_rng(validation.integer("seed", seed, 0))
     n = len(log)
     p = log.tip_position + rng.normal(0.0, sig[0], (n, 3))
-    r = np.array([rot @ _rotvec_matrix(w) for rot, w in zip(log.tip_rotation, rng.normal(0.0, sig[1], (n, 3)))])
+    r = log.tip_rotation @ _rotvec_matrices(rng.normal(0.0, sig[1], (n, 3)))
     f = log.tensions + rng.normal(0.0, sig[2], (n, 3))
     return MeasurementLog(time=log.time, tip_position=p, tip_rotation=r, tensions=f, true_wrench=log.true_wrench,
                           true_q=log.true_q)
@@ -178,21 +194,54 @@ def propagated_covariance(observer, log: MeasurementLog, start: int, *, position
     Returns:
         {"total": Σ (6, 6), and per sensor block of :data:`SENSORS`: its share (6, 6)}.
     """
+    return propagated_covariances({0: observer}, log, start, position_noise=position_noise,
+                                  orientation_noise=orientation_noise, tension_noise=tension_noise)[0]
+
+
+def propagated_covariances(observers: dict, log: MeasurementLog, start: int, *, position_noise: float,
+                           orientation_noise: float, tension_noise: float) -> dict:
+    """:func:`propagated_covariance` of every observer in ``observers`` {key: observer}: {key: result}.
+
+    The same numbers as one full batch per perturbed log and observer, for less work: samples
+    before ``start`` are the same in every perturbed log, so each observer runs over them once
+    and every perturbed log continues from a copy of that state (``batch(segment, reset=False)``
+    gives the numbers of one batch); each perturbed log is built once for all observers, and the
+    ``simulated`` Lc of observers sharing a model is integrated once per perturbed log
+    (:func:`estimators.lc_simulated.shared_batches`). ``observer`` needs ``batch(log, reset=...)``
+    with that segment property; it is copied, never advanced (``batch`` resets it when used again).
+    """
     sig = [validation.number(n, v, 0.0, 1e3) for n, v in (
         ("position_noise", position_noise), ("orientation_noise", orientation_noise),
         ("tension_noise", tension_noise))]
     start = validation.integer("start", start, 1, len(log) - 1)
-    out = {}
-    for block, name in enumerate(SENSORS):
-        h = _STEPS[block]
-        cov = np.zeros((6, 6))
-        for i in range(3):
-            w = [observer.batch(_perturbed(log, start, block, i, s * h)).wrench[start:] for s in (1.0, -1.0)]
-            resp = (w[0] - w[1]) / (2 * h)          # H_j e_i, (L, 6)
-            cov += sig[block] ** 2 * resp.T @ resp   # Σ_j H_j e_i σ² e_iᵀ H_jᵀ
-        out[name] = cov
-    out["total"] = sum(out[n] for n in SENSORS)
+    out: dict = {key: {} for key in observers}
+    with shared_batches():
+        prefix = log.segment(0, start)
+        for obs in observers.values():
+            obs.batch(prefix, reset=True)
+        for block, name in enumerate(SENSORS):
+            h = _STEPS[block]
+            cov = {key: np.zeros((6, 6)) for key in observers}
+            for i in range(3):
+                w: dict = {key: [] for key in observers}
+                for s in (1.0, -1.0):
+                    rest = _perturbed(log, start, block, i, s * h).segment(start, len(log))
+                    for key, obs in observers.items():
+                        w[key].append(_copy(obs).batch(rest, reset=False).wrench)
+                for key in observers:
+                    resp = (w[key][0] - w[key][1]) / (2 * h)          # H_j e_i, (L, 6)
+                    cov[key] += sig[block] ** 2 * resp.T @ resp        # Σ_j H_j e_i σ² e_iᵀ H_jᵀ
+            for key in observers:
+                out[key][name] = cov[key]
+    for key in observers:
+        out[key]["total"] = sum(out[key][n] for n in SENSORS)
     return out
+
+
+def _copy(observer):
+    """A deep copy of ``observer`` (its state after the samples it has seen) sharing its model."""
+    model = getattr(observer, "model", None)
+    return copy.deepcopy(observer, {} if model is None else {id(model): model})
 
 
 def direction_name(direction, disc_axis) -> str:

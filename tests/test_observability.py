@@ -147,3 +147,50 @@ def test_direction_name_and_bad_input():
     with pytest.raises(ValueError, match="start"):
         propagated_covariance(EIFS(AnalyticModel(ROBOT)), stationary_log(*paper_peak()[:3], rate=120.0,
                                                                          duration=0.1), 0, **NOISE)
+
+
+def test_vectorised_rotation_vectors_equal_the_per_sample_formula():
+    """noisy_log's exp([δω]×) of every sample at once: bit for bit :func:`_rotvec_matrix` (the noise
+    stream, hence every Monte-Carlo number, stays the same), the small-angle branch included."""
+    from estimators.observability import _rotvec_matrices
+    rng = np.random.default_rng(4)
+    w = np.concatenate([rng.normal(0.0, s, (2000, 3)) for s in (5e-3, 1.0, 1e-13)] + [np.zeros((1, 3))])
+    assert np.array_equal(_rotvec_matrices(w), np.array([_rotvec_matrix(x) for x in w]))
+
+
+def _one_batch_per_perturbed_log(observer, log, start):
+    """The reference: for every sensor block, direction and sign, a fresh full batch of the log
+    perturbed at ``start``; Σ of the central-difference responses (propagated_covariance's definition)."""
+    from estimators.observability import _STEPS, SENSORS, _perturbed
+    sig = (NOISE["position_noise"], NOISE["orientation_noise"], NOISE["tension_noise"])
+    out = {}
+    for block, name in enumerate(SENSORS):
+        h, cov = _STEPS[block], np.zeros((6, 6))
+        for i in range(3):
+            w = [observer.batch(_perturbed(log, start, block, i, s * h)).wrench[start:] for s in (1.0, -1.0)]
+            resp = (w[0] - w[1]) / (2 * h)
+            cov += sig[block] ** 2 * resp.T @ resp
+        out[name] = cov
+    out["total"] = sum(out[n] for n in SENSORS)
+    return out
+
+
+def test_propagated_covariances_equal_a_full_batch_per_perturbed_log():
+    """One prefix run per observer, copies continued over each perturbed log and the simulated Lc
+    shared: bit for bit the definition (a fresh batch of every perturbed log), every Lc mode's
+    path (the ``simulated`` one's RK4 included) and observers with memory (EFOGM)."""
+    from estimators.observability import propagated_covariances
+    p, r, f, w, q = paper_peak()
+    model = AnalyticModel(ROBOT)
+    log = stationary_log(p, r, f, rate=120.0, duration=0.4, wrench=w, q=q)
+    observers = {(cls.name, mode): cls(model, lc_mode=mode, q_source="orientation", **kw)
+                 for cls, kw in ((IFS, {}), (EIFS, {}), (EFOGM, {"gain": 20.0}))
+                 for mode in ("constant", "model", "simulated", "oracle", "measured")}
+    fast = propagated_covariances(observers, log, 12, **NOISE)
+    for key, obs in observers.items():
+        ref = _one_batch_per_perturbed_log(obs, log, 12)
+        assert fast[key].keys() == ref.keys()
+        for name in ref:
+            assert np.array_equal(fast[key][name], ref[name]), (key, name)
+    assert all(np.array_equal(propagated_covariance(obs, log, 12, **NOISE)["total"], fast[key]["total"])
+               for key, obs in list(observers.items())[:2])

@@ -17,13 +17,9 @@ variance along it names the noise that dominates.
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
-from estimators import MeasurementLog
-from estimators.lc_simulated import SimulatedLc
-from estimators.observability import (SENSORS, direction_name, noisy_log, observability, propagated_covariance,
+from estimators.observability import (SENSORS, direction_name, noisy_log, observability, propagated_covariances,
                                       stationary_log)
 
 __all__ = ["BURN_IN_S", "RESPONSE_S", "MONTE_CARLO_SAMPLES", "MONTE_CARLO_MAX_S", "peak_mask", "observability_summary",
@@ -34,21 +30,6 @@ MONTE_CARLO_SAMPLES = 1200  # noisy samples of the equations' Monte-Carlo (σ to
 MONTE_CARLO_MAX_S = 20.0    # ... at most this long (bounded work at a low mocap rate)
 BURN_IN_S = 1.0             # s before the perturbed sample: EFOGM's residual starts at 0 (e^{−Kp t} of it left)
 _AXES = ("x", "y", "z")
-
-
-class _SimulatedAsOracle:
-    """An observer in ``simulated`` mode as its ``oracle`` twin fed the simulated Lc: the same
-    numbers (estimators.lc_modes), with one online simulation per distinct gauge record shared
-    by every estimator (the simulation reads only the time, the gauges and the known push)."""
-
-    def __init__(self, oracle, model, cache: dict) -> None:
-        self.oracle, self.model, self.cache = oracle, model, cache
-
-    def batch(self, log: MeasurementLog):
-        key = log.tensions.tobytes()
-        if key not in self.cache:
-            self.cache[key] = SimulatedLc(self.model).batch(log.time, log.tensions, log.true_wrench)
-        return self.oracle.batch(dataclasses.replace(log, true_q=self.cache[key]))
 
 
 def peak_mask(window: np.ndarray, true_force: np.ndarray) -> np.ndarray:
@@ -87,7 +68,9 @@ def _entry(cov: dict, disc_axis: np.ndarray, samples, measured) -> dict:
 
 def observability_summary(config, run, observers: dict, peak_error: dict, peak_covariance: dict, *, model,
                           seed: int) -> dict:
-    """{estimator: {Lc mode: entry}} (module doc); ``observers``: fresh ones, keyed as ``peak_error``.
+    """{estimator: {Lc mode: entry}} (module doc); ``observers`` keyed as ``peak_error`` (each is reset
+    before use: the estimate stage's own will do); ``model``: the estimators' model (each observer
+    carries it; kept for the callers).
 
     ``peak_error``: {key: (M, 3) N} each estimate's error at the peak samples (:func:`peak_mask`);
     ``peak_covariance``: {key: (6, 6)} the covariance at the last peak sample of the observers
@@ -114,25 +97,21 @@ def observability_summary(config, run, observers: dict, peak_error: dict, peak_c
                           duration=(n_mc + start - 1) / config.mocap_rate,
                           wrench=log.true_wrench[k], q=log.true_q[k])
     noisy = noisy_log(long, seed=seed, **noise)
-    cache: dict = {}
+    linearised = {key: observers[key] for key in peak_error if key not in peak_covariance}
+    predicted = propagated_covariances(linearised, still, start, **noise)
     out: dict = {}
     for key, err in peak_error.items():
         measured = _measured_spread(err, run.t[mask])
         if key in peak_covariance:   # SAFE, SAFE-Fz0: the filter's own covariance at the peak
             entry = _entry({"total": peak_covariance[key]}, rot[:, 2], None, measured)
         else:
-            obs = observers[key]
-            if key.lc_mode == "simulated":
-                oracle = type(obs)(model, **_oracle_kwargs(obs))
-                obs = _SimulatedAsOracle(oracle, model, cache)
-            c = propagated_covariance(obs, still, start, **noise)
             samples = None   # simulated Lc: no Monte-Carlo (its online RK4 would be ~half the report's time)
             try:
                 if key.lc_mode != "simulated":
-                    samples = obs.batch(noisy).wrench[start:, :3]
+                    samples = observers[key].batch(noisy).wrench[start:, :3]
             except ValueError:   # a gauge's noise below the observers' tension tolerance
                 pass
-            entry = _entry(c, rot[:, 2], samples, measured)
+            entry = _entry(predicted[key], rot[:, 2], samples, measured)
         out.setdefault(key.estimator, {})[key.lc_mode] = entry
     return out
 
@@ -144,13 +123,3 @@ def peak_inputs(estimates: dict, scores: dict, mask: np.ndarray) -> tuple[dict, 
     covs = {key: np.array(est.covariance[k]) for key, est in estimates.items()
             if getattr(est, "covariance", None) is not None}
     return {key: scores[key].error[mask] for key in estimates}, covs
-
-
-def _oracle_kwargs(obs) -> dict:
-    """The keyword arguments that rebuild ``obs`` (IFS / EIFS / EFOGM) in the oracle Lc mode."""
-    kw = {"lc_mode": "oracle", "q_source": obs.lc.q_source, "prior": obs.prior,
-          "tension_tolerance": obs.tension_tolerance}
-    if obs.name == "EFOGM":
-        kw.update(gain=obs.gain, velocity_cutoff_hz=obs.velocity_cutoff_hz, friction=obs.friction,
-                  friction_cutoff_hz=obs.friction_cutoff_hz, friction_deadband=obs.friction_deadband)
-    return kw

@@ -373,8 +373,9 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
         getattr(progress, "write", lambda text: progress(1.0, text))(f"calibration: {params.status}")
     law, model = params.law, params.model
     collector = report.Collector(run)
+    estimators = observers(config, model)  # the report reuses them (each is reset before use)
     streamed = timed("estimate", push_stream.estimate_and_score, run, corrected_log(run.log, params),
-                     observers(config, model), q_measured=_q_measured(config, run.log),
+                     estimators, q_measured=_q_measured(config, run.log),
                      lc_series_from=_lc_series_from(config), report=collector)
     attribution = None if params.source != "calibrated" else timed("attribution", lambda: attribution_scores(
         config, run, parameters=lambda c: estimator_parameters(c, robot, run.material, seed), observers=observers))
@@ -386,8 +387,7 @@ def run_push(config: PushConfig, *, robot, seed: int, progress=None, name: str) 
                         run.t)
     result = timed("result build", push_stream.to_result, config, robot=robot, seed=seed, name=name, run=run,
                    law=law, streamed=streamed, q_model=q_model, params=params.summary(), attribution=attribution)
-    timed("report", report.add_to_summary, result.summary, config, run, observers(config, model), collector,
-          model, seed)
+    timed("report", report.add_to_summary, result.summary, config, run, estimators, collector, model, seed)
     if params.calibration is not None:  # the calibration used, beside summary.json
         result.attachments[CALIBRATION_FILE] = params.calibration.to_toml()
     return result
