@@ -166,7 +166,8 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
         seg, err_f = log.segment(start, stop), true_f[start:stop]
         in_seg = np.flatnonzero((frame_at >= start) & (frame_at < stop))
         for key, obs in observers.items():
-            with stage(f"estimate: {key.label}"):
+            label = key.label
+            with stage(f"estimate: {label}"):
                 out = obs.batch(seg, reset=start == 0)
             err = out.wrench[:, :3] - err_f
             for m, mask in masks.items():
@@ -174,19 +175,20 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
             if report is not None:
                 report.add(key, start, err, out)
             for a, ax in enumerate(AXES):
-                spool.append(names.force(ax, key.label), out.wrench[:, a])  # error = this − force/<ax>/true
+                spool.append(names.force(ax, label), out.wrench[:, a])  # error = this − force/<ax>/true
             spool.append(names.error_norm(key.estimator, key.lc_mode), np.linalg.norm(err, axis=1))
             cov = getattr(out, "covariance", None)
             if cov is not None:  # an observer reporting its covariance (SAFE)
                 consistency.setdefault(key, CovarianceStats()).add(cov, err, run.window[start:stop])
                 for a, ax in enumerate(AXES):
-                    spool.append(names.force_sigma(ax, key.label), np.sqrt(np.maximum(cov[:, a, a], 0.0)))
+                    spool.append(names.force_sigma(ax, label), np.sqrt(np.maximum(cov[:, a, a], 0.0)))
             if key.estimator == lc_series_from:
                 spool.append(names.q("Lc", key.lc_mode), out.q[:, 2])
-            if key.lc_mode != "measured":  # ~100 N of mocap-Lc noise: it would swamp the 3D view
-                for i in in_seg:
+            if key.lc_mode != "measured" and in_seg.size:  # ~100 N of mocap-Lc noise: it would swamp the 3D view
+                arrows = out.wrench[frame_at[in_seg] - start, :3]   # (F, 3) N, one copy for the segment's frames
+                for i, arrow in zip(in_seg.tolist(), arrows):
                     fr = run.frames[i]
-                    fr.forces[key.label] = (fr.tip_position, out.wrench[frame_at[i] - start, :3].copy())
+                    fr.forces[label] = (fr.tip_position, arrow)
     return Streamed(scores=_scores(errors), covariance={key: r for key, c in consistency.items()
                                                        if (r := c.result()) is not None}, series=spool)
 
