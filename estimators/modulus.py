@@ -91,17 +91,12 @@ class PiecewiseLinearModulus(ModulusLaw):
         return self._b[1:].copy()
 
     def _piece(self, beta):
-        """(|β|, k): the piece index k = #{interior breaks ≤ |β|}, one comparison per break (a few
-        pieces: cheaper than a binary search per element)."""
         a = np.abs(np.asarray(beta, dtype=float))
-        k = np.zeros(a.shape, dtype=np.intp)
-        for b in self._b[1:]:
-            k += a >= b
-        return a, k
+        return a, np.searchsorted(self._b, a, side="right") - 1
 
     def __call__(self, beta):
         a, k = self._piece(beta)
-        return self._c0.take(k) + self._c1.take(k) * a
+        return self._c0[k] + self._c1[k] * a
 
     def scalar(self, beta: float) -> tuple[float, float]:
         a = abs(beta)
@@ -112,8 +107,8 @@ class PiecewiseLinearModulus(ModulusLaw):
 
     def work(self, beta):
         a, k = self._piece(beta)
-        lo = self._b.take(k)
-        return self._w.take(k) + self._c0.take(k) * (a * a - lo * lo) / 2 + self._c1.take(k) * (a**3 - lo**3) / 3
+        lo = self._b[k]
+        return self._w[k] + self._c0[k] * (a * a - lo * lo) / 2 + self._c1[k] * (a**3 - lo**3) / 3
 
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(48)

@@ -207,8 +207,8 @@ def propagated_covariances(observers: dict, log: MeasurementLog, start: int, *, 
     and every perturbed log continues from a copy of that state (``batch(segment, reset=False)``
     gives the numbers of one batch); each perturbed log is built once for all observers, and the
     ``simulated`` Lc of observers sharing a model is integrated once per perturbed log
-    (:func:`estimators.lc_simulated.shared_batches`). ``observer`` needs ``batch(log, reset=...)``
-    with that segment property; it is copied, never advanced (``batch`` resets it when used again).
+    (:func:`estimators.lc_simulated.shared_batches`). Each observer needs ``batch(log, reset=...)``
+    with that segment property; it is reset and left after the samples before ``start``.
     """
     sig = [validation.number(n, v, 0.0, 1e3) for n, v in (
         ("position_noise", position_noise), ("orientation_noise", orientation_noise),
