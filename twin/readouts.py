@@ -68,18 +68,50 @@ class TwinReadouts:
         mujoco.mj_forward(self.model, d)
         self._synced = (d.time, d.qpos.copy())
 
+    def _posed(self, tendons: bool = False) -> mujoco.MjData:
+        """MjData with the pose at the current state: body and site frames (``mj_kinematics``), the
+        pose sensors (``mj_sensorPos``) and, with ``tendons``, the tendon lengths (``mj_comPos``,
+        ``mj_tendon``).
+
+        The twin's data when ``mj_forward`` ran there at this state (:meth:`_sync`); else the
+        readout copy ``_view``, on which only these stages of ``mj_forward`` run, with the same
+        numbers (MuJoCo's own functions on the same qpos): the twin's data stay as the step left
+        them. Cached by (time, qpos) as :meth:`_sync`.
+        """
+        d, last = self.data, self._synced
+        if last is not None and last[0] == d.time and np.array_equal(last[1], d.qpos):
+            return d
+        m, v, key = self.model, self._view, self._view_key
+        if key is None or key[0] != d.time or not np.array_equal(key[1], d.qpos):
+            v.qpos[:] = d.qpos
+            mujoco.mj_kinematics(m, v)
+            mujoco.mj_sensorPos(m, v)
+            key = self._view_key = [d.time, d.qpos.copy(), False]
+        if tendons and not key[2]:
+            mujoco.mj_comPos(m, v)
+            mujoco.mj_tendon(m, v)
+            key[2] = True
+        return v
+
     def truth(self) -> TwinTruth:
         """Ground truth now: q (β, γ from the end disc; Lc = L0 + Σ axial), wrench, tensions, tip pose."""
-        self._sync()
-        d, (pos, quat) = self.data, self._tip_sensors   # the MJCF's end-disc pose sensors
+        if self._gauge_fresh:
+            d, tensions = self._posed(), self._cables.gauge.copy()
+        else:                                   # l̈ of the cables at this state: mj_forward
+            self._sync()
+            d, tensions = self.data, self._tensions()
+        pos, quat = self._tip_sensors           # the MJCF's end-disc pose sensors
         p = d.sensordata[pos:pos + 3].copy()
         r = np.empty(9)
         mujoco.mju_quat2Mat(r, d.sensordata[quat:quat + 4])
         r = r.reshape(3, 3)
         beta, gamma = bend_from_rotation(r)
-        lc = self.robot.length + float(np.sum(d.qpos[self._axial_q]))
-        return TwinTruth(q=np.array([beta, gamma, lc]), wrench=self._disc_wrench[-1].copy(), tensions=self._tensions(),
-                     tip_position=p, tip_rotation=r)
+        lc = self.robot.length + float(np.sum(self.data.qpos[self._axial_q]))
+        q = np.array([beta, gamma, lc])
+        if not (np.isfinite(q).all() and np.isfinite(p).all() and np.isfinite(tensions).all()):
+            return TwinTruth(q=q, wrench=self._disc_wrench[-1].copy(), tensions=tensions, tip_position=p,
+                             tip_rotation=r)        # raises, naming the field
+        return TwinTruth.trusted(q, self._disc_wrench[-1].copy(), tensions, p, r)
 
     def measure(self) -> LabSample:
         """One noisy lab sample now (mocap pose, gauge tensions) with the truth beside it."""
@@ -87,14 +119,12 @@ class TwinReadouts:
 
     def backbone_points(self) -> np.ndarray:
         """(N + 2, 3) m: base centre, the N joints, end-disc centre."""
-        self._sync()
-        d = self.data
+        d = self._posed()
         return np.vstack([np.zeros(3), d.xpos[self._elements], d.site_xpos[self._tip_site]])
 
     def disc_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """Disc centres (n + 1, 3) m and orientations (n + 1, 3, 3), base disc first."""
-        self._sync()
-        d = self.data
+        d = self._posed()
         pos = np.vstack([np.zeros(3), d.xpos[self._discs]])
         rot = np.concatenate([np.eye(3)[None], d.xmat[self._discs].reshape(-1, 3, 3)])
         return pos, rot
@@ -105,9 +135,9 @@ class TwinReadouts:
         The hook hangs ``WEIGHT_DROP`` below the base hole when the robot is straight and
         moves with the cable: z = −WEIGHT_DROP − (L0 − l_j).
         """
-        self._sync()
-        holes = self.data.site_xpos[self._route]
-        drop = WEIGHT_DROP + self.robot.length - self.data.ten_length[self._cable]
+        d = self._posed(tendons=True)
+        holes = d.site_xpos[self._route]
+        drop = WEIGHT_DROP + self.robot.length - d.ten_length[self._cable]
         hooks = holes[:, 0] - drop[:, None] * np.array([0.0, 0.0, 1.0])
         return [np.vstack([hooks[j], holes[j]]) for j in range(3)]
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from models.validation import array
 
-__all__ = ["small_rotation", "bend_from_rotation", "TwinTruth", "LabSample", "LabRecord", "Lab"]
+__all__ = ["small_rotation", "rotation_of", "bend_from_rotation", "TwinTruth", "LabSample", "LabRecord", "Lab"]
 
 
 def small_rotation(rng: np.random.Generator, sigma: float) -> np.ndarray:
@@ -22,12 +22,21 @@ def small_rotation(rng: np.random.Generator, sigma: float) -> np.ndarray:
     Written out rather than ``Rotation.from_rotvec``: scipy's quaternion route differs in
     the last bit, and the lab's noise stream is part of the reproducible record.
     """
-    w = rng.normal(0.0, sigma, 3)
+    return rotation_of(rng.normal(0.0, sigma, 3))
+
+
+def rotation_of(w: np.ndarray) -> np.ndarray:
+    """exp([w]×) (3, 3) of a rotation vector w (3,) rad, Rodrigues:
+    I + sin(a)/a·K + (1 − cos a)/a²·K², K = [w]×, a = |w| (I + K below a = 1e-12)."""
     a = float(np.linalg.norm(w))
     k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
     if a < 1e-12:
-        return np.eye(3) + k
-    return np.eye(3) + np.sin(a) / a * k + (1.0 - np.cos(a)) / a**2 * (k @ k)
+        return _EYE + k
+    return _EYE + np.sin(a) / a * k + (1.0 - np.cos(a)) / a**2 * (k @ k)
+
+
+_EYE = np.eye(3)
+_EYE.flags.writeable = False
 
 
 def bend_from_rotation(rotation: np.ndarray) -> tuple[float, float]:
@@ -70,6 +79,16 @@ class TwinTruth:
             arrs = [array(f"truth.{name}", getattr(self, name), shape) for name, shape in _TRUTH_SHAPES]
         for (name, _), a in zip(_TRUTH_SHAPES, arrs):
             object.__setattr__(self, name, a)
+
+    @classmethod
+    def trusted(cls, q: np.ndarray, wrench: np.ndarray, tensions: np.ndarray, tip_position: np.ndarray,
+                tip_rotation: np.ndarray) -> "TwinTruth":
+        """The truth from arrays the twin built itself: float64 arrays of the field shapes, checked
+        finite by the caller; taken as they are (no copy, no per-field check)."""
+        truth = object.__new__(cls)
+        truth.__dict__.update(q=q, wrench=wrench, tensions=tensions, tip_position=tip_position,
+                              tip_rotation=tip_rotation)
+        return truth
 
 
 _TRUTH_SHAPES = (("q", (3,)), ("wrench", (6,)), ("tensions", (3,)), ("tip_position", (3,)), ("tip_rotation", (3, 3)))
@@ -115,6 +134,7 @@ class LabRecord:
         if isinstance(capacity, bool) or not isinstance(capacity, (int, np.integer)) or capacity < 0:
             raise ValueError(f"capacity = {capacity!r} is out of range: allowed an integer >= 0")
         self._buf = {k: np.empty((int(capacity), *shape)) for k, shape in self._SHAPES.items()}
+        self._rows = tuple(self._buf.values())   # in the order of _SHAPES
         self._n = 0
 
     @property
@@ -126,12 +146,10 @@ class LabRecord:
         i = self._n
         if i >= self.capacity:
             raise ValueError(f"LabRecord is full ({self.capacity} samples)")
-        b, tr = self._buf, sample.truth
-        b["time"][i] = sample.time
-        b["tip_position"][i], b["tip_rotation"][i], b["tensions"][i] = (
-            sample.tip_position, sample.tip_rotation, sample.tensions)
-        b["true_q"][i], b["true_wrench"][i], b["true_tensions"][i] = tr.q, tr.wrench, tr.tensions
-        b["true_tip_position"][i], b["true_tip_rotation"][i] = tr.tip_position, tr.tip_rotation
+        time, p, r, t, q, w, tt, tp, tr = self._rows
+        truth = sample.truth
+        time[i], p[i], r[i], t[i] = sample.time, sample.tip_position, sample.tip_rotation, sample.tensions
+        q[i], w[i], tt[i], tp[i], tr[i] = truth.q, truth.wrench, truth.tensions, truth.tip_position, truth.tip_rotation
         self._n = i + 1
 
     def __getattr__(self, name: str) -> np.ndarray:
@@ -185,6 +203,7 @@ class Lab:
         self.gauge_gain = array("gauge_gain", gauge_gain, (3,))
         self.time_skew = float(time_skew)
         self.sample_period = float(sample_period)
+        self._scales = np.repeat([self.position_noise, self.orientation_noise, self.tension_noise], 3)
         self.reset()
 
     def reset(self) -> None:
@@ -203,8 +222,11 @@ class Lab:
 
     def measure(self, rng: np.random.Generator, time: float, truth: TwinTruth) -> LabSample:
         """One sample of all sensors around ``truth`` at ``time`` s."""
-        p = truth.tip_position + rng.normal(0.0, self.position_noise, 3)
-        r = truth.tip_rotation @ small_rotation(rng, self.orientation_noise)
+        # one draw of 9 standard normals: the stream of rng.normal(0, σ, 3) for the position, the
+        # orientation and the tensions in turn (numpy: normal = loc + scale·standard_normal)
+        noise = 0.0 + self._scales * rng.standard_normal(9)
+        p = truth.tip_position + noise[:3]
+        r = truth.tip_rotation @ rotation_of(noise[3:6].copy())
         tension = self._skewed(float(time), truth.tensions)
-        tensions = self.gauge_gain * tension + self.gauge_offset + rng.normal(0.0, self.tension_noise, 3)
+        tensions = self.gauge_gain * tension + self.gauge_offset + noise[6:]
         return LabSample(time=float(time), tip_position=p, tip_rotation=r, tensions=tensions, truth=truth)

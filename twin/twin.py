@@ -71,6 +71,7 @@ class Twin(TwinReadouts):
         ball_ids = np.array([m.joint(f"e{i}_ball").id for i in e])
         self._dk = np.ascontiguousarray(np.broadcast_to(m.numeric("torsion_stiffness").data, (n_el,))
                                         - m.jnt_stiffness[ball_ids])
+        self._dk_any = bool(np.any(self._dk != 0.0))
         self._phi = np.zeros((n_el, 3))
         self._axial_q = np.array([m.joint(f"e{i}_axial").qposadr[0] for i in e])
         self._axial_v = np.array([m.joint(f"e{i}_axial").dofadr[0] for i in e])
@@ -108,6 +109,7 @@ class Twin(TwinReadouts):
                         sample_period=1.0 / options.mocap_rate)
         self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
         self._scratch = mujoco.MjData(m)
+        self._view, self._view_key = mujoco.MjData(m), None   # readout copy (TwinReadouts._posed)
         self._kargs = self._kernel_args()
         self.steps_taken = 0
         self._synced = None   # state and inputs of the last readout mj_forward (TwinReadouts._sync)
@@ -211,6 +213,10 @@ class Twin(TwinReadouts):
         """Advance n >= 1 steps. Raises :class:`SimulationDiverged` on a MuJoCo warning or NaN."""
         if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
             raise ValueError(f"n = {n!r} is out of range: allowed an integer >= 1")
+        self._step(int(n))
+
+    def _step(self, n: int) -> None:
+        """:meth:`step` for a checked int n >= 1."""
         done = 0
         while done < n:
             chunk = min(int(n) - done, _CHUNK)
@@ -221,17 +227,17 @@ class Twin(TwinReadouts):
 
     def _advance(self, n: int) -> None:
         m, d = self.model, self.data
-        before, saved = warning_counts(d), self._checkpoint()
+        before, saved = int(d.warning.number.sum()), self._checkpoint()   # warning counts only grow
         self._synced = None
         if self._law == LAW_GIVEN:
             for _ in range(n):
                 self._one_step()
-        elif np.any(self._dk != 0.0) or self._material is not None or self._mu > 0.0 or np.any(
+        elif self._material is not None or self._mu > 0.0 or self._dk_any or np.any(
                 m.tendon_armature[self._cable] > 0.0):
             self._run_compiled(n)
         else:
             mujoco.mj_step(m, d, nstep=n)
-        if diagnose(m, d, before) is None:
+        if int(d.warning.number.sum()) == before and np.isfinite(d.qvel).all():
             return
         self._restore(saved)   # replay to find the failing step (deterministic)
         for _ in range(n):
@@ -305,7 +311,7 @@ class Twin(TwinReadouts):
         for _ in range(count):
             due, now = due_step(self._next_sample), round(self.time / h)
             if due > now:
-                self.step(due - now)
+                self._step(due - now)
             sample = self.measure()
             record.append(sample)
             self._next_sample += 1
@@ -313,7 +319,7 @@ class Twin(TwinReadouts):
                 callback(self, sample)
         now = round(self.time / h)
         if end > now:
-            self.step(end - now)
+            self._step(end - now)
         return record
 
     def settle(self, *, tol: float = 1e-7, max_time: float = 20.0, damping_time: float = 0.05) -> float:
