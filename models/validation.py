@@ -85,7 +85,8 @@ def array(name: str, value, shape: tuple[int, ...], *, copy: bool = True) -> np.
 def vector(name: str, value, n: int, lo: float = -math.inf, hi: float = math.inf) -> np.ndarray:
     """A float vector of shape (n,), every entry finite and in [lo, hi] (entry named ``name[i]``)."""
     arr = array(name, value, (n,))
-    for i, v in enumerate(arr.tolist()):
-        if not lo <= v <= hi:
-            raise out_of_range(f"{name}[{i}]", v, _interval(lo, hi, False, False))
+    if arr.min(initial=math.inf) < lo or arr.max(initial=-math.inf) > hi:
+        for i, v in enumerate(arr.tolist()):
+            if not lo <= v <= hi:
+                raise out_of_range(f"{name}[{i}]", v, _interval(lo, hi, False, False))
     return arr

@@ -123,12 +123,12 @@ def test_gauge_tension_carries_the_weights_inertia():
     errors, swing = [], []
     for _ in range(40):
         twin.step(6)
-        twin.truth()                               # syncs the derived quantities to the current state
+        twin.forward()                             # the derived quantities at the current state
         v_before = twin.data.ten_velocity[cable]
         twin.step(1)
         tension = twin.truth().tensions[0]
         twin.step(1)
-        twin.truth()
+        twin.forward()
         l_dd = (twin.data.ten_velocity[cable] - v_before) / (2 * h)   # central difference
         errors.append(tension - (2.0 + 0.5 * (G + l_dd)))
         swing.append(tension - (2.0 + 0.5 * G))

@@ -16,6 +16,7 @@ def _push(twin, force, steps):
     h = m.opt.timestep
     gauge, accel = [], []
     for _ in range(steps):
+        twin.forward()                                  # ten_J at the step's start state
         jac0 = d.ten_J.reshape(m.ntendon, m.nv)[twin._cable[0]].copy()
         v0 = jac0 @ d.qvel
         twin.step(1)

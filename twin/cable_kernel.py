@@ -13,6 +13,7 @@ import math
 import numba
 import numpy as np
 
+from . import mjc
 from .cable_rows import gauge, solve_rows
 
 __all__ = ["cable_solve", "gauge_after_step"]
@@ -57,7 +58,7 @@ def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, dia
                 integrate):
     """Solve the cable rows of one step; returns the sweeps used.
 
-    In: mj_factorM and mj_solveM pointers, model and data addresses, site positions xpos
+    In: mj_factorM and mj_solveM addresses (twin/mjc.py), model and data addresses, site positions xpos
     (nsite, 3) m, route (3, n+1) site ids, nanc (3, n+1) dofs moving each site, cdof (nv, 6),
     com (3,) m, data.M and the index of its diagonal, damping (nv,), h s, qvel (nv,), qfrc_smooth (nv,), pull (3,) N actuator, mass (3,) kg hung, g m/s²,
     μ, line_wrap rad. x (3, n+2) rows [rope, line, hole 0..n−1], warm start, updated.
@@ -89,7 +90,7 @@ def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, dia
         return 0
     for i in range(nv):                                  # qLD ← factor of H = M + h·D
         mval[diag[i]] += h * damping[i]
-    f_factor(m, d)
+    mjc.call_md(f_factor, m, d)
     for i in range(nv):
         mval[diag[i]] -= h * damping[i]
     rhs = np.empty((cols + 1, nv))
@@ -104,7 +105,7 @@ def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, dia
                 cj[c], ck[c] = j, k
                 c += 1
     sol = np.empty((cols + 1, nv))
-    f_solve(m, d, sol.ctypes.data, rhs.ctypes.data, cols + 1)          # H⁻¹ [qfrc_smooth, Jᵀ]
+    mjc.call_solve(f_solve, m, d, sol.ctypes.data, rhs.ctypes.data, cols + 1)          # H⁻¹ [qfrc_smooth, Jᵀ]
     amat = np.empty((cols, cols))
     vel = np.empty(cols)                                 # l̇ of each column with the current x
     v0 = np.empty(cols)
@@ -145,7 +146,7 @@ def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, dia
             for i in range(nv):
                 vnew[i] += h * xa * sol[a + 1, i]
     if want_dv:                                          # dv = h H⁻¹ qfrc
-        f_solve(m, d, dv.ctypes.data, qfrc.ctypes.data, 1)
+        mjc.call_solve(f_solve, m, d, dv.ctypes.data, qfrc.ctypes.data, 1)
         for i in range(nv):
             dv[i] *= h
     return used

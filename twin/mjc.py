@@ -1,7 +1,10 @@
-"""MuJoCo's C functions as ctypes pointers, for compiled code that steps the model itself.
+"""MuJoCo's C functions by address, for compiled code that steps the model itself.
 
-Called with the ``_address`` of an ``MjModel`` / ``MjData`` (and of numpy arrays for mjtNum*),
-so compiled loops (numba) can run MuJoCo's step halves without returning to Python.
+The functions are looked up once in ``libmujoco`` (ctypes) and handed to compiled loops (numba)
+as plain integer addresses; :func:`call_md`, :func:`call_integrate` and :func:`call_solve` call
+the function at such an address from compiled code, with the ``_address`` of an ``MjModel`` /
+``MjData`` (and of numpy arrays for mjtNum*). An integer argument costs the loop's dispatch
+nothing, where a ctypes function object is converted on every call (~2.5 µs each).
 """
 
 from __future__ import annotations
@@ -11,8 +14,12 @@ import glob
 import os
 
 import mujoco
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
-__all__ = ["STEP1", "STEP2", "FWD_ACTUATION", "FWD_ACCELERATION", "INTEGRATE_POS", "FACTOR_M", "SOLVE_M"]
+__all__ = ["STEP1", "STEP2", "FWD_ACTUATION", "FWD_ACCELERATION", "INTEGRATE_POS", "FACTOR_M", "SOLVE_M",
+           "call_md", "call_integrate", "call_solve"]
 
 
 def _library() -> ctypes.CDLL:
@@ -23,12 +30,70 @@ def _library() -> ctypes.CDLL:
 
 
 _LIB = _library()
-_P = ctypes.c_uint64                                     # pointers passed as integers
-_MD = ctypes.CFUNCTYPE(None, _P, _P)
-STEP1, STEP2 = _MD(("mj_step1", _LIB)), _MD(("mj_step2", _LIB))
-FWD_ACTUATION, FWD_ACCELERATION = _MD(("mj_fwdActuation", _LIB)), _MD(("mj_fwdAcceleration", _LIB))
-FACTOR_M = _MD(("mj_factorM", _LIB))
+
+
+def _address(name: str) -> int:
+    return int(ctypes.cast(getattr(_LIB, name), ctypes.c_void_p).value)
+
+
+#: void f(const mjModel*, mjData*): mj_step1, mj_step2, mj_fwdActuation, mj_fwdAcceleration, mj_factorM
+STEP1, STEP2 = _address("mj_step1"), _address("mj_step2")
+FWD_ACTUATION, FWD_ACCELERATION = _address("mj_fwdActuation"), _address("mj_fwdAcceleration")
+FACTOR_M = _address("mj_factorM")
 #: mj_integratePos(m, qpos*, qvel*, dt)
-INTEGRATE_POS = ctypes.CFUNCTYPE(None, _P, _P, _P, ctypes.c_double)(("mj_integratePos", _LIB))
+INTEGRATE_POS = _address("mj_integratePos")
 #: mj_solveM(m, d, x*, y*, n): x = M⁻¹ y for n rows, with the factor in d.qLD
-SOLVE_M = ctypes.CFUNCTYPE(None, _P, _P, _P, _P, ctypes.c_int)(("mj_solveM", _LIB))
+SOLVE_M = _address("mj_solveM")
+
+_P = types.uint64                                        # pointers as integers
+
+
+def _integers(*tys) -> bool:
+    return all(isinstance(t, types.Integer) for t in tys)
+
+
+def _emit(context, builder, sig, args, params) -> None:
+    """Call the void C function at address args[0] with args[1:] cast to the numba types ``params``."""
+    fnty = ir.FunctionType(ir.VoidType(), [context.get_value_type(t) for t in params])
+    values = [context.cast(builder, v, t, p) for v, t, p in zip(args[1:], sig.args[1:], params)]
+    fn = builder.inttoptr(context.cast(builder, args[0], sig.args[0], _P), fnty.as_pointer())
+    builder.call(fn, values)
+
+
+@intrinsic
+def call_md(typingctx, f, m, d):
+    """f(m, d) for the C function at address ``f``: void (const mjModel*, mjData*)."""
+    if not _integers(f, m, d):
+        return None
+
+    def codegen(context, builder, sig, args):
+        _emit(context, builder, sig, args, (_P, _P))
+        return context.get_dummy_value()
+
+    return types.none(f, m, d), codegen
+
+
+@intrinsic
+def call_integrate(typingctx, f, m, qpos, qvel, dt):
+    """mj_integratePos at address ``f``: (const mjModel*, mjtNum* qpos, const mjtNum* qvel, mjtNum dt)."""
+    if not (_integers(f, m, qpos, qvel) and isinstance(dt, types.Float)):
+        return None
+
+    def codegen(context, builder, sig, args):
+        _emit(context, builder, sig, args, (_P, _P, _P, types.float64))
+        return context.get_dummy_value()
+
+    return types.none(f, m, qpos, qvel, dt), codegen
+
+
+@intrinsic
+def call_solve(typingctx, f, m, d, x, y, n):
+    """mj_solveM at address ``f``: (const mjModel*, mjData*, mjtNum* x, const mjtNum* y, int n)."""
+    if not _integers(f, m, d, x, y, n):
+        return None
+
+    def codegen(context, builder, sig, args):
+        _emit(context, builder, sig, args, (_P, _P, _P, _P, types.int32))
+        return context.get_dummy_value()
+
+    return types.none(f, m, d, x, y, n), codegen

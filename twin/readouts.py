@@ -68,6 +68,13 @@ class TwinReadouts:
         mujoco.mj_forward(self.model, d)
         self._synced = (d.time, d.qpos.copy())
 
+    def forward(self) -> None:
+        """Bring ``data``'s derived quantities (frames, tendons and their Jacobians, velocities,
+        accelerations, sensors, energy) to the current state: ``mj_forward``, skipped when already
+        done at this state. The readouts do not need it and leave ``data`` as the step left it
+        (its position-stage quantities then belong to the start of the last step)."""
+        self._sync()
+
     def _posed(self, tendons: bool = False) -> mujoco.MjData:
         """MjData with the pose at the current state: body and site frames (``mj_kinematics``), the
         pose sensors (``mj_sensorPos``) and, with ``tendons``, the tendon lengths (``mj_comPos``,

@@ -8,7 +8,7 @@ cable rows (twin/friction.py, twin/cable_kernel.py): with friction, ``mj_fwdActu
 ``mj_fwdAcceleration`` for qfrc_smooth, the row solve, then ``mj_step2``; ropes only, ``mj_step2``
 first and, if a rope would push, the release φ is solved on the same step and its velocity and
 position change h·H⁻¹Jᵀφ added (exactly the step with φ applied, qpos through
-``mj_integratePos``). The C functions are called through ctypes pointers on the model's and
+``mj_integratePos``). The C functions are called by address (twin/mjc.py) on the model's and
 data's addresses, so the arrays passed in are views of the same memory MuJoCo writes.
 """
 
@@ -27,7 +27,7 @@ __all__ = ["C_FUNCTIONS", "run_steps", "loop_arguments", "LAW_LINEAR", "LAW_NITI
 #: bending law of ``run_steps``: none beyond the native springs, the NiTi section, moments given
 LAW_LINEAR, LAW_NITI, LAW_GIVEN = 0, 1, 2
 
-#: the pointers ``run_steps`` takes first
+#: the C functions' addresses ``run_steps`` takes first (twin/mjc.py)
 C_FUNCTIONS = (mjc.STEP1, mjc.STEP2, mjc.FWD_ACTUATION, mjc.FWD_ACCELERATION, mjc.INTEGRATE_POS, mjc.FACTOR_M,
                mjc.SOLVE_M)
 
@@ -78,7 +78,7 @@ def run_steps(n, f_step1, f_step2, f_act, f_acc, f_int, f_factor, f_solve, m, d,
         for j in range(3):
             pull[j], mass[j] = ctrl[act_id[j]], armature[cab_id[j]]
             any_mass = any_mass or mass[j] > 0.0
-        f_step1(m, d)
+        mjc.call_md(f_step1, m, d)
         qfrc_applied[:] = 0.0
         if law == LAW_LINEAR:                            # torsion only: τ = J_l⁻¹(φ)·(0, 0, −dk_i·φ_z)
             torsion_torques(qpos, ball_q, dk, ball_v, qfrc_applied)
@@ -90,39 +90,39 @@ def run_steps(n, f_step1, f_step2, f_act, f_acc, f_int, f_factor, f_solve, m, d,
                 section_update(theta, inv_le, fx, fy, fw, p, state, k_lin, corr)
             ball_torques(phi, corr, dk, ball_v, qfrc_applied)
         if mu > 0.0:
-            f_act(m, d)
-            f_acc(m, d)
+            mjc.call_md(f_act, m, d)
+            mjc.call_md(f_acc, m, d)
             cable_solve(f_factor, f_solve, m, d, site_xpos, route, nanc, cdof, com, mval, diag, damping, h, qvel,
                         qfrc_smooth, pull, mass, g, mu, line_wrap, x, qfrc_c, profile, rates, wraps, sweeps, tol,
                         dv, False, qvel0, True)
             for i in range(nv):
                 qfrc_applied[i] += qfrc_c[i]
             if np.isnan(qvel0[0]):                       # no cable pulled: MuJoCo's step
-                f_step2(m, d)
+                mjc.call_md(f_step2, m, d)
                 time += h
             else:
                 qvel[:] = qvel0
-                f_int(m, qpos.ctypes.data, qvel.ctypes.data, h)
+                mjc.call_integrate(f_int, m, qpos.ctypes.data, qvel.ctypes.data, h)
                 time += h
         elif any_mass:
             qvel0[:] = qvel
             for j in range(3):
                 tj[j] = ten_j[cab_id[j]]
-            f_step2(m, d)
+            mjc.call_md(f_step2, m, d)
             if gauge_after_step(tj, qvel0, qvel, pull, mass, g, h, gauge) < 0.0:
                 cable_solve(f_factor, f_solve, m, d, site_xpos, route, nanc, cdof, com, mval, diag, damping, h, qvel0,
                             qfrc_smooth, pull, mass, g, mu, line_wrap, x, qfrc_c, profile, rates, wraps, sweeps,
                             tol, dv, True, qvel0, False)
                 for i in range(nv):
                     qvel[i] += dv[i]
-                f_int(m, qpos.ctypes.data, dv.ctypes.data, h)
+                mjc.call_integrate(f_int, m, qpos.ctypes.data, dv.ctypes.data, h)
             else:
                 x[:] = 0.0
                 for j in range(3):
                     for k in range(profile.shape[1]):
                         profile[j, k] = gauge[j]
         else:
-            f_step2(m, d)
+            mjc.call_md(f_step2, m, d)
             for j in range(3):
                 for k in range(profile.shape[1]):
                     profile[j, k] = pull[j]

@@ -42,7 +42,9 @@ class Twin(TwinReadouts):
         robot: :class:`RobotParams` of the robot as built (``as_built.params``; as drawn: the preset).
         as_built: :class:`AsBuiltRobot`, the robot and lab the twin simulates (the truth).
         options: :class:`TwinOptions`. layout: :class:`ChainLayout`.
-        model, data: the MuJoCo model and data (read them; drive the twin through the methods).
+        model, data: the MuJoCo model and data (read them; drive the twin through the methods). After a
+            step, ``data`` holds what the step left; :meth:`forward` brings its derived quantities to
+            the current state.
         steps_taken: physics steps this twin has advanced since it was built (settling included).
         steps_all_twins: class-wide, the steps of every twin built in this process (a benchmark's
             count of a job's MuJoCo work).
