@@ -6,6 +6,8 @@ the twin module holds construction, inputs and time stepping only.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -100,6 +102,18 @@ class TwinReadouts:
             key[2] = True
         return v
 
+    def tip_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """End-disc centre (3,) m and orientation (3, 3) (columns = disc axes) now, base frame: the
+        MJCF's pose sensors ``tip_pos``, ``tip_quat`` (the truth's tip_position, tip_rotation)."""
+        return self._tip_pose(self._posed())
+
+    def _tip_pose(self, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        pos, quat = self._tip_sensors
+        p = d.sensordata[pos:pos + 3].copy()
+        r = np.empty(9)
+        mujoco.mju_quat2Mat(r, d.sensordata[quat:quat + 4])
+        return p, r.reshape(3, 3)
+
     def truth(self) -> TwinTruth:
         """Ground truth now: q (β, γ from the end disc; Lc = L0 + Σ axial), wrench, tensions, tip pose."""
         if self._gauge_fresh:
@@ -107,18 +121,14 @@ class TwinReadouts:
         else:                                   # l̈ of the cables at this state: mj_forward
             self._sync()
             d, tensions = self.data, self._tensions()
-        pos, quat = self._tip_sensors           # the MJCF's end-disc pose sensors
-        p = d.sensordata[pos:pos + 3].copy()
-        r = np.empty(9)
-        mujoco.mju_quat2Mat(r, d.sensordata[quat:quat + 4])
-        r = r.reshape(3, 3)
+        p, r = self._tip_pose(d)
         beta, gamma = bend_from_rotation(r)
-        lc = self.robot.length + float(np.sum(self.data.qpos[self._axial_q]))
+        lc = self.robot.length + float(self.data.qpos[self._axial_q].sum())
         q = np.array([beta, gamma, lc])
-        if not (np.isfinite(q).all() and np.isfinite(p).all() and np.isfinite(tensions).all()):
-            return TwinTruth(q=q, wrench=self._disc_wrench[-1].copy(), tensions=tensions, tip_position=p,
-                             tip_rotation=r)        # raises, naming the field
-        return TwinTruth.trusted(q, self._disc_wrench[-1].copy(), tensions, p, r)
+        wrench = self._disc_wrench[-1].copy()
+        if not math.isfinite(q.sum() + p.sum() + tensions.sum()):   # finite sum: every entry finite
+            return TwinTruth(q=q, wrench=wrench, tensions=tensions, tip_position=p, tip_rotation=r)  # names it
+        return TwinTruth.trusted(q, wrench, tensions, p, r)
 
     def measure(self) -> LabSample:
         """One noisy lab sample now (mocap pose, gauge tensions) with the truth beside it."""

@@ -7,6 +7,7 @@ Turning the pose into configuration variables is the estimators' job, not the la
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,8 +29,9 @@ def small_rotation(rng: np.random.Generator, sigma: float) -> np.ndarray:
 def rotation_of(w: np.ndarray) -> np.ndarray:
     """exp([w]×) (3, 3) of a rotation vector w (3,) rad, Rodrigues:
     I + sin(a)/a·K + (1 − cos a)/a²·K², K = [w]×, a = |w| (I + K below a = 1e-12)."""
-    a = float(np.linalg.norm(w))
-    k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    a = math.sqrt(w.dot(w))                  # |w| as np.linalg.norm computes it
+    x, y, z = w.tolist()
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     if a < 1e-12:
         return _EYE + k
     return _EYE + np.sin(a) / a * k + (1.0 - np.cos(a)) / a**2 * (k @ k)

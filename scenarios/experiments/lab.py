@@ -76,7 +76,7 @@ def check_gauges(config, tensions: np.ndarray, true_tensions: np.ndarray, t: flo
     (``config``: the PushConfig). A slack rope is physics (the twin's true tension is then 0,
     never negative), so only the gauge noise can read below zero: stop now with the config
     keys that set it, not after the run."""
-    low = float(np.min(tensions))
+    low = float(np.asarray(tensions).min())
     if low < -TENSION_TOLERANCE:
         j = int(np.argmin(tensions))
         taut = (f"; or keep cable {j + 1} taut: push less (force_max_N = {config.force_max_N:g} N), ramp slower "

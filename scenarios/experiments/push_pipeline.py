@@ -221,6 +221,7 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
     twin.settle()
     t0, total = twin.time, _duration(config)
     sampler, frames = FrameSampler(config.frame_interval_s), FrameKeeper()
+    wrench = np.zeros(6)   # [F, 0]: set_tip_wrench copies it
 
     def on_sample(tw, sample):
         t = sample.time - t0
@@ -233,7 +234,8 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
             stream_frame(frame)
         # the push for the next interval, evaluated at its midpoint
         f = push_profile(config, np.array([t + 0.5 / config.mocap_rate]))[0]
-        tw.set_tip_wrench(np.concatenate([f * direction, np.zeros(3)]))
+        wrench[:3] = f * direction
+        tw.set_tip_wrench(wrench)
 
     # the oracle's Lc on the nominal length: the true compression (scenarios/experiments/lab.py)
     log = to_log(twin.run(total, callback=on_sample), length_offset=twin.robot.length - robot.length)

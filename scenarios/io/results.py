@@ -82,12 +82,11 @@ class Frame:
     @classmethod
     def from_twin(cls, twin, *, forces: dict | None = None) -> "Frame":
         """Snapshot of a ``twin.Twin`` now (true geometry, not the noisy lab readings)."""
-        truth = twin.truth()
+        tip_position, tip_rotation = twin.tip_pose()
         centers, rotations = twin.disc_poses()
         return cls(time=twin.time, backbone=twin.backbone_points(), disc_centers=centers,
                    disc_rotations=rotations, cables=twin.cable_paths(),
-                   tip_position=truth.tip_position, tip_rotation=truth.tip_rotation,
-                   forces=forces or {})
+                   tip_position=tip_position, tip_rotation=tip_rotation, forces=forces or {})
 
 
 class FrameSampler:
