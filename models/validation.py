@@ -77,7 +77,7 @@ def array(name: str, value, shape: tuple[int, ...], *, copy: bool = True) -> np.
     if arr is None or arr.shape != tuple(shape):
         got = "a string" if isinstance(value, str) else ("not numeric" if arr is None else f"shape {arr.shape}")
         raise ValueError(f"{name} must have shape {tuple(shape)}, got {got}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name} contains NaN or inf: {arr}")
     return arr
 
