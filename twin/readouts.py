@@ -18,6 +18,9 @@ from .sensors import LabSample, TwinTruth, bend_from_rotation
 
 __all__ = ["TwinReadouts"]
 
+_Z = np.array([0.0, 0.0, 1.0])
+_Z.flags.writeable = False
+
 
 class TwinReadouts:
     """Readouts of a :class:`twin.Twin` (SI units, base frame)."""
@@ -155,8 +158,8 @@ class TwinReadouts:
         d = self._posed(tendons=True)
         holes = d.site_xpos[self._route]
         drop = WEIGHT_DROP + self.robot.length - d.ten_length[self._cable]
-        hooks = holes[:, 0] - drop[:, None] * np.array([0.0, 0.0, 1.0])
-        return [np.vstack([hooks[j], holes[j]]) for j in range(3)]
+        hooks = holes[:, 0] - drop[:, None] * _Z
+        return list(np.concatenate([hooks[:, None], holes], axis=1))   # three (n + 2, 3) views
 
     def joint_rotations(self) -> np.ndarray:
         """(N, 3) rad: rotation vector φ of each ball joint (relative rotation of element i to
