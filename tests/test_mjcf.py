@@ -215,6 +215,7 @@ def test_declared_sensors_are_the_twins_tip_readout(robot):
     tw = Twin.from_robot(robot, hanging_masses=(0.3, 0.0, 0.0), friction=False)
     tw.run(0.05)
     truth = tw.truth()
+    tw.forward()                       # the data's own frames at the current state
     site = tw.data.site("tip")
     assert truth.tip_position == pytest.approx(site.xpos, abs=1e-15)
     assert truth.tip_rotation == pytest.approx(site.xmat.reshape(3, 3), abs=1e-12)
