@@ -6,6 +6,8 @@ the twin module holds construction, inputs and time stepping only.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -15,6 +17,9 @@ from .elastic import rotation_vectors
 from .sensors import LabSample, TwinTruth, bend_from_rotation
 
 __all__ = ["TwinReadouts"]
+
+_Z = np.array([0.0, 0.0, 1.0])
+_Z.flags.writeable = False
 
 
 class TwinReadouts:
@@ -68,18 +73,65 @@ class TwinReadouts:
         mujoco.mj_forward(self.model, d)
         self._synced = (d.time, d.qpos.copy())
 
-    def truth(self) -> TwinTruth:
-        """Ground truth now: q (β, γ from the end disc; Lc = L0 + Σ axial), wrench, tensions, tip pose."""
+    def forward(self) -> None:
+        """Bring ``data``'s derived quantities (frames, tendons and their Jacobians, velocities,
+        accelerations, sensors, energy) to the current state: ``mj_forward``, skipped when already
+        done at this state. The readouts do not need it and leave ``data`` as the step left it
+        (its position-stage quantities then belong to the start of the last step)."""
         self._sync()
-        d, (pos, quat) = self.data, self._tip_sensors   # the MJCF's end-disc pose sensors
+
+    def _posed(self, tendons: bool = False) -> mujoco.MjData:
+        """MjData with the pose at the current state: body and site frames (``mj_kinematics``), the
+        pose sensors (``mj_sensorPos``) and, with ``tendons``, the tendon lengths (``mj_comPos``,
+        ``mj_tendon``).
+
+        The twin's data when ``mj_forward`` ran there at this state (:meth:`_sync`); else the
+        readout copy ``_view``, on which only these stages of ``mj_forward`` run, with the same
+        numbers (MuJoCo's own functions on the same qpos): the twin's data stay as the step left
+        them. Cached by (time, qpos) as :meth:`_sync`.
+        """
+        d, last = self.data, self._synced
+        if last is not None and last[0] == d.time and np.array_equal(last[1], d.qpos):
+            return d
+        m, v, key = self.model, self._view, self._view_key
+        if key is None or key[0] != d.time or not np.array_equal(key[1], d.qpos):
+            v.qpos[:] = d.qpos
+            mujoco.mj_kinematics(m, v)
+            mujoco.mj_sensorPos(m, v)
+            key = self._view_key = [d.time, d.qpos.copy(), False]
+        if tendons and not key[2]:
+            mujoco.mj_comPos(m, v)
+            mujoco.mj_tendon(m, v)
+            key[2] = True
+        return v
+
+    def tip_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """End-disc centre (3,) m and orientation (3, 3) (columns = disc axes) now, base frame: the
+        MJCF's pose sensors ``tip_pos``, ``tip_quat`` (the truth's tip_position, tip_rotation)."""
+        return self._tip_pose(self._posed())
+
+    def _tip_pose(self, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        pos, quat = self._tip_sensors
         p = d.sensordata[pos:pos + 3].copy()
         r = np.empty(9)
         mujoco.mju_quat2Mat(r, d.sensordata[quat:quat + 4])
-        r = r.reshape(3, 3)
+        return p, r.reshape(3, 3)
+
+    def truth(self) -> TwinTruth:
+        """Ground truth now: q (β, γ from the end disc; Lc = L0 + Σ axial), wrench, tensions, tip pose."""
+        if self._gauge_fresh:
+            d, tensions = self._posed(), self._cables.gauge.copy()
+        else:                                   # l̈ of the cables at this state: mj_forward
+            self._sync()
+            d, tensions = self.data, self._tensions()
+        p, r = self._tip_pose(d)
         beta, gamma = bend_from_rotation(r)
-        lc = self.robot.length + float(np.sum(d.qpos[self._axial_q]))
-        return TwinTruth(q=np.array([beta, gamma, lc]), wrench=self._disc_wrench[-1].copy(), tensions=self._tensions(),
-                     tip_position=p, tip_rotation=r)
+        lc = self.robot.length + float(self.data.qpos[self._axial_q].sum())
+        q = np.array([beta, gamma, lc])
+        wrench = self._disc_wrench[-1].copy()
+        if not math.isfinite(q.sum() + p.sum() + tensions.sum()):   # finite sum: every entry finite
+            return TwinTruth(q=q, wrench=wrench, tensions=tensions, tip_position=p, tip_rotation=r)  # names it
+        return TwinTruth.trusted(q, wrench, tensions, p, r)
 
     def measure(self) -> LabSample:
         """One noisy lab sample now (mocap pose, gauge tensions) with the truth beside it."""
@@ -87,14 +139,12 @@ class TwinReadouts:
 
     def backbone_points(self) -> np.ndarray:
         """(N + 2, 3) m: base centre, the N joints, end-disc centre."""
-        self._sync()
-        d = self.data
+        d = self._posed()
         return np.vstack([np.zeros(3), d.xpos[self._elements], d.site_xpos[self._tip_site]])
 
     def disc_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """Disc centres (n + 1, 3) m and orientations (n + 1, 3, 3), base disc first."""
-        self._sync()
-        d = self.data
+        d = self._posed()
         pos = np.vstack([np.zeros(3), d.xpos[self._discs]])
         rot = np.concatenate([np.eye(3)[None], d.xmat[self._discs].reshape(-1, 3, 3)])
         return pos, rot
@@ -105,11 +155,11 @@ class TwinReadouts:
         The hook hangs ``WEIGHT_DROP`` below the base hole when the robot is straight and
         moves with the cable: z = −WEIGHT_DROP − (L0 − l_j).
         """
-        self._sync()
-        holes = self.data.site_xpos[self._route]
-        drop = WEIGHT_DROP + self.robot.length - self.data.ten_length[self._cable]
-        hooks = holes[:, 0] - drop[:, None] * np.array([0.0, 0.0, 1.0])
-        return [np.vstack([hooks[j], holes[j]]) for j in range(3)]
+        d = self._posed(tendons=True)
+        holes = d.site_xpos[self._route]
+        drop = WEIGHT_DROP + self.robot.length - d.ten_length[self._cable]
+        hooks = holes[:, 0] - drop[:, None] * _Z
+        return list(np.concatenate([hooks[:, None], holes], axis=1))   # three (n + 2, 3) views
 
     def joint_rotations(self) -> np.ndarray:
         """(N, 3) rad: rotation vector φ of each ball joint (relative rotation of element i to
