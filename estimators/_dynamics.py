@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from ._kernels import (DAMP, L0, MU, W1, WS_SIZE, actuation, body, cable_trig, coefficients, drive, friction as
+from ._kernels import (DAMP, L0, MU, W1, WS_SIZE, body, cable_trig, coefficients, drive_mass, friction as
                        friction_one, jacobian, modulus_piece, stiffness)
 
 __all__ = ["friction", "forward_one", "forward_batch", "forward", "forcing", "stacked", "single", "integrate", "integrate_rk4"]
@@ -40,64 +40,78 @@ def friction(model, q, qd, f_tot, dmat):
 def forward_one(par, q, qd, f_tot, wrench, has_wrench, ws, out):
     """q̈ (3,) into out for one state: q, qd (3,), f_tot (3,) N, wrench (6,) used if has_wrench;
     ws: workspace (:data:`estimators._kernels.WS_SIZE`)."""
-    b, g, lc = q[0], q[1], q[2]
-    bd, gd, ld = qd[0], qd[1], qd[2]
+    out[0], out[1], out[2] = accel(par, q[0], q[1], q[2], qd[0], qd[1], qd[2], f_tot, wrench, has_wrench, ws)
+
+
+@njit(cache=True, error_model="numpy")
+def _coriolis_row(dmb, dml, bd, ld, q0, q1, q2, e0, e1, e2):
+    """Row of Ṁ q̇, Ṁ = ∂βM β̇ + ∂LM L̇c (body part), entries e0..e2 of the symmetric 6-tuples."""
+    return 0.0 + (dmb[e0] * bd + dml[e0] * ld) * q0 + (dmb[e1] * bd + dml[e1] * ld) * q1 \
+        + (dmb[e2] * bd + dml[e2] * ld) * q2
+
+
+@njit(cache=True, error_model="numpy")
+def _half_quadratic(d, q0, q1, q2):
+    """q̇ᵀ E q̇ for symmetric entries d = (bb, gg, LL, bg, bL, gL), summed row by row."""
+    return 0.0 + q0 * d[0] * q0 + q0 * d[3] * q1 + q0 * d[4] * q2 + q1 * d[3] * q0 + q1 * d[1] * q1 \
+        + q1 * d[5] * q2 + q2 * d[4] * q0 + q2 * d[5] * q1 + q2 * d[2] * q2
+
+
+@njit(cache=True, error_model="numpy")
+def accel(par, b, g, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
+    """q̈ (3-tuple) at q = (b, g, lc), q̇ = (bd, gd, ld); f_tot (3,) N, wrench (6,) used if
+    has_wrench; ws: workspace (:data:`estimators._kernels.WS_SIZE`). No allocation."""
     tiny = abs(b) < _BETA_EFF
     be = _BETA_EFF if tiny else b
     mb, dmb, dml = body(par, be, lc, ws)
     trig = cable_trig(g)
-    md = drive(par, be, trig, lc)[0]
-    cqd = np.zeros(3)
-    qb = ql = 0.0  # ½ q̇ᵀ ∂M/∂q_k q̇ (Cᵀ q̇) of the body part, k = β, Lc
-    for i in range(3):  # Ṁ q̇ with Ṁ = ∂βM β̇ + ∂LM L̇c of the body part
-        for j in range(3):
-            e = _FULL[i][j]
-            cqd[i] += (dmb[e] * bd + dml[e] * ld) * qd[j]
-            qb += qd[i] * dmb[e] * qd[j]
-            ql += qd[i] * dml[e] * qd[j]
-    cqd[0] -= 0.5 * qb
-    cqd[2] -= 0.5 * ql
+    # Ṁ q̇ − Cᵀ q̇ of the body part, Cᵀ q̇ = ½ q̇ᵀ ∂M/∂q_k q̇ (k = β, Lc)
+    c0 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 0, 3, 4) - 0.5 * _half_quadratic(dmb, bd, gd, ld)
+    c1 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 3, 1, 5)
+    c2 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 4, 5, 2) - 0.5 * _half_quadratic(dml, bd, gd, ld)
     a, p, e, h, ab, pb, _, _, pl = coefficients(par, be, lc)
-    dmat = actuation(par, be, lc, trig)  # D[i, j] = dmat[3 i + j]: column j is D_j = ∂ΔL_j/∂q
+    md = drive_mass(par, trig, a, p, e, h)
+    # D[i, j] = dmat[3 i + j]: column j is D_j = ∂ΔL_j/∂q (as actuation())
+    dmat = (a * trig[0] + p, a * trig[1] + p, a * trig[2] + p, e * trig[3], e * trig[4], e * trig[5], h, h, h)
     for j in range(3):
         wj = par[W1 + j]
         if wj != 0.0:  # w_j q̇ᵀ(∂D_j/∂q)q̇ D_j: the drive's Coriolis term (Routing.velocity_terms)
             ca, sa = trig[j], trig[3 + j]
             acc = wj * ((ab * ca + pb) * bd * bd - 2 * a * sa * bd * gd + e * ca * gd * gd + 2 * pl * bd * ld)
-            for i in range(3):
-                cqd[i] += acc * dmat[3 * i + j]
+            c0, c1, c2 = c0 + acc * dmat[j], c1 + acc * dmat[3 + j], c2 + acc * dmat[6 + j]
     kq = stiffness(par, be, lc, trig)
-    rhs = np.empty(3)
-    for i in range(3):  # eq 29: D F_tot − C q̇ − K
-        rhs[i] = dmat[3 * i] * f_tot[0] + dmat[3 * i + 1] * f_tot[1] + dmat[3 * i + 2] * f_tot[2] - cqd[i] - kq[i]
+    # eq 29: D F_tot − C q̇ − K
+    r0 = dmat[0] * f_tot[0] + dmat[1] * f_tot[1] + dmat[2] * f_tot[2] - c0 - kq[0]
+    r1 = dmat[3] * f_tot[0] + dmat[4] * f_tot[1] + dmat[5] * f_tot[2] - c1 - kq[1]
+    r2 = dmat[6] * f_tot[0] + dmat[7] * f_tot[1] + dmat[8] * f_tot[2] - c2 - kq[2]
     if has_wrench:  # + J_epᵀ Fe
         jac = jacobian(be, trig, lc)
-        for i in range(3):
-            acc = 0.0
-            for k in range(6):
-                acc += wrench[k] * jac[3 * k + i]
-            rhs[i] += acc
+        a0 = a1 = a2 = 0.0
+        for k in range(6):
+            a0 += wrench[k] * jac[3 * k]
+            a1 += wrench[k] * jac[3 * k + 1]
+            a2 += wrench[k] * jac[3 * k + 2]
+        r0, r1, r2 = r0 + a0, r1 + a1, r2 + a2
     if par[DAMP] != 0.0:  # − ∂R/∂q̇, R = ½ c_β (β̇² + β² γ̇²): bending-rate dissipation (docs/model.md)
-        rhs[0] -= par[DAMP] * bd
-        rhs[1] -= par[DAMP] * be * be * gd
+        r0 -= par[DAMP] * bd
+        r1 -= par[DAMP] * be * be * gd
     if par[MU] != 0.0:  # − Q_f
-        qf = friction_one(par, be, qd, f_tot, dmat)
-        for i in range(3):
-            rhs[i] -= qf[i]
+        qf = friction_one(par, be, (bd, gd, ld), f_tot, dmat)
+        r0, r1, r2 = r0 - qf[0], r1 - qf[1], r2 - qf[2]
     s = 1.0 / be  # (S M S) z = S rhs, Cramer's rule
     m = (mb[0] + md[0], mb[1] + md[1], mb[2] + md[2], mb[3] + md[3], mb[4] + md[4], mb[5] + md[5])
     a00, a01, a02 = m[0], m[3] * s, m[4]
     a10, a11, a12 = m[3] * s, m[1] * s * s, m[5] * s
     a20, a21, a22 = m[4], m[5] * s, m[2]
-    r0, r1, r2 = rhs[0], rhs[1] * s, rhs[2]
+    r1 = r1 * s
     c0 = a11 * a22 - a12 * a21
     c1 = a12 * a20 - a10 * a22
     c2 = a10 * a21 - a11 * a20
     det = a00 * c0 + a01 * c1 + a02 * c2
-    out[0] = (r0 * c0 + a01 * (r2 * a12 - r1 * a22) + a02 * (r1 * a21 - r2 * a11)) / det
+    z0 = (r0 * c0 + a01 * (r2 * a12 - r1 * a22) + a02 * (r1 * a21 - r2 * a11)) / det
     z1 = (a00 * (r1 * a22 - r2 * a12) + r0 * c1 + a02 * (r2 * a10 - r1 * a20)) / det
-    out[1] = 0.0 if tiny else z1 * s
-    out[2] = (a00 * (r2 * a11 - r1 * a21) + a01 * (r1 * a20 - r2 * a10) + r0 * c2) / det
+    z2 = (a00 * (r2 * a11 - r1 * a21) + a01 * (r1 * a20 - r2 * a10) + r0 * c2) / det
+    return z0, 0.0 if tiny else z1 * s, z2
 
 
 @njit(cache=True, error_model="numpy")
@@ -111,35 +125,34 @@ def forward_batch(par, q, qd, f_tot, wrench, has_wrench):
 
 
 @njit(cache=True, error_model="numpy")
-def _state_rate(par, y, f_tot, wrench, has_wrench, ws, out):
-    """ẏ of y = [β, γ, Lc − L0, β̇, γ̇, L̇c] into out (6,)."""
-    q = np.array([y[0], y[1], y[2] + par[L0]])
-    out[:3] = y[3:]
-    forward_one(par, q, y[3:], f_tot, wrench, has_wrench, ws, out[3:])
+def _state_rate(par, y, f_tot, wrench, has_wrench, ws):
+    """ẏ (6-tuple) of y = [β, γ, Lc − L0, β̇, γ̇, L̇c] (indexable, 6)."""
+    qdd = accel(par, y[0], y[1], y[2] + par[L0], y[3], y[4], y[5], f_tot, wrench, has_wrench, ws)
+    return y[3], y[4], y[5], qdd[0], qdd[1], qdd[2]
 
 
 @njit(cache=True, error_model="numpy")
 def _rate(par, y, f_tot, wrench, has_wrench):
-    out = np.empty(6)
-    _state_rate(par, y, f_tot, wrench, has_wrench, np.empty(WS_SIZE), out)
-    return out
+    return np.array(_state_rate(par, y, f_tot, wrench, has_wrench, np.empty(WS_SIZE)))
 
 
 @njit(cache=True, error_model="numpy")
-def _rk4_step(par, y, h, f0, fm, f1, w0, wm, w1, has_wrench, ws, k, yt):
-    """One classical RK4 step of y (6,) in place; forcing at start, midpoint, end."""
-    _state_rate(par, y, f0, w0, has_wrench, ws, k[0])
-    for i in range(6):
-        yt[i] = y[i] + 0.5 * h * k[0, i]
-    _state_rate(par, yt, fm, wm, has_wrench, ws, k[1])
-    for i in range(6):
-        yt[i] = y[i] + 0.5 * h * k[1, i]
-    _state_rate(par, yt, fm, wm, has_wrench, ws, k[2])
-    for i in range(6):
-        yt[i] = y[i] + h * k[2, i]
-    _state_rate(par, yt, f1, w1, has_wrench, ws, k[3])
-    for i in range(6):
-        y[i] += (h / 6.0) * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+def _axpy(y, c, k):
+    """y + c k for 6-tuples."""
+    return y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2], y[3] + c * k[3], y[4] + c * k[4], y[5] + c * k[5]
+
+
+@njit(cache=True, error_model="numpy")
+def _rk4_step(par, y, h, f0, fm, f1, w0, wm, w1, has_wrench, ws):
+    """One classical RK4 step of y (6-tuple) → the new 6-tuple; forcing at start, midpoint, end."""
+    k0 = _state_rate(par, y, f0, w0, has_wrench, ws)
+    k1 = _state_rate(par, _axpy(y, 0.5 * h, k0), fm, wm, has_wrench, ws)
+    k2 = _state_rate(par, _axpy(y, 0.5 * h, k1), fm, wm, has_wrench, ws)
+    k3 = _state_rate(par, _axpy(y, h, k2), f1, w1, has_wrench, ws)
+    c = h / 6.0
+    return (y[0] + c * (k0[0] + 2.0 * k1[0] + 2.0 * k2[0] + k3[0]), y[1] + c * (k0[1] + 2.0 * k1[1] + 2.0 * k2[1] + k3[1]),
+            y[2] + c * (k0[2] + 2.0 * k1[2] + 2.0 * k2[2] + k3[2]), y[3] + c * (k0[3] + 2.0 * k1[3] + 2.0 * k2[3] + k3[3]),
+            y[4] + c * (k0[4] + 2.0 * k1[4] + 2.0 * k2[4] + k3[4]), y[5] + c * (k0[5] + 2.0 * k1[5] + 2.0 * k2[5] + k3[5]))
 
 
 @njit(cache=True, error_model="numpy")
@@ -155,22 +168,21 @@ def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine):
     stage times (start, mid) of every step, in order, then t_eval[-1]. A step whose |β|
     ends in another piece of the modulus law (E(β) jumps there) is redone in ``refine``
     substeps, the forcing interpolated quadratically within it. → (y (N, 6), nfev)."""
-    y = y0.copy()
+    y = (y0[0], y0[1], y0[2], y0[3], y0[4], y0[5])
     out = np.empty((t_eval.size, 6))
-    out[0] = y
-    k, yt, ys, ws = np.empty((4, 6)), np.empty(6), np.empty(6), np.empty(WS_SIZE)
+    out[0] = y0
+    ws = np.empty(WS_SIZE)
     fa, fb, fc, wa, wb, wc = np.empty(3), np.empty(3), np.empty(3), np.empty(6), np.empty(6), np.empty(6)
     idx, nfev = 0, 0
+    piece = modulus_piece(par, abs(y[0]))  # of the current y
     for n in range(t_eval.size - 1):
         h = (t_eval[n + 1] - t_eval[n]) / substeps[n]
         for _ in range(substeps[n]):
-            ys[:] = y
-            piece = modulus_piece(par, abs(y[0]))
-            _rk4_step(par, y, h, f_stage[idx], f_stage[idx + 1], f_stage[idx + 2], w_stage[idx],
-                      w_stage[idx + 1], w_stage[idx + 2], has_wrench, ws, k, yt)
+            ys = _rk4_step(par, y, h, f_stage[idx], f_stage[idx + 1], f_stage[idx + 2], w_stage[idx],
+                           w_stage[idx + 1], w_stage[idx + 2], has_wrench, ws)
             nfev += 4
-            if modulus_piece(par, abs(y[0])) != piece:
-                y[:] = ys
+            end = modulus_piece(par, abs(ys[0]))
+            if end != piece:
                 hf = h / refine
                 for r in range(refine):
                     tau0, taum, tau1 = r / refine, (r + 0.5) / refine, (r + 1.0) / refine
@@ -180,10 +192,15 @@ def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine):
                     _quadratic_forcing(w_stage[idx], w_stage[idx + 1], w_stage[idx + 2], tau0, wa)
                     _quadratic_forcing(w_stage[idx], w_stage[idx + 1], w_stage[idx + 2], taum, wb)
                     _quadratic_forcing(w_stage[idx], w_stage[idx + 1], w_stage[idx + 2], tau1, wc)
-                    _rk4_step(par, y, hf, fa, fb, fc, wa, wb, wc, has_wrench, ws, k, yt)
+                    y = _rk4_step(par, y, hf, fa, fb, fc, wa, wb, wc, has_wrench, ws)
                 nfev += 4 * refine
+                end = modulus_piece(par, abs(y[0]))
+            else:
+                y = ys
+            piece = end
             idx += 2
-        out[n + 1] = y
+        for i in range(6):
+            out[n + 1, i] = y[i]
     return out, nfev
 
 

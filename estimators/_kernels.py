@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from numba import njit, uint64
 
 from .kinematics import _S1_COEF
 
@@ -41,6 +41,7 @@ BANK_HEADER = 6
 WS_SEG, WS_POINT, WS_KKT, WS_RHS, WS_SIZE = 0, 9, 16, 97, 112
 
 _PH = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)  # φ_j, as kinematics.CABLE_PHASES
+_U1, _U2, _U3, _U4, _U5, _U6, _U7, _U8 = (uint64(i) for i in range(1, 9))  # unsigned offsets
 
 
 @njit(cache=True, error_model="numpy")
@@ -84,10 +85,10 @@ def segment_forms(par, x, ws):
     x2 = x * x
     a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
     for k in range(nt - 1, -1, -1):
-        c = ser + 9 * k
-        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + 1], a2 * x2 + par[c + 2]
-        a3, a4, a5 = a3 * x2 + par[c + 3], a4 * x2 + par[c + 4], a5 * x2 + par[c + 5]
-        a6, a7, a8 = a6 * x2 + par[c + 6], a7 * x2 + par[c + 7], a8 * x2 + par[c + 8]
+        c = uint64(ser + 9 * k)  # unsigned: no negative-index wrap check per load
+        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + _U1], a2 * x2 + par[c + _U2]
+        a3, a4, a5 = a3 * x2 + par[c + _U3], a4 * x2 + par[c + _U4], a5 * x2 + par[c + _U5]
+        a6, a7, a8 = a6 * x2 + par[c + _U6], a7 * x2 + par[c + _U7], a8 * x2 + par[c + _U8]
     return (a0 * x if par[odd] else a0, a1 * x if par[odd + 1] else a1, a2 * x if par[odd + 2] else a2,
             a3 * x if par[odd + 3] else a3, a4 * x if par[odd + 4] else a4, a5 * x if par[odd + 5] else a5,
             a6 * x if par[odd + 6] else a6, a7 * x if par[odd + 7] else a7, a8 * x if par[odd + 8] else a8)
@@ -104,9 +105,9 @@ def point_forms(par, x, ws):
     x2 = x * x
     a0 = a1 = a2 = a3 = a4 = a5 = 0.0
     for k in range(nt - 1, -1, -1):
-        c = ser + 6 * k
-        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + 1], a2 * x2 + par[c + 2]
-        a3, a4, a5 = a3 * x2 + par[c + 3], a4 * x2 + par[c + 4], a5 * x2 + par[c + 5]
+        c = uint64(ser + 6 * k)
+        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + _U1], a2 * x2 + par[c + _U2]
+        a3, a4, a5 = a3 * x2 + par[c + _U3], a4 * x2 + par[c + _U4], a5 * x2 + par[c + _U5]
     return (a0 * x if par[odd] else a0, a1 * x if par[odd + 1] else a1, a2 * x if par[odd + 2] else a2,
             a3 * x if par[odd + 3] else a3, a4 * x if par[odd + 4] else a4, a5 * x if par[odd + 5] else a5)
 
@@ -265,6 +266,20 @@ def drive(par, b, trig, lc):
           -a * h * ws, e * h * wc)
     dl = (2 * a * pl * wc + 2 * p * pl * w0, 0.0, 0.0, pl * e * ws, pl * h * w0, 0.0)
     return m, db, dg, dl
+
+
+@njit(cache=True, error_model="numpy")
+def drive_mass(par, trig, a, p, e, h):
+    """The entries of :func:`drive`'s Σ_j w_j D_j D_jᵀ alone (6-tuple, the same numbers), from
+    the :func:`coefficients` a, p, e, h at the pose; trig: :func:`cable_trig` of γ."""
+    c1, s1 = trig[6], trig[7]
+    c2, s2 = (c1 - s1) * (c1 + s1), 2 * s1 * c1
+    w0 = par[W0]
+    wc, ws = c1 * par[Z1R] - s1 * par[Z1I], s1 * par[Z1R] + c1 * par[Z1I]
+    w2c, w2s = c2 * par[Z2R] - s2 * par[Z2I], s2 * par[Z2R] + c2 * par[Z2I]
+    wcc, wss, wcs = 0.5 * (w0 + w2c), 0.5 * (w0 - w2c), 0.5 * w2s
+    return (a * a * wcc + 2 * a * p * wc + p * p * w0, e * e * wss, h * h * w0,
+            a * e * wcs + p * e * ws, a * h * wc + p * h * w0, e * h * ws)
 
 
 @njit(cache=True, error_model="numpy")
