@@ -156,10 +156,39 @@ def _rk4_step(par, y, h, f0, fm, f1, w0, wm, w1, has_wrench, ws):
 
 
 @njit(cache=True, error_model="numpy")
-def _quadratic_forcing(x0, xm, x1, tau, out):
-    """The quadratic through x0 (τ = 0), xm (τ = ½), x1 (τ = 1) at τ."""
-    for i in range(x0.size):
-        out[i] = x0[i] + tau * (-3 * x0[i] + 4 * xm[i] - x1[i]) + tau * tau * (2 * x0[i] - 4 * xm[i] + 2 * x1[i])
+def _rows3(x, i):
+    """Rows i, i + 1, i + 2 of x (S, 3) as tuples (no array views)."""
+    return (x[i, 0], x[i, 1], x[i, 2]), (x[i + 1, 0], x[i + 1, 1], x[i + 1, 2]), (x[i + 2, 0], x[i + 2, 1], x[i + 2, 2])
+
+
+@njit(cache=True, error_model="numpy")
+def _rows6(x, i):
+    """Rows i, i + 1, i + 2 of x (S, 6) as tuples."""
+    return _row6(x, i), _row6(x, i + 1), _row6(x, i + 2)
+
+
+@njit(cache=True, error_model="numpy")
+def _row6(x, i):
+    return x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5]
+
+
+@njit(cache=True, error_model="numpy")
+def _quadratic(x0, xm, x1, tau):
+    """The quadratic through x0 (τ = 0), xm (τ = ½), x1 (τ = 1) at τ (scalars)."""
+    return x0 + tau * (-3 * x0 + 4 * xm - x1) + tau * tau * (2 * x0 - 4 * xm + 2 * x1)
+
+
+@njit(cache=True, error_model="numpy")
+def _quadratic3(x, tau):
+    return _quadratic(x[0][0], x[1][0], x[2][0], tau), _quadratic(x[0][1], x[1][1], x[2][1], tau), \
+        _quadratic(x[0][2], x[1][2], x[2][2], tau)
+
+
+@njit(cache=True, error_model="numpy")
+def _quadratic6(x, tau):
+    return _quadratic(x[0][0], x[1][0], x[2][0], tau), _quadratic(x[0][1], x[1][1], x[2][1], tau), \
+        _quadratic(x[0][2], x[1][2], x[2][2], tau), _quadratic(x[0][3], x[1][3], x[2][3], tau), \
+        _quadratic(x[0][4], x[1][4], x[2][4], tau), _quadratic(x[0][5], x[1][5], x[2][5], tau)
 
 
 @njit(cache=True, error_model="numpy")
@@ -172,27 +201,22 @@ def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine):
     out = np.empty((t_eval.size, 6))
     out[0] = y0
     ws = np.empty(WS_SIZE)
-    fa, fb, fc, wa, wb, wc = np.empty(3), np.empty(3), np.empty(3), np.empty(6), np.empty(6), np.empty(6)
     idx, nfev = 0, 0
     piece = modulus_piece(par, abs(y[0]))  # of the current y
     for n in range(t_eval.size - 1):
         h = (t_eval[n + 1] - t_eval[n]) / substeps[n]
         for _ in range(substeps[n]):
-            ys = _rk4_step(par, y, h, f_stage[idx], f_stage[idx + 1], f_stage[idx + 2], w_stage[idx],
-                           w_stage[idx + 1], w_stage[idx + 2], has_wrench, ws)
+            fs, wst = _rows3(f_stage, idx), _rows6(w_stage, idx)  # at the step's start, midpoint, end
+            ys = _rk4_step(par, y, h, fs[0], fs[1], fs[2], wst[0], wst[1], wst[2], has_wrench, ws)
             nfev += 4
             end = modulus_piece(par, abs(ys[0]))
             if end != piece:
                 hf = h / refine
                 for r in range(refine):
                     tau0, taum, tau1 = r / refine, (r + 0.5) / refine, (r + 1.0) / refine
-                    _quadratic_forcing(f_stage[idx], f_stage[idx + 1], f_stage[idx + 2], tau0, fa)
-                    _quadratic_forcing(f_stage[idx], f_stage[idx + 1], f_stage[idx + 2], taum, fb)
-                    _quadratic_forcing(f_stage[idx], f_stage[idx + 1], f_stage[idx + 2], tau1, fc)
-                    _quadratic_forcing(w_stage[idx], w_stage[idx + 1], w_stage[idx + 2], tau0, wa)
-                    _quadratic_forcing(w_stage[idx], w_stage[idx + 1], w_stage[idx + 2], taum, wb)
-                    _quadratic_forcing(w_stage[idx], w_stage[idx + 1], w_stage[idx + 2], tau1, wc)
-                    y = _rk4_step(par, y, hf, fa, fb, fc, wa, wb, wc, has_wrench, ws)
+                    y = _rk4_step(par, y, hf, _quadratic3(fs, tau0), _quadratic3(fs, taum), _quadratic3(fs, tau1),
+                                  _quadratic6(wst, tau0), _quadratic6(wst, taum), _quadratic6(wst, tau1), has_wrench,
+                                  ws)
                 nfev += 4 * refine
                 end = modulus_piece(par, abs(y[0]))
             else:

@@ -1,4 +1,4 @@
-"""``ctwin bench {twin,twin-ratio,main-job,estimators,sweep,recording,memory,calibration}``: benchmarks that print JSON (medians over repeats)."""
+"""``ctwin bench {twin,twin-ratio,main-job,estimators,dynamics,sweep,recording,memory,calibration}``: benchmarks that print JSON (medians over repeats)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from scenarios.cli.common import script_main
 __all__ = ["add_arguments", "main"]
 
 TARGETS = {"twin": "scenarios.bench.twin", "twin-ratio": "scenarios.bench.twin_ratio",
-           "estimators": "scenarios.bench.estimators",
+           "estimators": "scenarios.bench.estimators", "dynamics": "scenarios.bench.dynamics",
            "sweep": "scenarios.bench.sweep", "recording": "scenarios.bench.recording",
            "memory": "scenarios.bench.memory", "main-job": "scenarios.bench.main_job",
            "calibration": "scenarios.bench.calibration"}
