@@ -150,9 +150,15 @@ def _rk4_step(par, y, h, f0, fm, f1, w0, wm, w1, has_wrench, ws):
     k2 = _state_rate(par, _axpy(y, 0.5 * h, k1), fm, wm, has_wrench, ws)
     k3 = _state_rate(par, _axpy(y, h, k2), f1, w1, has_wrench, ws)
     c = h / 6.0
-    return (y[0] + c * (k0[0] + 2.0 * k1[0] + 2.0 * k2[0] + k3[0]), y[1] + c * (k0[1] + 2.0 * k1[1] + 2.0 * k2[1] + k3[1]),
-            y[2] + c * (k0[2] + 2.0 * k1[2] + 2.0 * k2[2] + k3[2]), y[3] + c * (k0[3] + 2.0 * k1[3] + 2.0 * k2[3] + k3[3]),
-            y[4] + c * (k0[4] + 2.0 * k1[4] + 2.0 * k2[4] + k3[4]), y[5] + c * (k0[5] + 2.0 * k1[5] + 2.0 * k2[5] + k3[5]))
+    return (_combine(y[0], c, k0[0], k1[0], k2[0], k3[0]), _combine(y[1], c, k0[1], k1[1], k2[1], k3[1]),
+            _combine(y[2], c, k0[2], k1[2], k2[2], k3[2]), _combine(y[3], c, k0[3], k1[3], k2[3], k3[3]),
+            _combine(y[4], c, k0[4], k1[4], k2[4], k3[4]), _combine(y[5], c, k0[5], k1[5], k2[5], k3[5]))
+
+
+@njit(cache=True, error_model="numpy")
+def _combine(y, c, k0, k1, k2, k3):
+    """y + h/6 (k0 + 2 k1 + 2 k2 + k3), c = h/6."""
+    return y + c * (k0 + 2.0 * k1 + 2.0 * k2 + k3)
 
 
 @njit(cache=True, error_model="numpy")
@@ -352,9 +358,10 @@ STAGE_CHUNK = 1 << 16  # stage times per run of intervals: forcing buffers 2**16
 def _rk4_run(model, y, t_eval, substeps, start, stop, f_stage_of, w_stage_of) -> int:
     """RK4 over the intervals [start, stop) of t_eval from the state y[start] (6,); fills
     y[start + 1 : stop + 1] in place. Returns the number of right-hand-side evaluations."""
-    starts = [t_eval[k] + (np.arange(2 * m) / (2 * m)) * (t_eval[k + 1] - t_eval[k])
-              for k, m in zip(range(start, stop), substeps[start:stop])]
-    times = np.concatenate(starts + [t_eval[stop:stop + 1]])
+    m2 = 2 * substeps[start:stop]  # stage times per interval: t_k + (j / 2m) (t_{k+1} − t_k), j < 2m
+    j = np.arange(int(m2.sum())) - np.repeat(np.cumsum(m2) - m2, m2)
+    times = np.concatenate([np.repeat(t_eval[start:stop], m2) + (j / np.repeat(m2, m2))
+                            * np.repeat(np.diff(t_eval[start:stop + 1]), m2), t_eval[stop:stop + 1]])
     f_stage = np.ascontiguousarray(model.total_tensions(f_stage_of(times)), dtype=float)
     w_stage = np.zeros((times.size, 6)) if w_stage_of is None else \
         np.ascontiguousarray(w_stage_of(times), dtype=float)

@@ -73,7 +73,7 @@ def _series_start(par, off):
     return odd, odd + nf, int(par[off + 3])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def segment_forms(par, x, ws):
     """(A, dA, C0, dC0, ddC0, G, dG, H, dH)(x) of estimators._inertia: the Taylor series below
     the switch (Horner in x², nine chains side by side), the closed forms above it."""
@@ -136,7 +136,7 @@ def cable_trig(g):
     return cg, math.cos(a2), math.cos(a3), sg, math.sin(a2), math.sin(a3), cg, sg
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def coefficients(par, b, lc):
     """(a, p, e, h) of D_j = (a cα_j + p, e sα_j, h) and (a_β, p_β, e_β, h_β, p_L)
     (:mod:`estimators._routing`; chord: eq 5 factors of x = β/(2n), arc: a = d, e = −dβ, h = −1)."""
@@ -179,7 +179,7 @@ def modulus(par, a):
     return par[off + n + k] + par[off + 2 * n + k] * a
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def stiffness(par, b, lc, trig):
     """K = ∇V (eq 15 corrected): K_β = I_p E(β) β/L0 + Σ Es I_s [β/L_j + d β² cos α_j/(2L_j²)],
     K_γ = −Σ Es I_s d β³ sin α_j/(2L_j²), K_L = −Σ Es I_s β²/(2L_j²) + E A_p (Lc − L0)/L0,

@@ -7,7 +7,7 @@ import pytest
 from scenarios.cli.main import main as cli_main
 
 
-@pytest.mark.parametrize("target", ["twin", "twin-ratio", "estimators",
+@pytest.mark.parametrize("target", ["twin", "twin-ratio", "estimators", "dynamics",
                                     pytest.param("recording", marks=pytest.mark.slow),
                                     pytest.param("sweep", marks=pytest.mark.slow),
                                     pytest.param("calibration", marks=pytest.mark.slow)])
@@ -28,8 +28,8 @@ def test_every_bench_target_resolves_to_a_module_with_main():
 
     from scenarios.bench.command import TARGETS
 
-    assert sorted(TARGETS) == ["calibration", "estimators", "main-job", "memory", "recording", "sweep", "twin",
-                             "twin-ratio"]
+    assert sorted(TARGETS) == ["calibration", "dynamics", "estimators", "main-job", "memory", "recording", "sweep",
+                             "twin", "twin-ratio"]
     for module in TARGETS.values():
         assert callable(importlib.import_module(module).main), module
 
