@@ -16,7 +16,11 @@ terms (M q̇ with Cᵀq̇, Q_f) are ``inline="always"``: numba pastes them into 
 per-sample observer loop (:mod:`estimators._observer_kernels`). Inlining ``body`` /
 ``drive`` too saved another ~10 % of EFOGM's time per sample but raised the cold compile
 of the estimators' first calls from 30 to 49 CPU s (they would be inlined into every
-right-hand side of :mod:`estimators._dynamics` as well), so they stay calls.
+right-hand side of :mod:`estimators._dynamics` as well), so they stay calls. The small
+pieces ``segment_forms``, ``coefficients`` and ``stiffness`` are inlined (~12 % of an RK4
+step of :mod:`estimators._dynamics`; the cold compile of the dynamics did not grow
+measurably). The series index with unsigned integers: numba checks a signed index for
+wrap-around at every load (~30 % of ``segment_forms``).
 """
 
 from __future__ import annotations
