@@ -16,14 +16,18 @@ terms (M q̇ with Cᵀq̇, Q_f) are ``inline="always"``: numba pastes them into 
 per-sample observer loop (:mod:`estimators._observer_kernels`). Inlining ``body`` /
 ``drive`` too saved another ~10 % of EFOGM's time per sample but raised the cold compile
 of the estimators' first calls from 30 to 49 CPU s (they would be inlined into every
-right-hand side of :mod:`estimators._dynamics` as well), so they stay calls.
+right-hand side of :mod:`estimators._dynamics` as well), so they stay calls. The small
+pieces ``segment_forms``, ``coefficients`` and ``stiffness`` are inlined (~12 % of an RK4
+step of :mod:`estimators._dynamics`; the cold compile of the dynamics did not grow
+measurably). The series index with unsigned integers: numba checks a signed index for
+wrap-around at every load (~30 % of ``segment_forms``).
 """
 
 from __future__ import annotations
 
 import math
 
-from numba import njit
+from numba import njit, uint64
 
 from .kinematics import _S1_COEF
 
@@ -41,6 +45,7 @@ BANK_HEADER = 6
 WS_SEG, WS_POINT, WS_KKT, WS_RHS, WS_SIZE = 0, 9, 16, 97, 112
 
 _PH = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)  # φ_j, as kinematics.CABLE_PHASES
+_U1, _U2, _U3, _U4, _U5, _U6, _U7, _U8 = (uint64(i) for i in range(1, 9))  # unsigned offsets
 
 
 @njit(cache=True, error_model="numpy")
@@ -72,7 +77,7 @@ def _series_start(par, off):
     return odd, odd + nf, int(par[off + 3])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def segment_forms(par, x, ws):
     """(A, dA, C0, dC0, ddC0, G, dG, H, dH)(x) of estimators._inertia: the Taylor series below
     the switch (Horner in x², nine chains side by side), the closed forms above it."""
@@ -84,10 +89,10 @@ def segment_forms(par, x, ws):
     x2 = x * x
     a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
     for k in range(nt - 1, -1, -1):
-        c = ser + 9 * k
-        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + 1], a2 * x2 + par[c + 2]
-        a3, a4, a5 = a3 * x2 + par[c + 3], a4 * x2 + par[c + 4], a5 * x2 + par[c + 5]
-        a6, a7, a8 = a6 * x2 + par[c + 6], a7 * x2 + par[c + 7], a8 * x2 + par[c + 8]
+        c = uint64(ser + 9 * k)  # unsigned: no negative-index wrap check per load
+        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + _U1], a2 * x2 + par[c + _U2]
+        a3, a4, a5 = a3 * x2 + par[c + _U3], a4 * x2 + par[c + _U4], a5 * x2 + par[c + _U5]
+        a6, a7, a8 = a6 * x2 + par[c + _U6], a7 * x2 + par[c + _U7], a8 * x2 + par[c + _U8]
     return (a0 * x if par[odd] else a0, a1 * x if par[odd + 1] else a1, a2 * x if par[odd + 2] else a2,
             a3 * x if par[odd + 3] else a3, a4 * x if par[odd + 4] else a4, a5 * x if par[odd + 5] else a5,
             a6 * x if par[odd + 6] else a6, a7 * x if par[odd + 7] else a7, a8 * x if par[odd + 8] else a8)
@@ -104,9 +109,9 @@ def point_forms(par, x, ws):
     x2 = x * x
     a0 = a1 = a2 = a3 = a4 = a5 = 0.0
     for k in range(nt - 1, -1, -1):
-        c = ser + 6 * k
-        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + 1], a2 * x2 + par[c + 2]
-        a3, a4, a5 = a3 * x2 + par[c + 3], a4 * x2 + par[c + 4], a5 * x2 + par[c + 5]
+        c = uint64(ser + 6 * k)
+        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + _U1], a2 * x2 + par[c + _U2]
+        a3, a4, a5 = a3 * x2 + par[c + _U3], a4 * x2 + par[c + _U4], a5 * x2 + par[c + _U5]
     return (a0 * x if par[odd] else a0, a1 * x if par[odd + 1] else a1, a2 * x if par[odd + 2] else a2,
             a3 * x if par[odd + 3] else a3, a4 * x if par[odd + 4] else a4, a5 * x if par[odd + 5] else a5)
 
@@ -135,7 +140,7 @@ def cable_trig(g):
     return cg, math.cos(a2), math.cos(a3), sg, math.sin(a2), math.sin(a3), cg, sg
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def coefficients(par, b, lc):
     """(a, p, e, h) of D_j = (a cα_j + p, e sα_j, h) and (a_β, p_β, e_β, h_β, p_L)
     (:mod:`estimators._routing`; chord: eq 5 factors of x = β/(2n), arc: a = d, e = −dβ, h = −1)."""
@@ -178,7 +183,7 @@ def modulus(par, a):
     return par[off + n + k] + par[off + 2 * n + k] * a
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def stiffness(par, b, lc, trig):
     """K = ∇V (eq 15 corrected): K_β = I_p E(β) β/L0 + Σ Es I_s [β/L_j + d β² cos α_j/(2L_j²)],
     K_γ = −Σ Es I_s d β³ sin α_j/(2L_j²), K_L = −Σ Es I_s β²/(2L_j²) + E A_p (Lc − L0)/L0,
@@ -265,6 +270,20 @@ def drive(par, b, trig, lc):
           -a * h * ws, e * h * wc)
     dl = (2 * a * pl * wc + 2 * p * pl * w0, 0.0, 0.0, pl * e * ws, pl * h * w0, 0.0)
     return m, db, dg, dl
+
+
+@njit(cache=True, error_model="numpy")
+def drive_mass(par, trig, a, p, e, h):
+    """The entries of :func:`drive`'s Σ_j w_j D_j D_jᵀ alone (6-tuple, the same numbers), from
+    the :func:`coefficients` a, p, e, h at the pose; trig: :func:`cable_trig` of γ."""
+    c1, s1 = trig[6], trig[7]
+    c2, s2 = (c1 - s1) * (c1 + s1), 2 * s1 * c1
+    w0 = par[W0]
+    wc, ws = c1 * par[Z1R] - s1 * par[Z1I], s1 * par[Z1R] + c1 * par[Z1I]
+    w2c, w2s = c2 * par[Z2R] - s2 * par[Z2I], s2 * par[Z2R] + c2 * par[Z2I]
+    wcc, wss, wcs = 0.5 * (w0 + w2c), 0.5 * (w0 - w2c), 0.5 * w2s
+    return (a * a * wcc + 2 * a * p * wc + p * p * w0, e * e * wss, h * h * w0,
+            a * e * wcs + p * e * ws, a * h * wc + p * h * w0, e * h * ws)
 
 
 @njit(cache=True, error_model="numpy")
