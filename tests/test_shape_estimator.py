@@ -179,6 +179,41 @@ def test_batch_equals_update_loop_and_covariance_is_reported():
     assert np.all(np.linalg.eigvalsh(out.covariance[:, :2, :2]) > 0)
 
 
+def test_compiled_filter_equals_the_python_reference_step_by_step(monkeypatch):
+    """The compiled filter (batch, and update on one sample) against SAFE._update_reference:
+    the same numbers, bit for bit, through friction, a load step that takes the warm Newton
+    step too far (converged solve first) and fails the χ² gate (iterated update), and a
+    batch continued from the previous samples (reset=False)."""
+    from estimators.shape import observer
+
+    data = _synthetic_log(DiscreteRod(ROBOT), 2, n=40)
+    ms = [_measurement(t, p, r, tens * (1.6 if k >= 25 else 1.0)) for k, (t, p, r, tens, _) in enumerate(data)]
+    log = MeasurementLog.from_measurements(ms)
+    safe = SAFE(ROBOT, modulus="eq46")
+    fast = safe.batch(log.segment(0, 20))
+    fast_rest = safe.batch(log.segment(20, 40), reset=False)
+    safe.reset()
+    singles = [safe.update(m) for m in ms]
+    calls = {"solve_static": 0, "linearise": 0}
+
+    def counting(name, fn):
+        def wrapped(*args, **kwargs):
+            calls[name] += 1
+            return fn(*args, **kwargs)
+        return wrapped
+
+    monkeypatch.setattr(observer, "solve_static", counting("solve_static", observer.solve_static))
+    monkeypatch.setattr(SAFE, "_linearise", counting("linearise", SAFE._linearise))
+    safe.reset()
+    ref = [safe._update_reference(m) for m in ms]
+    assert calls["solve_static"] >= 1 and calls["linearise"] > len(ms)     # both branches taken
+    assert np.any([np.abs(r.wrench).max() > 0 for r in ref]) and np.any(safe.friction_state != 0)
+    for name in ("wrench", "tau", "q", "covariance"):
+        want = np.array([getattr(r, name) for r in ref])
+        np.testing.assert_array_equal(np.concatenate([getattr(fast, name), getattr(fast_rest, name)]), want, name)
+        np.testing.assert_array_equal(np.array([getattr(e, name) for e in singles]), want, name)
+
+
 def test_bad_input_raises():
     with pytest.raises(ValueError, match="elements_per_section"):
         DiscreteRod(ROBOT, elements_per_section=0)
@@ -191,6 +226,11 @@ def test_bad_input_raises():
     safe = SAFE(ROBOT)
     with pytest.raises(ValueError, match="tensions"):
         safe.update(_measurement(0.0, np.array([0, 0, 0.37]), np.eye(3), np.array([-1.0, 0, 0])))
+    bad = MeasurementLog.from_measurements([_measurement(t, np.array([0, 0, 0.37]), np.eye(3), np.array([1.0, -t, 0]))
+                                            for t in (0.0, 0.5)])
+    with pytest.raises(ValueError, match="tensions must be >= 0.*-0.5"):
+        safe.batch(bad)                                # checked once per batch, before any sample
+    assert safe.q is None
     with pytest.raises(ValueError, match="tensions"):
         safe.rod.solve_static([np.nan, 0, 0])
 

@@ -31,6 +31,7 @@ from .. import kinematics
 from ..measurement import Measurement, MeasurementLog
 from ..estimate import Estimate, EstimateLog
 from ..projection import Prior
+from ._filter_kernel import NOT_CONVERGED, filter_run
 from ._observer_kernel import NEWTON_TOO_FAR, finish, linearise, solve_static
 from .rod import DiscreteRod, RodState
 
@@ -142,9 +143,11 @@ class SAFE:
         return self.fixed + self.basis @ self.x
 
     def _tensions(self, tensions: np.ndarray) -> np.ndarray:
-        if min(tensions.tolist()) < -self.tension_tolerance:
+        """Gauge readings (..., 3) N clipped to >= 0; ValueError below −tension_tolerance."""
+        low = float(tensions.min())
+        if low < -self.tension_tolerance:
             raise ValueError(f"tensions must be >= 0 (a cable can only pull; gauge noise down to "
-                             f"-{self.tension_tolerance} N is accepted), got min {tensions.min()!r} N")
+                             f"-{self.tension_tolerance} N is accepted), got min {low!r} N")
         return np.maximum(tensions, 0.0)
 
     def _start(self, gauge: np.ndarray) -> None:
@@ -182,6 +185,38 @@ class SAFE:
         return (st,) + out[10:]
 
     def update(self, measurement: Measurement) -> CovEstimate:
+        out = self._run(np.array([measurement.time]), measurement.tip_position[None],
+                        measurement.tip_rotation[None], self._tensions(measurement.tensions)[None])
+        return CovEstimate(time=measurement.time, wrench=out.wrench[0], tau=out.tau[0], q=out.q[0],
+                           covariance=out.covariance[0])
+
+    def _run(self, times, tip_position, tip_rotation, gauge) -> CovEstimateLog:
+        """The filter over samples (compiled, _filter_kernel.filter_run): times (N,) s,
+        tip_position (N, 3) m, tip_rotation (N, 3, 3), gauge (N, 3) N >= 0."""
+        n = times.shape[0]
+        start = self.q is None
+        if start:
+            self._start(gauge[0])
+        out = CovEstimateLog(time=times.copy(), wrench=np.empty((n, 6)), tau=np.empty((n, 3)), q=np.empty((n, 3)),
+                             covariance=np.empty((n, 6, 6)))
+        rod = self.rod
+        status, index, self.q, self.x, self.cov, self.friction_state = filter_run(
+            times, tip_position, tip_rotation, gauge, not start, 0.0 if start else self._t, self.q, self.x,
+            self.cov, self.friction_state, self.basis, self.fixed, self.process_noise**2, self.mu,
+            self.tension_noise, self.position_noise**2 + self.model_noise**2, self.orientation_noise**2,
+            self.newton_limit, self.gate, self.max_iterations, self.presliding, float(rod.robot.length),
+            *self._rod_args(), out.wrench, out.tau, out.q, out.covariance)
+        if index > 0:
+            self._t = float(times[index - 1])
+        if status == NOT_CONVERGED:
+            tensions = gauge[index] + self.friction_state
+            raise RuntimeError("SAFE: the rod statics did not converge in 100 Newton iterations "
+                               f"(tensions {tensions.tolist()} N, wrench {self.wrench.tolist()})")
+        return out
+
+    def _update_reference(self, measurement: Measurement) -> CovEstimate:
+        """:meth:`update` step by step in Python around the compiled linearisation (the
+        reference the compiled filter is tested against)."""
         gauge = self._tensions(np.asarray(measurement.tensions, dtype=float))
         if self.q is None:
             self._start(gauge)
@@ -214,10 +249,8 @@ class SAFE:
 
     def batch(self, log: MeasurementLog, *, reset: bool = True) -> CovEstimateLog:
         """reset() (unless ``reset`` is False: continue from the previous samples), then update
-        on every sample of ``log``, stacked."""
+        on every sample of ``log``, stacked (one compiled call on the log's arrays)."""
         if reset:
             self.reset()
-        out = [self.update(log[i]) for i in range(len(log))]
-        return CovEstimateLog(time=log.time.copy(), wrench=np.array([e.wrench for e in out]),
-                              tau=np.array([e.tau for e in out]), q=np.array([e.q for e in out]),
-                              covariance=np.array([e.covariance for e in out]))
+        return self._run(log.time, np.ascontiguousarray(log.tip_position), np.ascontiguousarray(log.tip_rotation),
+                         self._tensions(log.tensions))

@@ -1,0 +1,133 @@
+"""SAFE's filter over a run of samples in one compiled call (numba), around _observer_kernel.py.
+
+Per sample the steps of observer.py's module doc: predict P ← P + Qc Δt, the iterated update
+(linearise; a converged solve first when the Newton step is too far; χ² gate), then finish
+(Joseph covariance, friction state, shape pose change) and the estimate's CC-equivalent
+q = [β, γ, Lc] and τ = J_epᵀ w (eq 28). The operations and their order are those of the
+per-sample path in observer.py (``SAFE._update_reference``, the reference the kernel is
+tested against), so both give the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ..kinematics import _SERIES_X, _S1_COEF
+from ._observer_kernel import NEWTON_TOO_FAR, finish, linearise, solve_static
+
+OK = 0
+NOT_CONVERGED = 2   # status of filter_run: the statics' converged solve failed at sample ``index``
+
+
+@numba.njit(cache=True)
+def _sinc(x):
+    return math.sin(x) / x if x != 0.0 else 1.0
+
+
+@numba.njit(cache=True)
+def _s1(x):
+    """(x − sin x)/x³ (kinematics._s1_s)."""
+    if abs(x) >= _SERIES_X:
+        return (x - math.sin(x)) / x**3
+    x2, acc = x * x, 0.0
+    for c in _S1_COEF:
+        acc = acc * x2 + c
+    return acc
+
+
+@numba.njit(cache=True)
+def cc_jacobian(b, g, lc):
+    """Eq 2–3: J_ep (6, 3) at q = [β, γ, Lc] (kinematics.jacobian, its scalar formulas)."""
+    cg, sg = math.cos(g), math.sin(g)
+    sh = _sinc(0.5 * b)
+    f1 = 0.5 * b * sh * sh
+    df1 = _sinc(b) - 0.5 * sh * sh
+    df2 = b * _s1(b) - f1
+    sb, vb = math.sin(b), 2 * math.sin(0.5 * b) ** 2
+    return np.array([
+        lc * df1 * cg, -lc * f1 * sg, f1 * cg,
+        lc * df1 * sg, lc * f1 * cg, f1 * sg,
+        lc * df2, 0.0, _sinc(b),
+        -sg, -sb * cg, 0.0,
+        cg, -sb * sg, 0.0,
+        0.0, vb, 0.0,
+    ]).reshape(6, 3)
+
+
+@numba.njit(cache=True)
+def filter_run(times, tip_pos, tip_rot, gauge, predict_first, t_prev, q, x, cov, friction_state,
+               basis, fixed, pn2, mu, tension_noise, sp2, so2, newton_limit, gate, max_iterations, presliding,
+               length, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab,
+               out_wrench, out_tau, out_q, out_cov):
+    """SAFE over samples (N,): times (N,) s, tip_pos (N, 3) m, tip_rot (N, 3, 3), gauge (N, 3) N
+    (clipped to >= 0); from the state (t_prev, q, x, cov, φ), predicting before the first
+    sample only if ``predict_first``. Writes w (N, 6), τ (N, 3), q_cc (N, 3), B P Bᵀ (N, 6, 6)
+    into the out arrays. Returns (status, index, q, x, cov, φ): OK, or NOT_CONVERGED with the
+    state as it was before sample ``index`` (its outputs unwritten)."""
+    kx = x.shape[0]
+    for i in range(times.shape[0]):
+        t = times[i]
+        p0 = cov + pn2 * (t - t_prev) * np.eye(kx) if (i > 0 or predict_first) else cov
+        tensions = gauge[i] + friction_state
+        q_prev, x0 = q, x.copy()
+        xi, qi = x, q
+        for it in range(max_iterations):
+            wrench = fixed + basis @ xi
+            out = linearise(qi, tensions, gauge[i], wrench, friction_state, basis, xi, x0, p0, tip_pos[i],
+                            tip_rot[i], mu, tension_noise, sp2, so2, newton_limit, True,
+                            n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab)
+            if out[0] == NEWTON_TOO_FAR:
+                qi, converged = solve_static(qi, tensions, wrench, 1e-10, 100, n_sec, k, le, offsets, ka, kt,
+                                             kcb, ip_le, step, m_tab, s_tab, u_tab)
+                if not converged:
+                    return NOT_CONVERGED, i, q, x, cov, friction_state
+                out = linearise(qi, tensions, gauge[i], wrench, friction_state, basis, xi, x0, p0, tip_pos[i],
+                                tip_rot[i], mu, tension_noise, sp2, so2, newton_limit, False,
+                                n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab)
+            q_state = qi
+            rot, ljac, jac_b, q_lin, dq_dx, c_mat, r_mat = out[5], out[8], out[10], out[11], out[12], out[13], out[14]
+            phi_max, gain, dx, chi2 = out[16], out[17], out[18], out[19]
+            xi = xi + dx
+            qi = q_lin + dq_dx @ dx
+            if it == 0 and chi2 <= gate or np.abs(dx).max() < 1e-5:
+                break
+        cov, friction_state, dpose = finish(p0, gain, c_mat, r_mat, ljac, jac_b, qi, q_prev, q_state,
+                                            friction_state, phi_max, presliding)
+        x, q, t_prev = xi, qi, t
+        # the estimate: CC-equivalent q of the estimated shape (β, γ of the end disc), τ (eq 28)
+        w = fixed + basis @ x
+        z = rot[:, 2] + rot @ np.array([dpose[4], -dpose[3], 0.0])    # ω × e_z, ω = dpose[3:]
+        beta, gamma = math.atan2(math.hypot(z[0], z[1]), z[2]), math.atan2(z[1], z[0])
+        lc = length + _pairwise_sum(q[0::4])
+        out_wrench[i] = w
+        out_tau[i] = cc_jacobian(beta, gamma, lc).T @ w
+        out_q[i, 0], out_q[i, 1], out_q[i, 2] = beta, gamma, lc
+        out_cov[i] = basis @ cov @ basis.T
+    return OK, times.shape[0], q, x, cov, friction_state
+
+
+@numba.njit(cache=True)
+def _pairwise_sum(v):
+    """Σ v in numpy's summation order (np.sum: 8 partial sums from 8 elements on, n <= 128)."""
+    n = v.shape[0]
+    if n < 8:
+        s = 0.0
+        for i in range(n):
+            s += v[i]
+        return s
+    r = np.empty(8)
+    for j in range(8):
+        r[j] = v[j]
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += v[i + j]
+        i += 8
+    s = (r[0] + r[1]) + (r[2] + r[3]) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        s += v[i]
+        i += 1
+    return s
