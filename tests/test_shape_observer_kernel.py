@@ -24,15 +24,57 @@ def _spd(n, seed):
     return a @ a.T + n * np.eye(n)
 
 
+def _cholesky_rows(a):
+    """The textbook lower Cholesky recursion, entry by entry (dot-product form)."""
+    n = a.shape[0]
+    low = np.zeros((n, n))
+    for j in range(n):
+        d = a[j, j]
+        for m in range(j):
+            d -= low[j, m] * low[j, m]
+        low[j, j] = np.sqrt(d)
+        for i in range(j + 1, n):
+            s = a[i, j]
+            for m in range(j):
+                s -= low[i, m] * low[j, m]
+            low[i, j] = s / low[j, j]
+    return low
+
+
+def _solve_rows(low, b):
+    """L Lᵀ x = b by forward and back substitution, entry by entry."""
+    n, x = low.shape[0], b.copy()
+    for i in range(n):
+        for j in range(i):
+            x[i] -= low[i, j] * x[j]
+        x[i] /= low[i, i]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            x[i] -= low[j, i] * x[j]
+        x[i] /= low[i, i]
+    return x
+
+
 def test_cholesky_and_solve_equal_lapack():
     a = _spd(24, 1)
-    low, ok = kern.cholesky(a)
+    up, ok = kern.cholesky(a)
     assert ok
-    assert np.allclose(low, np.tril(low), rtol=0, atol=0)
-    assert np.abs(low - np.linalg.cholesky(a)).max() <= 1e-13 * np.abs(low).max()
+    assert np.array_equal(up, np.triu(up))
+    assert np.abs(up.T - np.linalg.cholesky(a)).max() <= 1e-13 * np.abs(up).max()
     rhs = np.random.default_rng(2).normal(size=(24, 5))
     ref = cho_solve(cho_factor(a), rhs)
-    assert np.abs(kern.cho_solve(low, rhs) - ref).max() <= 1e-12 * np.abs(ref).max()
+    assert np.abs(kern.cho_solve(up, rhs) - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+@pytest.mark.parametrize("n, m", [(1, 1), (5, 3), (24, 4), (72, 7), (33, 6)])
+def test_vectorised_cholesky_and_solve_round_as_the_entry_by_entry_recursions(n, m):
+    """Same operations per entry in the same order: bit for bit (any 4-column remainder)."""
+    a = _spd(n, n + m)
+    rhs = np.random.default_rng(n * m).normal(size=(n, m))
+    up, ok = kern.cholesky(a)
+    low = _cholesky_rows(a)
+    assert ok and np.array_equal(up.T, low)
+    assert np.array_equal(kern.cho_solve(up, rhs), _solve_rows(low, rhs))
 
 
 def test_factor_shifts_an_indefinite_matrix_like_the_rod():
@@ -40,10 +82,10 @@ def test_factor_shifts_an_indefinite_matrix_like_the_rod():
     a = _spd(rod.nq, 3)
     a[5, 5] = -1.0                                  # not positive definite
     assert not kern.cholesky(a)[1]
-    low = kern.factor(a)
+    up = kern.factor(a)
     c, lower = rod.factor(a)                       # the same shift rule, through LAPACK
     ref = c if lower else c.T
-    assert np.abs(low - np.tril(ref)).max() <= 1e-12 * np.abs(ref).max()
+    assert np.abs(up.T - np.tril(ref)).max() <= 1e-12 * np.abs(ref).max()
 
 
 @pytest.mark.parametrize("angle", [0.0, 1e-14, 1e-3, 1.0, 3.0])

@@ -2,8 +2,9 @@
 
 One call per sample builds the chain, the point Jacobians, the chord lengths and wrap
 angles, V, ∇V − J_ωᵀM and ∇²V; the numpy path spends ~1.5 ms of call overhead on these
-small arrays. Checked against the numpy path and finite differences in
-tests/test_shape_estimator.py.
+small arrays. The Hessian's rows are accumulated over contiguous views from index 0 (a loop
+from a non-zero start does not vectorise in numba), in the same order of operations per
+entry. Checked against the numpy path and finite differences in tests/test_shape_estimator.py.
 """
 
 from __future__ import annotations
@@ -147,10 +148,10 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
             for al in range(top):
                 if al % 4 == 0:
                     continue
-                w = pose[3:, al]
-                y0, y1, y2 = _cross(g[pp, 0], g[pp, 1], g[pp, 2], w[0], w[1], w[2])
-                for be in range(al, top):
-                    hess[al, be] += y0 * jac[pp, 0, be] + y1 * jac[pp, 1, be] + y2 * jac[pp, 2, be]
+                y0, y1, y2 = _cross(g[pp, 0], g[pp, 1], g[pp, 2], pose[3, al], pose[4, al], pose[5, al])
+                row, j0, j1, j2 = hess[al, al:top], jac[pp, 0, al:top], jac[pp, 1, al:top], jac[pp, 2, al:top]
+                for be in range(top - al):
+                    row[be] += y0 * j0[be] + y1 * j1[be] + y2 * j2[be]
         for j in range(3):
             for mm in range(n_sec):
                 wgt = tensions[j] / clen[j, mm]
@@ -161,9 +162,10 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
                 proj = ch[0] * u[0] + ch[1] * u[1] + ch[2] * u[2]
                 top = 4 * (last[j * n_sec + mm] + 1)          # ∇c is 0 beyond the hole's joints
                 for al in range(top):
-                    for be in range(al, top):
-                        hess[al, be] += wgt * (u[0, al] * u[0, be] + u[1, al] * u[1, be] + u[2, al] * u[2, be]
-                                               - proj[al] * proj[be])
+                    u0, u1, u2, pa = u[0, al], u[1, al], u[2, al], proj[al]
+                    row, v0, v1, v2, pr = hess[al, al:top], u[0, al:top], u[1, al:top], u[2, al:top], proj[al:top]
+                    for be in range(top - al):
+                        row[be] += wgt * (u0 * v0[be] + u1 * v1[be] + u2 * v2[be] - pa * pr[be])
         for i in range(n_el):
             a, b = q[4 * i + 1], q[4 * i + 2]
             rr = math.hypot(a, b)

@@ -1,8 +1,8 @@
 """Compiled SAFE linearisation and Kalman step (numba), around the rod kernel of _kernel.py.
 
 One call per filter iteration: the rod state at q, the Cholesky factor of ∇²V (shifted if not
-positive definite, as DiscreteRod.factor), the Newton step and the sensitivities from one
-factorisation, the innovation, R, and the gain (observer.py's module doc); then one call for
+positive definite, as DiscreteRod.factor; kept as the upper U = Lᵀ), the Newton step and the
+sensitivities from one factorisation, the innovation, R, and the gain (observer.py's module doc); then one call for
 the covariance, the friction state and the shape's pose change. The numpy wrappers
 (cho_factor/cho_solve, np.where, np.diag, np.concatenate) cost more than the arithmetic on
 these small arrays. Checked against the numpy formulas in tests/test_shape_observer_kernel.py.
@@ -20,65 +20,94 @@ from ._kernel import rod_state
 NEWTON_TOO_FAR = 1   # status of linearise: the Newton step bends a joint by more than the limit
 
 
+# The loops below run over contiguous row views from index 0 (a loop from a non-zero start
+# does not vectorise in numba), each entry receiving its products in the order of the
+# textbook recursions (ascending m, j): the same rounding as the scalar dot-product forms.
+
+
 @numba.njit(cache=True)
 def cholesky(a):
-    """Lower L with L Lᵀ = a (n, n); (L, False) if a is not positive definite."""
+    """Upper U with Uᵀ U = a (n, n), i.e. U = Lᵀ of the lower factor; (U, False) if a is not
+    positive definite. L_ij = (a_ij − Σ_{m<j} L_im L_jm) / L_jj, L_jj = √(a_jj − Σ_{m<j} L_jm²)."""
     n = a.shape[0]
-    low = np.zeros((n, n))
+    up = np.zeros((n, n))
+    col = np.empty(n)
     for j in range(n):
-        d = a[j, j]
+        s = col[j:]                              # s_i = a_ij − Σ_m L_im L_jm, i >= j
+        for i in range(n - j):
+            s[i] = a[j + i, j]
         for m in range(j):
-            d -= low[j, m] * low[j, m]
+            ljm = up[m, j]
+            row = up[m, j:]
+            for i in range(n - j):
+                s[i] -= row[i] * ljm
+        d = s[0]
         if not d > 0.0:
-            return low, False
+            return up, False
         d = math.sqrt(d)
-        low[j, j] = d
-        for i in range(j + 1, n):
-            s = a[i, j]
-            for m in range(j):
-                s -= low[i, m] * low[j, m]
-            low[i, j] = s / d
-    return low, True
+        out = up[j, j:]
+        out[0] = d
+        for i in range(1, n - j):
+            out[i] = s[i] / d
+    return up, True
 
 
 @numba.njit(cache=True)
 def factor(hess):
-    """Cholesky of H, or of H + s I with s = 1e-6 median|diag H|, ×10 until positive definite."""
-    low, ok = cholesky(hess)
+    """Upper Cholesky factor U (Uᵀ U) of H, or of H + s I with s = 1e-6 median|diag H|, ×10
+    until positive definite."""
+    up, ok = cholesky(hess)
     if ok:
-        return low
+        return up
     n = hess.shape[0]
     shift = 1e-6 * np.median(np.abs(np.diag(hess)))
     while True:
         shifted = hess.copy()
         for i in range(n):
             shifted[i, i] += shift
-        low, ok = cholesky(shifted)
+        up, ok = cholesky(shifted)
         if ok:
-            return low
+            return up
         shift *= 10.0
 
 
 @numba.njit(cache=True)
-def cho_solve(low, rhs):
-    """X (n, m) with L Lᵀ X = rhs (n, m); all m columns per row pass."""
+def cho_solve(up, rhs):
+    """X (n, m) with Uᵀ U X = rhs (n, m), U upper (:func:`cholesky`)."""
     n, m = rhs.shape
-    x = rhs.copy()
-    for i in range(n):                           # L y = b
-        for j in range(i):
-            lij = low[i, j]
-            for c in range(m):
-                x[i, c] -= lij * x[j, c]
+    xt = rhs.T.copy()                            # (m, n): one right-hand side per row
+    for j in range(n):                           # Uᵀ y = b: y_i = (b_i − Σ_{j<i} U_ji y_j) / U_ii
+        d = up[j, j]
+        row = up[j, j + 1:]
         for c in range(m):
-            x[i, c] /= low[i, i]
-    for i in range(n - 1, -1, -1):               # Lᵀ x = y
-        for j in range(i + 1, n):
-            lji = low[j, i]
-            for c in range(m):
-                x[i, c] -= lji * x[j, c]
-        for c in range(m):
-            x[i, c] /= low[i, i]
-    return x
+            v = xt[c, j] / d
+            xt[c, j] = v
+            rest = xt[c, j + 1:]
+            for i in range(n - j - 1):
+                rest[i] -= row[i] * v
+    for i in range(n - 1, -1, -1):               # U x = y: x_i = (y_i − Σ_{j>i} U_ij x_j) / U_ii
+        d = up[i, i]
+        row = up[i, i + 1:]
+        c = 0
+        while c + 4 <= m:                        # four right-hand sides per pass
+            x0, x1, x2, x3 = xt[c, i + 1:], xt[c + 1, i + 1:], xt[c + 2, i + 1:], xt[c + 3, i + 1:]
+            s0, s1, s2, s3 = xt[c, i], xt[c + 1, i], xt[c + 2, i], xt[c + 3, i]
+            for j in range(n - i - 1):
+                u = row[j]
+                s0 -= u * x0[j]
+                s1 -= u * x1[j]
+                s2 -= u * x2[j]
+                s3 -= u * x3[j]
+            xt[c, i], xt[c + 1, i], xt[c + 2, i], xt[c + 3, i] = s0 / d, s1 / d, s2 / d, s3 / d
+            c += 4
+        while c < m:
+            x0 = xt[c, i + 1:]
+            s = xt[c, i]
+            for j in range(n - i - 1):
+                s -= row[j] * x0[j]
+            xt[c, i] = s / d
+            c += 1
+    return xt.T.copy()
 
 
 @numba.njit(cache=True)
@@ -137,7 +166,7 @@ def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas
     energy, grad, hess, tip, rot, pose, lengths, ljac, wrap = rod_state(
         q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab, tensions, wrench, True)
     nq, kx = q.shape[0], basis.shape[1]
-    low = factor(hess)
+    up = factor(hess)
     rhs = np.empty((nq, 1 + kx + 3))
     for i in range(nq):
         rhs[i, 0] = -grad[i]
@@ -148,7 +177,7 @@ def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas
             rhs[i, 1 + j] = s                              # J_6ᵀ B
         for j in range(3):
             rhs[i, 1 + kx + j] = -ljac[j, i]               # −∂ℓᵀ
-    sol = cho_solve(low, rhs)             # [dq | dq/dx | dq/dT]: one factorisation
+    sol = cho_solve(up, rhs)             # [dq | dq/dx | dq/dT]: one factorisation
     if check_newton:
         big_a, big_b = 0.0, 0.0
         for e in range(nq // 4):
