@@ -56,12 +56,15 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
     last = np.zeros(n_pt, dtype=np.int64)
     for mm in range(n_sec):
         jj = (mm + 1) * k - 1
-        cen = pos[jj] + rot[jj][:, 2] * (0.5 * le)
+        c0, c1, c2 = pos[jj, 0] + rot[jj, 0, 2] * (0.5 * le), pos[jj, 1] + rot[jj, 1, 2] * (0.5 * le), \
+            pos[jj, 2] + rot[jj, 2, 2] * (0.5 * le)
         for j in range(3):
-            pts[j * n_sec + mm] = cen + rot[jj] @ offsets[j]
+            arm = rot[jj] @ offsets[j]
+            pt = pts[j * n_sec + mm]
+            pt[0], pt[1], pt[2] = c0 + arm[0], c1 + arm[1], c2 + arm[2]
             last[j * n_sec + mm] = jj
         if mm == n_sec - 1:
-            pts[3 * n_sec] = cen
+            pts[3 * n_sec, 0], pts[3 * n_sec, 1], pts[3 * n_sec, 2] = c0, c1, c2
             last[3 * n_sec] = jj
     jac = np.zeros((n_pt, 3, nq))
     for pp in range(n_pt):
@@ -82,24 +85,29 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
     lengths = np.zeros(3)
     ljac = np.zeros((3, nq))
     wrap = np.zeros(3)
+    entry = np.array([0.0, 0.0, 1.0])
     for j in range(3):
         prev = offsets[j]
-        dprev = np.array([0.0, 0.0, 1.0])
+        dprev = entry
         for mm in range(n_sec):
-            cvec = pts[j * n_sec + mm] - prev
-            ln = math.sqrt(cvec[0] ** 2 + cvec[1] ** 2 + cvec[2] ** 2)
+            pt = pts[j * n_sec + mm]
+            v0, v1, v2 = pt[0] - prev[0], pt[1] - prev[1], pt[2] - prev[2]
+            ln = math.sqrt(v0 ** 2 + v1 ** 2 + v2 ** 2)
             clen[j, mm] = ln
-            chat[j, mm] = cvec / ln
+            chat[j, mm, 0], chat[j, mm, 1], chat[j, mm, 2] = v0 / ln, v1 / ln, v2 / ln
             lengths[j] += ln
-            dch[j, mm] = jac[j * n_sec + mm]
             if mm > 0:
-                dch[j, mm] -= jac[j * n_sec + mm - 1]
+                out, here, before = dch[j, mm].ravel(), jac[j * n_sec + mm].ravel(), jac[j * n_sec + mm - 1].ravel()
+                for al in range(3 * nq):                  # ∇c = ∇h_m − ∇h_{m−1}
+                    out[al] = here[al] - before[al]
+            else:
+                dch[j, mm] = jac[j * n_sec + mm]
             for al in range(nq):
                 ljac[j, al] += chat[j, mm, 0] * dch[j, mm, 0, al] + chat[j, mm, 1] * dch[j, mm, 1, al] \
                     + chat[j, mm, 2] * dch[j, mm, 2, al]
             x0, x1, x2 = _cross(chat[j, mm, 0], chat[j, mm, 1], chat[j, mm, 2], dprev[0], dprev[1], dprev[2])
             wrap[j] += math.atan2(math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), chat[j, mm] @ dprev)
-            dprev = chat[j, mm].copy()
+            dprev = chat[j, mm]
             prev = pts[j * n_sec + mm]
     # elastic springs, smoothed moment law (law.py)
     grad = np.zeros(nq)
