@@ -76,17 +76,18 @@ def filter_run(times, tip_pos, tip_rot, gauge, predict_first, t_prev, q, x, cov,
         xi, qi = x, q
         for it in range(max_iterations):
             wrench = fixed + basis @ xi
-            out = linearise(qi, tensions, gauge[i], wrench, friction_state, basis, xi, x0, p0, tip_pos[i],
-                            tip_rot[i], mu, tension_noise, sp2, so2, newton_limit, True,
-                            n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab)
-            if out[0] == NEWTON_TOO_FAR:
+            check = True
+            while True:   # far from equilibrium (a load step): converge first, then linearise there
+                out = linearise(qi, tensions, gauge[i], wrench, friction_state, basis, xi, x0, p0, tip_pos[i],
+                                tip_rot[i], mu, tension_noise, sp2, so2, newton_limit, check,
+                                n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab)
+                if out[0] != NEWTON_TOO_FAR:
+                    break
                 qi, converged = solve_static(qi, tensions, wrench, 1e-10, 100, n_sec, k, le, offsets, ka, kt,
                                              kcb, ip_le, step, m_tab, s_tab, u_tab)
                 if not converged:
                     return NOT_CONVERGED, i, q, x, cov, friction_state
-                out = linearise(qi, tensions, gauge[i], wrench, friction_state, basis, xi, x0, p0, tip_pos[i],
-                                tip_rot[i], mu, tension_noise, sp2, so2, newton_limit, False,
-                                n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, u_tab)
+                check = False
             q_state = qi
             rot, ljac, jac_b, q_lin, dq_dx, c_mat, r_mat = out[5], out[8], out[10], out[11], out[12], out[13], out[14]
             phi_max, gain, dx, chi2 = out[16], out[17], out[18], out[19]

@@ -14,7 +14,8 @@ the rod (φ the friction state of each cable):
 
 J_6 is the world-frame tip pose Jacobian, J_b the same with ω in the end-disc frame (the
 mocap's orientation noise is body-frame). Inputs are only the raw end-disc pose and the
-gauge tensions; no Lc, no q from constant curvature.
+gauge tensions; no Lc, no q from constant curvature. ``update`` and ``batch`` run the same
+compiled filter (_filter_kernel.py): one call for one sample or for the whole log.
 """
 
 from __future__ import annotations
@@ -185,8 +186,9 @@ class SAFE:
         return (st,) + out[10:]
 
     def update(self, measurement: Measurement) -> CovEstimate:
-        out = self._run(np.array([measurement.time]), measurement.tip_position[None],
-                        measurement.tip_rotation[None], self._tensions(measurement.tensions)[None])
+        gauge = self._tensions(measurement.tensions)[None]
+        out = self._run(np.array([measurement.time]), np.ascontiguousarray(measurement.tip_position[None]),
+                        np.ascontiguousarray(measurement.tip_rotation[None]), gauge)
         return CovEstimate(time=measurement.time, wrench=out.wrench[0], tau=out.tau[0], q=out.q[0],
                            covariance=out.covariance[0])
 
@@ -252,5 +254,5 @@ class SAFE:
         on every sample of ``log``, stacked (one compiled call on the log's arrays)."""
         if reset:
             self.reset()
-        return self._run(log.time, np.ascontiguousarray(log.tip_position), np.ascontiguousarray(log.tip_rotation),
-                         self._tensions(log.tensions))
+        return self._run(np.ascontiguousarray(log.time), np.ascontiguousarray(log.tip_position),
+                         np.ascontiguousarray(log.tip_rotation), self._tensions(log.tensions))
