@@ -112,13 +112,18 @@ def filter_run(times, tip_pos, tip_rot, gauge, predict_first, t_prev, q, x, cov,
 
 @numba.njit(cache=True)
 def _pairwise_sum(v):
-    """Σ v in numpy's summation order (np.sum: 8 partial sums from 8 elements on, n <= 128)."""
+    """Σ v in numpy's summation order (np.sum: 8 partial sums from 8 elements on, halves
+    beyond 128)."""
     n = v.shape[0]
     if n < 8:
         s = 0.0
         for i in range(n):
             s += v[i]
         return s
+    if n > 128:
+        half = n // 2
+        half -= half % 8
+        return _pairwise_sum(v[:half]) + _pairwise_sum(v[half:])
     r = np.empty(8)
     for j in range(8):
         r[j] = v[j]
