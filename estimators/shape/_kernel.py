@@ -2,8 +2,9 @@
 
 One call per sample builds the chain, the point Jacobians, the chord lengths and wrap
 angles, V, ∇V − J_ωᵀM and ∇²V; the numpy path spends ~1.5 ms of call overhead on these
-small arrays. Checked against the numpy path and finite differences in
-tests/test_shape_estimator.py.
+small arrays. The Hessian's rows are accumulated over contiguous views from index 0 (a loop
+from a non-zero start does not vectorise in numba), in the same order of operations per
+entry. Checked against the numpy path and finite differences in tests/test_shape_estimator.py.
 """
 
 from __future__ import annotations
@@ -55,12 +56,15 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
     last = np.zeros(n_pt, dtype=np.int64)
     for mm in range(n_sec):
         jj = (mm + 1) * k - 1
-        cen = pos[jj] + rot[jj][:, 2] * (0.5 * le)
+        c0, c1, c2 = pos[jj, 0] + rot[jj, 0, 2] * (0.5 * le), pos[jj, 1] + rot[jj, 1, 2] * (0.5 * le), \
+            pos[jj, 2] + rot[jj, 2, 2] * (0.5 * le)
         for j in range(3):
-            pts[j * n_sec + mm] = cen + rot[jj] @ offsets[j]
+            arm = rot[jj] @ offsets[j]
+            pt = pts[j * n_sec + mm]
+            pt[0], pt[1], pt[2] = c0 + arm[0], c1 + arm[1], c2 + arm[2]
             last[j * n_sec + mm] = jj
         if mm == n_sec - 1:
-            pts[3 * n_sec] = cen
+            pts[3 * n_sec, 0], pts[3 * n_sec, 1], pts[3 * n_sec, 2] = c0, c1, c2
             last[3 * n_sec] = jj
     jac = np.zeros((n_pt, 3, nq))
     for pp in range(n_pt):
@@ -81,24 +85,29 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
     lengths = np.zeros(3)
     ljac = np.zeros((3, nq))
     wrap = np.zeros(3)
+    entry = np.array([0.0, 0.0, 1.0])
     for j in range(3):
         prev = offsets[j]
-        dprev = np.array([0.0, 0.0, 1.0])
+        dprev = entry
         for mm in range(n_sec):
-            cvec = pts[j * n_sec + mm] - prev
-            ln = math.sqrt(cvec[0] ** 2 + cvec[1] ** 2 + cvec[2] ** 2)
+            pt = pts[j * n_sec + mm]
+            v0, v1, v2 = pt[0] - prev[0], pt[1] - prev[1], pt[2] - prev[2]
+            ln = math.sqrt(v0 ** 2 + v1 ** 2 + v2 ** 2)
             clen[j, mm] = ln
-            chat[j, mm] = cvec / ln
+            chat[j, mm, 0], chat[j, mm, 1], chat[j, mm, 2] = v0 / ln, v1 / ln, v2 / ln
             lengths[j] += ln
-            dch[j, mm] = jac[j * n_sec + mm]
             if mm > 0:
-                dch[j, mm] -= jac[j * n_sec + mm - 1]
+                out, here, before = dch[j, mm].ravel(), jac[j * n_sec + mm].ravel(), jac[j * n_sec + mm - 1].ravel()
+                for al in range(3 * nq):                  # ∇c = ∇h_m − ∇h_{m−1}
+                    out[al] = here[al] - before[al]
+            else:
+                dch[j, mm] = jac[j * n_sec + mm]
             for al in range(nq):
                 ljac[j, al] += chat[j, mm, 0] * dch[j, mm, 0, al] + chat[j, mm, 1] * dch[j, mm, 1, al] \
                     + chat[j, mm, 2] * dch[j, mm, 2, al]
             x0, x1, x2 = _cross(chat[j, mm, 0], chat[j, mm, 1], chat[j, mm, 2], dprev[0], dprev[1], dprev[2])
             wrap[j] += math.atan2(math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), chat[j, mm] @ dprev)
-            dprev = chat[j, mm].copy()
+            dprev = chat[j, mm]
             prev = pts[j * n_sec + mm]
     # elastic springs, smoothed moment law (law.py)
     grad = np.zeros(nq)
@@ -147,10 +156,10 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
             for al in range(top):
                 if al % 4 == 0:
                     continue
-                w = pose[3:, al]
-                y0, y1, y2 = _cross(g[pp, 0], g[pp, 1], g[pp, 2], w[0], w[1], w[2])
-                for be in range(al, top):
-                    hess[al, be] += y0 * jac[pp, 0, be] + y1 * jac[pp, 1, be] + y2 * jac[pp, 2, be]
+                y0, y1, y2 = _cross(g[pp, 0], g[pp, 1], g[pp, 2], pose[3, al], pose[4, al], pose[5, al])
+                row, j0, j1, j2 = hess[al, al:top], jac[pp, 0, al:top], jac[pp, 1, al:top], jac[pp, 2, al:top]
+                for be in range(top - al):
+                    row[be] += y0 * j0[be] + y1 * j1[be] + y2 * j2[be]
         for j in range(3):
             for mm in range(n_sec):
                 wgt = tensions[j] / clen[j, mm]
@@ -161,9 +170,10 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
                 proj = ch[0] * u[0] + ch[1] * u[1] + ch[2] * u[2]
                 top = 4 * (last[j * n_sec + mm] + 1)          # ∇c is 0 beyond the hole's joints
                 for al in range(top):
-                    for be in range(al, top):
-                        hess[al, be] += wgt * (u[0, al] * u[0, be] + u[1, al] * u[1, be] + u[2, al] * u[2, be]
-                                               - proj[al] * proj[be])
+                    u0, u1, u2, pa = u[0, al], u[1, al], u[2, al], proj[al]
+                    row, v0, v1, v2, pr = hess[al, al:top], u[0, al:top], u[1, al:top], u[2, al:top], proj[al:top]
+                    for be in range(top - al):
+                        row[be] += wgt * (u0 * v0[be] + u1 * v1[be] + u2 * v2[be] - pa * pr[be])
         for i in range(n_el):
             a, b = q[4 * i + 1], q[4 * i + 2]
             rr = math.hypot(a, b)
