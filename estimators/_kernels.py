@@ -254,15 +254,9 @@ def _discs(par, b, lc, ws):
 def drive(par, b, trig, lc):
     """Σ_j w_j D_j D_jᵀ (eq 21 + hanging weights) entries and their ∂β, ∂γ, ∂Lc (four 6-tuples);
     trig: :func:`cable_trig` of γ."""
-    c1, s1 = trig[6], trig[7]
-    c2, s2 = (c1 - s1) * (c1 + s1), 2 * s1 * c1
-    w0 = par[W0]
-    wc, ws = c1 * par[Z1R] - s1 * par[Z1I], s1 * par[Z1R] + c1 * par[Z1I]
-    w2c, w2s = c2 * par[Z2R] - s2 * par[Z2I], s2 * par[Z2R] + c2 * par[Z2I]
-    wcc, wss, wcs = 0.5 * (w0 + w2c), 0.5 * (w0 - w2c), 0.5 * w2s
+    w0, wc, ws, wcc, wss, wcs = _drive_weights(par, trig)
     a, p, e, h, ab, pb, eb, hb, pl = coefficients(par, b, lc)
-    m = (a * a * wcc + 2 * a * p * wc + p * p * w0, e * e * wss, h * h * w0,
-         a * e * wcs + p * e * ws, a * h * wc + p * h * w0, e * h * ws)
+    m = _drive_entries(w0, wc, ws, wcc, wss, wcs, a, p, e, h)
     db = (2 * a * ab * wcc + 2 * (ab * p + a * pb) * wc + 2 * p * pb * w0, 2 * e * eb * wss, 2 * h * hb * w0,
           (ab * e + a * eb) * wcs + (pb * e + p * eb) * ws, (ab * h + a * hb) * wc + (pb * h + p * hb) * w0,
           (eb * h + e * hb) * ws)
@@ -276,12 +270,25 @@ def drive(par, b, trig, lc):
 def drive_mass(par, trig, a, p, e, h):
     """The entries of :func:`drive`'s Σ_j w_j D_j D_jᵀ alone (6-tuple, the same numbers), from
     the :func:`coefficients` a, p, e, h at the pose; trig: :func:`cable_trig` of γ."""
+    w0, wc, ws, wcc, wss, wcs = _drive_weights(par, trig)
+    return _drive_entries(w0, wc, ws, wcc, wss, wcs, a, p, e, h)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _drive_weights(par, trig):
+    """Σ_j w_j e^{i k θ_j} terms of the drive at γ (k = 0, 1, 2): w0, Re/Im of k = 1, and the
+    cos², sin², cos·sin weights (wcc, wss, wcs)."""
     c1, s1 = trig[6], trig[7]
     c2, s2 = (c1 - s1) * (c1 + s1), 2 * s1 * c1
     w0 = par[W0]
     wc, ws = c1 * par[Z1R] - s1 * par[Z1I], s1 * par[Z1R] + c1 * par[Z1I]
     w2c, w2s = c2 * par[Z2R] - s2 * par[Z2I], s2 * par[Z2R] + c2 * par[Z2I]
-    wcc, wss, wcs = 0.5 * (w0 + w2c), 0.5 * (w0 - w2c), 0.5 * w2s
+    return w0, wc, ws, 0.5 * (w0 + w2c), 0.5 * (w0 - w2c), 0.5 * w2s
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _drive_entries(w0, wc, ws, wcc, wss, wcs, a, p, e, h):
+    """The six entries (bb, gg, LL, bg, bL, gL) of Σ_j w_j D_j D_jᵀ from the weights and a, p, e, h."""
     return (a * a * wcc + 2 * a * p * wc + p * p * w0, e * e * wss, h * h * w0,
             a * e * wcs + p * e * ws, a * h * wc + p * h * w0, e * h * ws)
 
