@@ -346,7 +346,12 @@ def friction_deadband(par, b, qd, f_tot, dmat, deadband):
 def jacobian(b, trig, lc):
     """J_ep (6, 3) of eq 2–3 as an 18-tuple, row-major (as kinematics._jacobian_scalar);
     trig: :func:`cable_trig` of γ."""
-    cg, sg = trig[6], trig[7]
+    return jacobian_cs(b, trig[6], trig[7], lc)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def jacobian_cs(b, cg, sg, lc):
+    """:func:`jacobian` from cos γ, sin γ (18-tuple, row-major)."""
     sb, shb = math.sin(b), math.sin(0.5 * b)
     sinc_b = sb / b if b != 0.0 else 1.0
     sh = shb / (0.5 * b) if b != 0.0 else 1.0

@@ -15,7 +15,7 @@ import math
 import numba
 import numpy as np
 
-from ..kinematics import _SERIES_X, _S1_COEF
+from .._kernels import jacobian_cs
 from ._observer_kernel import NEWTON_TOO_FAR, finish, linearise, solve_static
 
 OK = 0
@@ -23,38 +23,9 @@ NOT_CONVERGED = 2   # status of filter_run: the statics' converged solve failed 
 
 
 @numba.njit(cache=True)
-def _sinc(x):
-    return math.sin(x) / x if x != 0.0 else 1.0
-
-
-@numba.njit(cache=True)
-def _s1(x):
-    """(x − sin x)/x³ (kinematics._s1_s)."""
-    if abs(x) >= _SERIES_X:
-        return (x - math.sin(x)) / x**3
-    x2, acc = x * x, 0.0
-    for c in _S1_COEF:
-        acc = acc * x2 + c
-    return acc
-
-
-@numba.njit(cache=True)
 def cc_jacobian(b, g, lc):
-    """Eq 2–3: J_ep (6, 3) at q = [β, γ, Lc] (kinematics.jacobian, its scalar formulas)."""
-    cg, sg = math.cos(g), math.sin(g)
-    sh = _sinc(0.5 * b)
-    f1 = 0.5 * b * sh * sh
-    df1 = _sinc(b) - 0.5 * sh * sh
-    df2 = b * _s1(b) - f1
-    sb, vb = math.sin(b), 2 * math.sin(0.5 * b) ** 2
-    return np.array([
-        lc * df1 * cg, -lc * f1 * sg, f1 * cg,
-        lc * df1 * sg, lc * f1 * cg, f1 * sg,
-        lc * df2, 0.0, _sinc(b),
-        -sg, -sb * cg, 0.0,
-        cg, -sb * sg, 0.0,
-        0.0, vb, 0.0,
-    ]).reshape(6, 3)
+    """Eq 2–3: J_ep (6, 3) at q = [β, γ, Lc] (the analytic model's kernel, estimators._kernels)."""
+    return np.array(jacobian_cs(b, math.cos(g), math.sin(g), lc)).reshape(6, 3)
 
 
 @numba.njit(cache=True)
