@@ -213,7 +213,8 @@ class SAFE:
         if status == NOT_CONVERGED:
             tensions = gauge[index] + self.friction_state
             raise RuntimeError("SAFE: the rod statics did not converge in 100 Newton iterations "
-                               f"(tensions {tensions.tolist()} N, wrench {self.wrench.tolist()})")
+                               f"at t = {times[index]:.6g} s (sample {index} of the batch; "
+                               f"tensions {tensions.tolist()} N, wrench {self.wrench.tolist()})")
         return out
 
     def _update_reference(self, measurement: Measurement) -> CovEstimate:
