@@ -13,13 +13,18 @@ The per-sample pieces (:func:`velocity_step`, :func:`static_tau`, :func:`efogm_s
 IR), so :func:`observer_batch` is one compiled loop without calls on the closed-form path;
 LLVM alone kept the larger helpers as calls, 1.2–1.5× the time per sample. Eq 31's closed
 form works on locals (no workspace traffic); the KKT fallback keeps its workspace.
+
+The loops (:func:`observer_batch`, :func:`velocity_series`, :func:`axial_equilibrium`) and the
+KKT route are compiled without numba's reference counting (``_nrt=False``): they allocate
+nothing (the caller passes the workspace), and every row view and every inlined array argument
+would otherwise cost an atomic incref/decref pair, which measured 35–45 % of EFOGM's time per
+sample. The arithmetic is unchanged (bit-identical results).
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from ._kernels import (L0, MU, WEIGHT1, WS_KKT, WS_RHS, actuation, cable_trig, friction_deadband, jacobian,
@@ -35,21 +40,25 @@ KIND, GAIN, CUTOFF, FRICTION, DELTA, RHO, CLOSED, SE, SW, WSE = 0, 1, 2, 3, 4, 5
 FRICTION_CUTOFF, DEADBAND, FREE, NFREE, SINV = 55, 56, 57, 60, 61
 SETTINGS_SIZE = 67
 _EPS = 1e-10  # as estimators._projection_closed._EPS
-#: state: started, t_prev s, q_prev (3), q̇ (3), q̇ filter's last (exponent, e^exponent) | EFOGM: p_prev (3),
-#: u_prev (3), r (3), q̇ trend (3), the last (exponent, e^exponent) of the residual and of the trend
-STARTED, T_PREV, Q_PREV, QD, DECAY_QD, P_PREV, U_PREV, R, QS, DECAY_R, DECAY_QS = 0, 1, 2, 5, 8, 10, 13, 16, 19, 22, 24
-VELOCITY_STATE_SIZE, STATE_SIZE = 10, 26
+#: state: started, t_prev s, q_prev (3), q̇ (3), q̇ filter's last two (exponent, e^exponent) | EFOGM:
+#: p_prev (3), u_prev (3), r (3), q̇ trend (3), the last two (exponent, e^exponent) of the residual and of the trend
+STARTED, T_PREV, Q_PREV, QD, DECAY_QD, P_PREV, U_PREV, R, QS, DECAY_R, DECAY_QS = 0, 1, 2, 5, 8, 12, 15, 18, 21, 24, 28
+VELOCITY_STATE_SIZE, STATE_SIZE = 12, 32
 ROW_FLOOR = 1e-13  # as estimators.projection.ROW_FLOOR
 WS_SIZE = 112  # as estimators._kernels.WS_SIZE
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _decay(state, slot, x):
-    """e^x, reusing state[slot + 1] when x equals the last exponent state[slot] (a steady sampling
-    rate: the same Δt every sample); the value is e^x either way."""
+    """e^x, reusing the value of one of the last two distinct exponents (state[slot:slot + 4] =
+    newest x, e^x, older x, e^x); the value is e^x either way. A steady rate gives Δt = t_k − t_{k−1}
+    alternating between neighbouring floats (t = k/120: two values in 99.97 % of the samples)."""
     if x == state[slot] and state[slot + 1] != 0.0:
         return state[slot + 1]
+    if x == state[slot + 2] and state[slot + 3] != 0.0:
+        return state[slot + 3]
     a = math.exp(x)
+    state[slot + 2], state[slot + 3] = state[slot], state[slot + 1]
     state[slot], state[slot + 1] = x, a
     return a
 
@@ -75,7 +84,7 @@ def velocity_step(state, t, q, cutoff_hz):
     return OK
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def velocity_series(time, q, cutoff_hz, state, out):
     """velocity_step over rows; → (code, index of the failing row or −1)."""
     for n in range(time.size):
@@ -134,7 +143,7 @@ def efogm_step(par, cfg, state, t, q, f, trig, ws, out):
     return OK
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _solve(a, b, n):
     """a x = b (a: n × n row-major in a flat array, b: n) by Gaussian elimination with
     partial pivoting, in place (x in b); False if a pivot is exactly 0."""
@@ -164,7 +173,7 @@ def _solve(a, b, n):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def project(cfg, jac, m, tau, ws, out):
     """Eq 31 by its KKT system (estimators.projection): min ½(F − Wse)ᵀSe(F − Wse) s.t.
     J F = τ̂e, J = first m columns of J_ep (18-tuple, row-major) transposed, rows scaled by
@@ -324,10 +333,10 @@ def observer_sample(par, cfg, state, t, q, f, ws, tau_out, wrench_out):
     return project(cfg, jac, m, tau_out, ws, wrench_out)
 
 
-@njit(cache=True, error_model="numpy")
-def observer_batch(par, cfg, state, time, q, f, tau_out, wrench_out):
-    """observer_sample over the rows of time (N,), q (N, 3), f (N, 3); → (code, failing row or −1)."""
-    ws = np.empty(WS_SIZE)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def observer_batch(par, cfg, state, time, q, f, ws, tau_out, wrench_out):
+    """observer_sample over the rows of time (N,), q (N, 3), f (N, 3) into tau_out (N, 3), wrench_out
+    (N, 6); ws: workspace (:data:`WS_SIZE`); → (code, failing row or −1)."""
     for n in range(time.size):
         code = observer_sample(par, cfg, state, time[n], q[n], f[n], ws, tau_out[n], wrench_out[n])
         if code != OK:
@@ -335,7 +344,7 @@ def observer_batch(par, cfg, state, time, q, f, tau_out, wrench_out):
     return OK, -1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def axial_equilibrium(par, bg, f, iterations, out):
     """Lc (N,) with K_L(β, γ, Lc) = (D(q) F)_L for rows of bg (N, 2), f (N, 3): Newton's method
     from L0 with the slope from a step h = 1e-9 L0 (estimators.lc_modes.axial_equilibrium_lc)."""

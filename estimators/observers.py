@@ -7,8 +7,9 @@ and maps it to a wrench by eq 31 (:func:`estimators.projection.project_wrench`).
 Every observer has ``reset()`` and ``update(measurement) → Estimate``; ``batch(log)``
 (and :func:`estimate_batch`) runs a fresh observer over a whole
 :class:`~estimators.measurement.MeasurementLog`. Both run one compiled kernel per sample
-(:func:`estimators._observer_kernels.observer_sample`; the batch is a compiled loop over
-it), so a batch gives exactly the numbers of ``reset()`` followed by ``update`` on every
+(:func:`estimators._observer_kernels.observer_sample`): the batch is a compiled loop over
+it (:func:`~estimators._observer_kernels.observer_batch`) and ``update`` that loop over one
+row, so a batch gives exactly the numbers of ``reset()`` followed by ``update`` on every
 sample, and ``batch(segment, reset=False)`` over consecutive segments of a log
 (``MeasurementLog.segment``) exactly the numbers of one batch over the whole log.
 
@@ -91,6 +92,7 @@ class _Observer:
         self._cfg = self._settings()
         self._state = np.zeros(ok.STATE_SIZE)
         self._ws = np.empty(ok.WS_SIZE)
+        self._row_time, self._row_tensions = np.empty(1), np.empty((1, 3))  # update's one-row input
         self.reset()
 
     def _settings(self) -> np.ndarray:
@@ -107,13 +109,15 @@ class _Observer:
     def update(self, measurement: Measurement) -> Estimate:
         _check_tensions(measurement.tensions, self.tension_tolerance)
         q = self.lc.q(measurement)
-        tau, wrench = np.empty(3), np.empty(6)
+        tau, wrench = np.empty((1, 3)), np.empty((1, 6))
         t_prev = self._state[ok.T_PREV]
-        code = ok.observer_sample(self._par, self._cfg, self._state, measurement.time, q,
-                                  measurement.tensions, self._ws, tau, wrench)
+        self._row_time[0] = measurement.time
+        self._row_tensions[0] = measurement.tensions
+        code, _ = ok.observer_batch(self._par, self._cfg, self._state, self._row_time, q.reshape(1, 3),
+                                    self._row_tensions, self._ws, tau, wrench)
         if code != ok.OK:
             _raise(code, f"got t = {measurement.time!r} after {t_prev!r}")
-        return Estimate(time=measurement.time, wrench=wrench, tau=tau, q=q)
+        return Estimate(time=measurement.time, wrench=wrench[0], tau=tau[0], q=q)
 
     def batch(self, log: MeasurementLog, *, reset: bool = True) -> EstimateLog:
         """Every sample of ``log``; ``reset=False`` continues from the state the previous samples
@@ -125,7 +129,7 @@ class _Observer:
         n = len(log.time)
         tau, wrench = np.empty((n, 3)), np.empty((n, 6))
         code, row = ok.observer_batch(self._par, self._cfg, self._state, np.ascontiguousarray(log.time, dtype=float),
-                                      q, np.ascontiguousarray(log.tensions, dtype=float), tau, wrench)
+                                      q, np.ascontiguousarray(log.tensions, dtype=float), self._ws, tau, wrench)
         if code != ok.OK:
             _raise(code, f"sample {row} at t = {log.time[row]!r}")
         return EstimateLog(time=log.time.copy(), wrench=wrench, tau=tau, q=q)

@@ -186,3 +186,30 @@ def test_compiled_axial_equilibrium_equals_the_numpy_iteration(routing):
     assert lc_fast.shape == (50,)
     np.testing.assert_allclose(lc_fast, lc_slow, rtol=1e-13, atol=0)
     assert axial_equilibrium_lc(fast, bg[3], f[3]) == pytest.approx(lc_fast[3], rel=1e-15)
+
+
+def test_decay_cache_returns_exactly_the_exponential_of_every_sample():
+    """q̇ filter with the two-entry e^x cache (Δt of t = k/120 alternates between neighbouring
+    floats; here also a third value and jumps) equals the same recurrence with math.exp evaluated
+    every sample, bit for bit (few distinct Δt: both entries are used)."""
+    from estimators import _observer_kernels as ok
+
+    rng = np.random.default_rng(11)
+    t = np.concatenate([np.arange(400) / 120.0, 400 / 120.0 + np.cumsum(rng.choice([0.004, 0.005, 0.0061], 200))])
+    q = np.stack([0.3 + 0.01 * np.sin(7 * t), 3.1 * np.cos(t), 0.1 + 1e-4 * t], axis=1) + rng.normal(0, 1e-4, (t.size, 3))
+    dt = np.diff(t)
+    assert 2 < np.unique(dt).size < 40 and np.count_nonzero(dt[1:] != dt[:-1]) > 100
+    state, out = np.zeros(ok.VELOCITY_STATE_SIZE), np.empty_like(q)
+    assert ok.velocity_series(t, q, 10.0, state, out) == (ok.OK, -1)
+    qd, ref = np.zeros(3), np.zeros_like(q)
+    for k in range(1, t.size):
+        h = t[k] - t[k - 1]
+        a = math.exp(-2 * math.pi * 10.0 * h)
+        for i in range(3):
+            d = q[k, i] - q[k - 1, i]
+            if i == 1:
+                x = d + math.pi
+                d = (x if 0.0 <= x < 2 * math.pi else x % (2 * math.pi)) - math.pi
+            qd[i] = a * qd[i] + (1 - a) * (d / h)
+        ref[k] = qd
+    np.testing.assert_array_equal(out, ref)
