@@ -81,6 +81,7 @@ class LcSelector:
             raise ValueError(f"nominal_lc = {nominal_lc!r} is out of range: must be finite, > 0")
         self.model, self.lc_mode, self.q_source = model, lc_mode, q_source
         self.nominal_lc = nominal_lc
+        self._last_nominal = (b"", 0.0)  # (first tensions' bytes, their static Lc): kept across resets
         self.reset()
 
     def reset(self) -> None:
@@ -90,7 +91,11 @@ class LcSelector:
     def _nominal(self, tensions: np.ndarray) -> float:
         if self._constant_lc is None:
             # gauge noise may read a slack cable slightly negative: at rest it pulls 0
-            self._constant_lc = float(self.model.solve_static(np.clip(tensions, 0.0, None))[2])
+            f = np.clip(tensions, 0.0, None)
+            key = f.tobytes()
+            if key != self._last_nominal[0]:  # a log starting from the same tensions: the same static solve
+                self._last_nominal = (key, float(self.model.solve_static(f)[2]))
+            self._constant_lc = self._last_nominal[1]
         return self._constant_lc
 
     def q(self, m: Measurement) -> np.ndarray:

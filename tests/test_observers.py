@@ -66,6 +66,25 @@ def test_constant_lc_ignores_axial_compression(model):
     assert np.abs(e.wrench[:3] - wrench[:3]).max() > 1e-3
 
 
+
+def test_constant_lc_after_reset_is_the_static_lc_of_the_new_first_sample(model):
+    """The constant mode's Lc is solve_static of each log's first tensions (slack noise clipped),
+    also when the solve of a previous log with the same first tensions is reused after a reset."""
+    from estimators.lc_modes import LcSelector
+
+    a, b = np.array([4.905, 0.0, 0.0]), np.array([4.905, 0.3, -0.01])
+    logs = [MeasurementLog.from_measurements([sample(0.0, model.solve_static(np.clip(f, 0, None)), f),
+                                              sample(0.1, model.solve_static(a), a)]) for f in (a, b, a)]
+    sel = LcSelector(model, lc_mode="constant")
+    for log, f in zip(logs, (a, b, a)):
+        sel.reset()
+        lc = sel.q_batch(log)[:, 2]
+        assert np.all(lc == float(model.solve_static(np.clip(f, 0.0, None))[2]))
+        assert np.all(lc == LcSelector(model, lc_mode="constant").q_batch(log)[:, 2])
+    lc_a, lc_b = (float(model.solve_static(np.clip(f, 0.0, None))[2]) for f in (a, b))
+    assert lc_a != lc_b
+    assert sel.q_batch(logs[1])[0, 2] == lc_a  # no reset: the Lc of the log before stays
+
 def test_efogm_step_error_decays_exponentially(model):
     """q held still (tensions follow eq 30): after a wrench step e(t) = Δτ e^{−Kp t}."""
     kp, dt = 12.0, 1e-3
