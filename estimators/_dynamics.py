@@ -9,7 +9,10 @@ with β changing sign).
 
 One compiled kernel (:func:`forward_one`) serves a single state, batches (a compiled loop)
 and both integrators: scipy's ``solve_ivp`` calling it as right-hand side, and a compiled
-fixed-step classical Runge–Kutta (RK4) loop whose cost is set by the step alone.
+fixed-step classical Runge–Kutta (RK4) loop whose cost is set by the step alone. The RK4 loop
+(:func:`_rk4_into`) and the right-hand side it calls allocate nothing and are compiled without
+numba's reference counting (``_nrt=False``): the incref/decref pairs of the array arguments
+(``par``, ``ws``, the forcing) at every call were ~45 % of a step. Same arithmetic, same numbers.
 """
 
 from __future__ import annotations
@@ -43,21 +46,21 @@ def forward_one(par, q, qd, f_tot, wrench, has_wrench, ws, out):
     out[0], out[1], out[2] = accel(par, q[0], q[1], q[2], qd[0], qd[1], qd[2], f_tot, wrench, has_wrench, ws)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _coriolis_row(dmb, dml, bd, ld, q0, q1, q2, e0, e1, e2):
     """Row of Ṁ q̇, Ṁ = ∂βM β̇ + ∂LM L̇c (body part), entries e0..e2 of the symmetric 6-tuples."""
     return 0.0 + (dmb[e0] * bd + dml[e0] * ld) * q0 + (dmb[e1] * bd + dml[e1] * ld) * q1 \
         + (dmb[e2] * bd + dml[e2] * ld) * q2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _half_quadratic(d, q0, q1, q2):
     """q̇ᵀ E q̇ for symmetric entries d = (bb, gg, LL, bg, bL, gL), summed row by row."""
     return 0.0 + q0 * d[0] * q0 + q0 * d[3] * q1 + q0 * d[4] * q2 + q1 * d[3] * q0 + q1 * d[1] * q1 \
         + q1 * d[5] * q2 + q2 * d[4] * q0 + q2 * d[5] * q1 + q2 * d[2] * q2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def accel(par, b, g, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
     """q̈ (3-tuple) at q = (b, g, lc), q̇ = (bd, gd, ld); f_tot (3,) N, wrench (6,) used if
     has_wrench; ws: workspace (:data:`estimators._kernels.WS_SIZE`). No allocation."""
@@ -124,7 +127,7 @@ def forward_batch(par, q, qd, f_tot, wrench, has_wrench):
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _state_rate(par, y, f_tot, wrench, has_wrench, ws):
     """ẏ (6-tuple) of y = [β, γ, Lc − L0, β̇, γ̇, L̇c] (indexable, 6)."""
     qdd = accel(par, y[0], y[1], y[2] + par[L0], y[3], y[4], y[5], f_tot, wrench, has_wrench, ws)
@@ -136,13 +139,13 @@ def _rate(par, y, f_tot, wrench, has_wrench):
     return np.array(_state_rate(par, y, f_tot, wrench, has_wrench, np.empty(WS_SIZE)))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _axpy(y, c, k):
     """y + c k for 6-tuples."""
     return y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2], y[3] + c * k[3], y[4] + c * k[4], y[5] + c * k[5]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _rk4_step(par, y, h, f0, fm, f1, w0, wm, w1, has_wrench, ws):
     """One classical RK4 step of y (6-tuple) → the new 6-tuple; forcing at start, midpoint, end."""
     k0 = _state_rate(par, y, f0, w0, has_wrench, ws)
@@ -155,42 +158,42 @@ def _rk4_step(par, y, h, f0, fm, f1, w0, wm, w1, has_wrench, ws):
             _combine(y[4], c, k0[4], k1[4], k2[4], k3[4]), _combine(y[5], c, k0[5], k1[5], k2[5], k3[5]))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _combine(y, c, k0, k1, k2, k3):
     """y + h/6 (k0 + 2 k1 + 2 k2 + k3), c = h/6."""
     return y + c * (k0 + 2.0 * k1 + 2.0 * k2 + k3)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _rows3(x, i):
     """Rows i, i + 1, i + 2 of x (S, 3) as tuples (no array views)."""
     return (x[i, 0], x[i, 1], x[i, 2]), (x[i + 1, 0], x[i + 1, 1], x[i + 1, 2]), (x[i + 2, 0], x[i + 2, 1], x[i + 2, 2])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _rows6(x, i):
     """Rows i, i + 1, i + 2 of x (S, 6) as tuples."""
     return _row6(x, i), _row6(x, i + 1), _row6(x, i + 2)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _row6(x, i):
     return x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _quadratic(x0, xm, x1, tau):
     """The quadratic through x0 (τ = 0), xm (τ = ½), x1 (τ = 1) at τ (scalars)."""
     return x0 + tau * (-3 * x0 + 4 * xm - x1) + tau * tau * (2 * x0 - 4 * xm + 2 * x1)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _quadratic3(x, tau):
     return _quadratic(x[0][0], x[1][0], x[2][0], tau), _quadratic(x[0][1], x[1][1], x[2][1], tau), \
         _quadratic(x[0][2], x[1][2], x[2][2], tau)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _quadratic6(x, tau):
     return _quadratic(x[0][0], x[1][0], x[2][0], tau), _quadratic(x[0][1], x[1][1], x[2][1], tau), \
         _quadratic(x[0][2], x[1][2], x[2][2], tau), _quadratic(x[0][3], x[1][3], x[2][3], tau), \
@@ -203,10 +206,18 @@ def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine):
     stage times (start, mid) of every step, in order, then t_eval[-1]. A step whose |β|
     ends in another piece of the modulus law (E(β) jumps there) is redone in ``refine``
     substeps, the forcing interpolated quadratically within it. → (y (N, 6), nfev)."""
-    y = (y0[0], y0[1], y0[2], y0[3], y0[4], y0[5])
     out = np.empty((t_eval.size, 6))
-    out[0] = y0
-    ws = np.empty(WS_SIZE)
+    nfev = _rk4_into(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine, np.empty(WS_SIZE), out)
+    return out, nfev
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _rk4_into(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine, ws, out):
+    """:func:`_rk4` into out (N, 6), workspace ws (WS_SIZE); → nfev. No allocation, no
+    reference counting (``_nrt=False``)."""
+    y = (y0[0], y0[1], y0[2], y0[3], y0[4], y0[5])
+    for i in range(6):
+        out[0, i] = y0[i]
     idx, nfev = 0, 0
     piece = modulus_piece(par, abs(y[0]))  # of the current y
     for n in range(t_eval.size - 1):
@@ -231,7 +242,7 @@ def _rk4(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine):
             idx += 2
         for i in range(6):
             out[n + 1, i] = y[i]
-    return out, nfev
+    return nfev
 
 
 def forward(par, q, qd, f_tot, wrench):

@@ -19,7 +19,9 @@ of the estimators' first calls from 30 to 49 CPU s (they would be inlined into e
 right-hand side of :mod:`estimators._dynamics` as well), so they stay calls. The small
 pieces ``segment_forms``, ``coefficients`` and ``stiffness`` are inlined (~12 % of an RK4
 step of :mod:`estimators._dynamics`; the cold compile of the dynamics did not grow
-measurably). The series index with unsigned integers: numba checks a signed index for
+measurably). The kernels that allocate nothing are compiled without numba's reference counting
+(``_nrt=False``): every array argument (``par``, ``ws``) would otherwise cost an atomic
+incref/decref pair per call. The series index with unsigned integers: numba checks a signed index for
 wrap-around at every load (~30 % of ``segment_forms``).
 """
 
@@ -48,7 +50,7 @@ _PH = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)  # φ_j, as kinematics.CABLE_PHASE
 _U1, _U2, _U3, _U4, _U5, _U6, _U7, _U8 = (uint64(i) for i in range(1, 9))  # unsigned offsets
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def bank_closed(par, off, x, out, at):
     """Forms f_k(x) of a packed :class:`~estimators._trigforms.FormBank` by their closed
     forms, Σ basis x^p t(m x) (|x| ≥ switch), into out[at:at + n_forms]."""
@@ -70,7 +72,7 @@ def bank_closed(par, off, x, out, at):
             out[at + j] += v * par[closed + k * nf + j]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _series_start(par, off):
     nb, nf = int(par[off + 1]), int(par[off + 2])
     odd = off + BANK_HEADER + 2 * nb + nb * nf
@@ -98,7 +100,7 @@ def segment_forms(par, x, ws):
             a6 * x if par[odd + 6] else a6, a7 * x if par[odd + 7] else a7, a8 * x if par[odd + 8] else a8)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def point_forms(par, x, ws):
     """(F1, F2, dF1, dF2, ddF1, ddF2)(x) of estimators._inertia (as :func:`segment_forms`)."""
     off = int(par[OFF_POINT])
@@ -116,12 +118,12 @@ def point_forms(par, x, ws):
             a3 * x if par[odd + 3] else a3, a4 * x if par[odd + 4] else a4, a5 * x if par[odd + 5] else a5)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _sinc(x):
     return math.sin(x) / x if x != 0.0 else 1.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _s1(x):
     """(x − sin x)/x³; Σ_k (−1)^k x^{2k}/(2k+3)! (k ≤ 9) for |x| < 1, as kinematics._s1_s."""
     if abs(x) >= 1.0:
@@ -132,7 +134,7 @@ def _s1(x):
     return acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def cable_trig(g):
     """(cos α_1..3, sin α_1..3, cos γ, sin γ), α_j = γ − φ_j (eq 7; α_1 = γ)."""
     cg, sg = math.cos(g), math.sin(g)
@@ -159,14 +161,14 @@ def coefficients(par, b, lc):
     return d * c, -s1 * lc, -d * sn, -s, d * c1, -s2 * lc, -d * c, -s1, -s1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def actuation(par, b, lc, trig):
     """D row-major (9-tuple), D[i, j] = ∂ΔL_j/∂q_i (eq 13 with discrepancy 3, or eq 5)."""
     a, p, e, h = coefficients(par, b, lc)[:4]
     return (a * trig[0] + p, a * trig[1] + p, a * trig[2] + p, e * trig[3], e * trig[4], e * trig[5], h, h, h)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def modulus_piece(par, a):
     """k with breaks[k] ≤ |β| = a < breaks[k+1] of the piecewise-linear law."""
     k = int(par[NMOD]) - 1
@@ -175,7 +177,7 @@ def modulus_piece(par, a):
     return k
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def modulus(par, a):
     """E(|β|) of the piecewise-linear law: c0_k + c1_k |β| on breaks[k] ≤ |β| < breaks[k+1]."""
     n, off = int(par[NMOD]), int(par[OFF_MOD])
@@ -200,12 +202,12 @@ def stiffness(par, b, lc, trig):
     return kb, kg, kl + par[KA] * (lc - par[L0])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _add(x, y):
     return (x[0] + y[0], x[1] + y[1], x[2] + y[2], x[3] + y[3], x[4] + y[4], x[5] + y[5])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def body(par, b, lc, ws):
     """γ-independent entries (bb, gg, LL, bg, bL, gL) of M, their ∂β and ∂Lc (three 6-tuples;
     :meth:`~estimators._inertia.InertiaModel.body`: eq 16, 20 and the discs)."""
@@ -221,7 +223,7 @@ def body(par, b, lc, ws):
     return m, db, dl
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _discs(par, b, lc, ws):
     """Thin discs at σ_i = i/n: ½ m_d |ṙ(σ_i)|² + ½ ωᵀ I_d ω; entries as :func:`body`."""
     n, md, ip = int(par[NSEC]), par[MD], par[IPERP]
@@ -250,7 +252,7 @@ def _discs(par, b, lc, ws):
             (2 * md * lc * jj, 2 * md * lc * q1, 0.0, 0.0, md * jg, 0.0))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def drive(par, b, trig, lc):
     """Σ_j w_j D_j D_jᵀ (eq 21 + hanging weights) entries and their ∂β, ∂γ, ∂Lc (four 6-tuples);
     trig: :func:`cable_trig` of γ."""
@@ -266,7 +268,7 @@ def drive(par, b, trig, lc):
     return m, db, dg, dl
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def drive_mass(par, trig, a, p, e, h):
     """The entries of :func:`drive`'s Σ_j w_j D_j D_jᵀ alone (6-tuple, the same numbers), from
     the :func:`coefficients` a, p, e, h at the pose; trig: :func:`cable_trig` of γ."""
@@ -293,7 +295,7 @@ def _drive_entries(w0, wc, ws, wcc, wss, wcs, a, p, e, h):
             a * e * wcs + p * e * ws, a * h * wc + p * h * w0, e * h * ws)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _quadratic(e, v):
     """½ vᵀ E v for symmetric entries e = (bb, gg, LL, bg, bL, gL)."""
     return 0.5 * (e[0] * v[0] * v[0] + e[1] * v[1] * v[1] + e[2] * v[2] * v[2]) + e[3] * v[0] * v[1] \
@@ -322,7 +324,7 @@ def _shrink(v, deadband):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def friction(par, b, qd, f_tot, dmat):
     """Q_f = Σ_j F_tot,j (e^{μη} − 1) tanh(ΔL̇_j / v_s) D_j, η = |β| (1 − 1/(2n)), ΔL̇_j = D_jᵀ q̇;
     dmat: D row-major (9). → 3-tuple."""
@@ -342,7 +344,7 @@ def friction_deadband(par, b, qd, f_tot, dmat, deadband):
             dmat[6] * w0 + dmat[7] * w1 + dmat[8] * w2)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def jacobian(b, trig, lc):
     """J_ep (6, 3) of eq 2–3 as an 18-tuple, row-major (as kinematics._jacobian_scalar);
     trig: :func:`cable_trig` of γ."""

@@ -58,8 +58,8 @@ def rk4_loop(repeats: int, quick: bool) -> dict:
     calls = []
     original = _dynamics._rk4
 
-    def capture(*args):
-        calls.append(args)
+    def capture(*args):  # copies: the caller shifts y (its y0 rows) in place after the run
+        calls.append(tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args))
         return original(*args)
 
     _dynamics._rk4 = capture
