@@ -67,17 +67,7 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
             pts[3 * n_sec, 0], pts[3 * n_sec, 1], pts[3 * n_sec, 2] = c0, c1, c2
             last[3 * n_sec] = jj
     jac = np.zeros((n_pt, 3, nq))
-    for pp in range(n_pt):
-        for al in range(4 * (last[pp] + 1)):
-            i, t = al // 4, al % 4
-            if t == 0:
-                for d in range(3):
-                    jac[pp, d, al] = axes[i, 0, d]
-            else:
-                w = axes[i, t]
-                x0, x1, x2 = _cross(w[0], w[1], w[2], pts[pp, 0] - pos[i, 0], pts[pp, 1] - pos[i, 1],
-                                    pts[pp, 2] - pos[i, 2])
-                jac[pp, 0, al], jac[pp, 1, al], jac[pp, 2, al] = x0, x1, x2
+    _point_jacobians(jac, axes, pts, pos, last)
     # chords (eq 5)
     chat = np.zeros((3, n_sec, 3))
     clen = np.zeros((3, n_sec))
@@ -144,46 +134,77 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
             grad[al] += tensions[d] * ljac[d, al] - f[d] * pose[d, al] - wrench[3 + d] * pose[3 + d, al]
     hess = np.zeros((nq, nq))
     if want_hessian:
-        g = np.zeros((n_pt, 3))
-        for j in range(3):
-            for mm in range(n_sec):
-                g[j * n_sec + mm] = tensions[j] * chat[j, mm]
-                if mm + 1 < n_sec:
-                    g[j * n_sec + mm] -= tensions[j] * chat[j, mm + 1]
-        g[3 * n_sec] = -f
-        for pp in range(n_pt):
-            top = 4 * (last[pp] + 1)
-            for al in range(top):
-                if al % 4 == 0:
-                    continue
-                y0, y1, y2 = _cross(g[pp, 0], g[pp, 1], g[pp, 2], pose[3, al], pose[4, al], pose[5, al])
-                row, j0, j1, j2 = hess[al, al:top], jac[pp, 0, al:top], jac[pp, 1, al:top], jac[pp, 2, al:top]
-                for be in range(top - al):
-                    row[be] += y0 * j0[be] + y1 * j1[be] + y2 * j2[be]
-        for j in range(3):
-            for mm in range(n_sec):
-                wgt = tensions[j] / clen[j, mm]
-                if wgt == 0.0:
-                    continue
-                u = dch[j, mm]
-                ch = chat[j, mm]
-                proj = ch[0] * u[0] + ch[1] * u[1] + ch[2] * u[2]
-                top = 4 * (last[j * n_sec + mm] + 1)          # ∇c is 0 beyond the hole's joints
-                for al in range(top):
-                    u0, u1, u2, pa = u[0, al], u[1, al], u[2, al], proj[al]
-                    row, v0, v1, v2, pr = hess[al, al:top], u[0, al:top], u[1, al:top], u[2, al:top], proj[al:top]
-                    for be in range(top - al):
-                        row[be] += wgt * (u0 * v0[be] + u1 * v1[be] + u2 * v2[be] - pa * pr[be])
-        for i in range(n_el):
-            a, b = q[4 * i + 1], q[4 * i + 2]
-            rr = math.hypot(a, b)
-            extra = (curv[i] - m_r[i]) / (rr * rr) if rr > 0 else 0.0
-            hess[4 * i, 4 * i] += ka
-            hess[4 * i + 3, 4 * i + 3] += kt
-            hess[4 * i + 1, 4 * i + 1] += m_r[i] + extra * a * a
-            hess[4 * i + 2, 4 * i + 2] += m_r[i] + extra * b * b
-            hess[4 * i + 1, 4 * i + 2] += extra * a * b
-        for al in range(nq):
-            for be in range(al + 1, nq):
-                hess[be, al] = hess[al, be]
+        _hessian_into(hess, np.zeros((n_pt, 3)), np.empty(nq), q, tensions, f, chat, clen, dch, jac, pose, last,
+                      m_r, curv, ka, kt)
     return energy, grad, hess, tip.copy(), rot[n_el - 1].copy(), pose, lengths, ljac, wrap
+
+
+@numba.njit(cache=True, _nrt=False)
+def _point_jacobians(jac, axes, pts, pos, last):
+    """∂p/∂q (n_pt, 3, nq) of the points pts (n_pt, 3) into jac (zero on entry): the axial
+    axis for an extension, w × (p − p_i) for a rotation about w of joint i (upstream joints
+    only, ``last``). No allocation, no reference counting."""
+    for pp in range(jac.shape[0]):
+        for al in range(4 * (last[pp] + 1)):
+            i, t = al // 4, al % 4
+            if t == 0:
+                for d in range(3):
+                    jac[pp, d, al] = axes[i, 0, d]
+            else:
+                w = axes[i, t]
+                x0, x1, x2 = _cross(w[0], w[1], w[2], pts[pp, 0] - pos[i, 0], pts[pp, 1] - pos[i, 1],
+                                    pts[pp, 2] - pos[i, 2])
+                jac[pp, 0, al], jac[pp, 1, al], jac[pp, 2, al] = x0, x1, x2
+
+
+@numba.njit(cache=True, _nrt=False)
+def _hessian_into(hess, g, proj, q, tensions, f, chat, clen, dch, jac, pose, last, m_r, curv, ka, kt):
+    """∇²V (nq, nq) into hess (zero on entry): the point forces' rotation terms, the chords'
+    T_j/ℓ (∇cᵀ∇c − (ĉᵀ∇c)ᵀ(ĉᵀ∇c)) and the springs; g (n_pt, 3), proj (nq,): workspaces.
+    No allocation, no reference counting (every row view would cost an incref/decref pair)."""
+    n_sec, n_pt, nq, n_el = chat.shape[1], jac.shape[0], hess.shape[0], m_r.shape[0]
+    for j in range(3):
+        for mm in range(n_sec):
+            for d in range(3):
+                g[j * n_sec + mm, d] = tensions[j] * chat[j, mm, d]
+            if mm + 1 < n_sec:
+                for d in range(3):
+                    g[j * n_sec + mm, d] -= tensions[j] * chat[j, mm + 1, d]
+    for d in range(3):
+        g[3 * n_sec, d] = -f[d]
+    for pp in range(n_pt):
+        top = 4 * (last[pp] + 1)
+        for al in range(top):
+            if al % 4 == 0:
+                continue
+            y0, y1, y2 = _cross(g[pp, 0], g[pp, 1], g[pp, 2], pose[3, al], pose[4, al], pose[5, al])
+            row, j0, j1, j2 = hess[al, al:top], jac[pp, 0, al:top], jac[pp, 1, al:top], jac[pp, 2, al:top]
+            for be in range(top - al):
+                row[be] += y0 * j0[be] + y1 * j1[be] + y2 * j2[be]
+    for j in range(3):
+        for mm in range(n_sec):
+            wgt = tensions[j] / clen[j, mm]
+            if wgt == 0.0:
+                continue
+            u = dch[j, mm]
+            ch0, ch1, ch2 = chat[j, mm, 0], chat[j, mm, 1], chat[j, mm, 2]
+            for al in range(nq):
+                proj[al] = ch0 * u[0, al] + ch1 * u[1, al] + ch2 * u[2, al]
+            top = 4 * (last[j * n_sec + mm] + 1)          # ∇c is 0 beyond the hole's joints
+            for al in range(top):
+                u0, u1, u2, pa = u[0, al], u[1, al], u[2, al], proj[al]
+                row, v0, v1, v2, pr = hess[al, al:top], u[0, al:top], u[1, al:top], u[2, al:top], proj[al:top]
+                for be in range(top - al):
+                    row[be] += wgt * (u0 * v0[be] + u1 * v1[be] + u2 * v2[be] - pa * pr[be])
+    for i in range(n_el):
+        a, b = q[4 * i + 1], q[4 * i + 2]
+        rr = math.hypot(a, b)
+        extra = (curv[i] - m_r[i]) / (rr * rr) if rr > 0 else 0.0
+        hess[4 * i, 4 * i] += ka
+        hess[4 * i + 3, 4 * i + 3] += kt
+        hess[4 * i + 1, 4 * i + 1] += m_r[i] + extra * a * a
+        hess[4 * i + 2, 4 * i + 2] += m_r[i] + extra * b * b
+        hess[4 * i + 1, 4 * i + 2] += extra * a * b
+    for al in range(nq):
+        for be in range(al + 1, nq):
+            hess[be, al] = hess[al, be]

@@ -31,7 +31,15 @@ def cholesky(a):
     positive definite. L_ij = (a_ij − Σ_{m<j} L_im L_jm) / L_jj, L_jj = √(a_jj − Σ_{m<j} L_jm²)."""
     n = a.shape[0]
     up = np.zeros((n, n))
-    col = np.empty(n)
+    return up, cholesky_into(a, up, np.empty(n))
+
+
+@numba.njit(cache=True, _nrt=False)
+def cholesky_into(a, up, col):
+    """:func:`cholesky` into up (n, n), zero on entry (rows from the first non-positive pivot
+    on stay unwritten); col: workspace (n,). → positive definite. No allocation, no reference
+    counting (every row view would cost an atomic incref/decref pair)."""
+    n = a.shape[0]
     for j in range(n):
         s = col[j:]                              # s_i = a_ij − Σ_m L_im L_jm, i >= j
         for i in range(n - j):
@@ -43,13 +51,13 @@ def cholesky(a):
                 s[i] -= row[i] * ljm
         d = s[0]
         if not d > 0.0:
-            return up, False
+            return False
         d = math.sqrt(d)
         out = up[j, j:]
         out[0] = d
         for i in range(1, n - j):
             out[i] = s[i] / d
-    return up, True
+    return True
 
 
 @numba.njit(cache=True)
@@ -74,8 +82,15 @@ def factor(hess):
 @numba.njit(cache=True)
 def cho_solve(up, rhs):
     """X (n, m) with Uᵀ U X = rhs (n, m), U upper (:func:`cholesky`)."""
-    n, m = rhs.shape
     xt = rhs.T.copy()                            # (m, n): one right-hand side per row
+    cho_solve_rows(up, xt)
+    return xt.T.copy()
+
+
+@numba.njit(cache=True, _nrt=False)
+def cho_solve_rows(up, xt):
+    """Uᵀ U x = b for every row b of xt (m, n), in place. No allocation, no reference counting."""
+    m, n = xt.shape
     for j in range(n):                           # Uᵀ y = b: y_i = (b_i − Σ_{j<i} U_ji y_j) / U_ii
         d = up[j, j]
         row = up[j, j + 1:]
@@ -107,7 +122,6 @@ def cho_solve(up, rhs):
                 s -= row[j] * x0[j]
             xt[c, i] = s / d
             c += 1
-    return xt.T.copy()
 
 
 @numba.njit(cache=True)
