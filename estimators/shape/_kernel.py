@@ -4,7 +4,9 @@ One call per sample builds the chain, the point Jacobians, the chord lengths and
 angles, V, ∇V − J_ωᵀM and ∇²V; the numpy path spends ~1.5 ms of call overhead on these
 small arrays. The Hessian's rows are accumulated over contiguous views from index 0 (a loop
 from a non-zero start does not vectorise in numba), in the same order of operations per
-entry. Checked against the numpy path and finite differences in tests/test_shape_estimator.py.
+entry. The point Jacobians and the Hessian are filled by allocation-free cores compiled without
+numba's reference counting (``_nrt=False``), the workspaces allocated by :func:`rod_state`.
+Checked against the numpy path and finite differences in tests/test_shape_estimator.py.
 """
 
 from __future__ import annotations

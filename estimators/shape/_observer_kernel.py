@@ -5,7 +5,10 @@ positive definite, as DiscreteRod.factor; kept as the upper U = Lᵀ), the Newto
 sensitivities from one factorisation, the innovation, R, and the gain (observer.py's module doc); then one call for
 the covariance, the friction state and the shape's pose change. The numpy wrappers
 (cho_factor/cho_solve, np.where, np.diag, np.concatenate) cost more than the arithmetic on
-these small arrays. Checked against the numpy formulas in tests/test_shape_observer_kernel.py.
+these small arrays. The Cholesky factorisation and the triangular solves run in allocation-free
+cores compiled without numba's reference counting (``_nrt=False``: no atomic incref/decref for
+every row view); the wrappers allocate. Checked against the numpy formulas in
+tests/test_shape_observer_kernel.py.
 """
 
 from __future__ import annotations
