@@ -12,7 +12,7 @@ and both integrators: scipy's ``solve_ivp`` calling it as right-hand side, and a
 fixed-step classical Runge–Kutta (RK4) loop whose cost is set by the step alone. The RK4 loop
 (:func:`_rk4_into`) and the right-hand side it calls allocate nothing and are compiled without
 numba's reference counting (``_nrt=False``): the incref/decref pairs of the array arguments
-(``par``, ``ws``, the forcing) at every call were ~45 % of a step. Same arithmetic, same numbers.
+(``par``, ``ws``, the forcing) at every call were ~25 % of a step. Same arithmetic, same numbers.
 """
 
 from __future__ import annotations
