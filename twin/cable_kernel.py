@@ -20,6 +20,14 @@ __all__ = ["cable_solve", "gauge_after_step"]
 
 
 @numba.njit(cache=True)
+def _unit(xpos, a, b):
+    """u = (p_b − p_a)/|p_b − p_a| of sites a, b of xpos (nsite, 3) m, as three scalars."""
+    u0, u1, u2 = xpos[b, 0] - xpos[a, 0], xpos[b, 1] - xpos[a, 1], xpos[b, 2] - xpos[a, 2]
+    s = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    return u0 / s, u1 / s, u2 / s
+
+
+@numba.njit(cache=True)
 def _tendon_jacobians(xpos, route, nanc, cdof, com, n_jac, jac, wraps):
     """Partial-tendon Jacobians jac[j, k] = ∂L_k/∂q (nv,) for k < n_jac and hole wrap angles.
 
@@ -29,27 +37,26 @@ def _tendon_jacobians(xpos, route, nanc, cdof, com, n_jac, jac, wraps):
     """
     nv = cdof.shape[0]
     n = route.shape[1] - 1
+    acc = np.empty(nv)
     for j in range(3):
-        acc = np.zeros(nv)
+        acc[:] = 0.0
         for k in range(n - 1, -1, -1):
-            a, b = xpos[route[j, k]], xpos[route[j, k + 1]]
-            u = b - a
-            u /= math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
-            r0, r1, r2 = b[0] - com[0], b[1] - com[1], b[2] - com[2]
+            u0, u1, u2 = _unit(xpos, route[j, k], route[j, k + 1])
+            s = route[j, k + 1]
+            r0, r1, r2 = xpos[s, 0] - com[0], xpos[s, 1] - com[1], xpos[s, 2] - com[2]
             for i in range(nanc[j, k], nanc[j, k + 1]):
                 w0, w1, w2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
-                acc[i] += (u[0] * (cdof[i, 3] + w1 * r2 - w2 * r1) + u[1] * (cdof[i, 4] + w2 * r0 - w0 * r2)
-                           + u[2] * (cdof[i, 5] + w0 * r1 - w1 * r0))
+                acc[i] += (u0 * (cdof[i, 3] + w1 * r2 - w2 * r1) + u1 * (cdof[i, 4] + w2 * r0 - w0 * r2)
+                           + u2 * (cdof[i, 5] + w0 * r1 - w1 * r0))
             if k < n_jac:
-                jac[j, k] = acc
+                for i in range(nv):
+                    jac[j, k, i] = acc[i]
         prev0, prev1, prev2 = 0.0, 0.0, 1.0              # the rope enters the base hole from below
         for k in range(n):                               # η_k: turn of the cable at hole k
-            a, b = xpos[route[j, k]], xpos[route[j, k + 1]]
-            u = b - a
-            u /= math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
-            c = prev0 * u[0] + prev1 * u[1] + prev2 * u[2]
+            u0, u1, u2 = _unit(xpos, route[j, k], route[j, k + 1])
+            c = prev0 * u0 + prev1 * u1 + prev2 * u2
             wraps[j, k] = math.acos(min(1.0, max(-1.0, c)))
-            prev0, prev1, prev2 = u[0], u[1], u[2]
+            prev0, prev1, prev2 = u0, u1, u2
 
 
 @numba.njit(cache=True)

@@ -129,7 +129,7 @@ class TwinReadouts:
         lc = self.robot.length + float(self.data.qpos[self._axial_q].sum())
         q = np.array([beta, gamma, lc])
         wrench = self._disc_wrench[-1].copy()
-        if not math.isfinite(q.sum() + p.sum() + tensions.sum()):   # finite sum: every entry finite
+        if not math.isfinite(beta + gamma + lc + sum(p.tolist()) + sum(tensions.tolist())):   # every entry finite
             return TwinTruth(q=q, wrench=wrench, tensions=tensions, tip_position=p, tip_rotation=r)  # names it
         return TwinTruth.trusted(q, wrench, tensions, p, r)
 

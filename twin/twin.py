@@ -192,15 +192,23 @@ class Twin(TwinReadouts):
 
     def set_tip_wrench(self, wrench) -> None:
         """External wrench (6,) [force N, moment N·m] at the end-disc centre, base frame (|·| ≤ 1e3)."""
-        self.set_disc_wrench(self.robot.n_sections, wrench)
+        self._put_wrench(self.robot.n_sections, wrench)
 
     def set_disc_wrench(self, disc: int, wrench) -> None:
         """External wrench (6,) [force N, moment N·m] at the centre of disc 1..n (n: end disc), base frame.
 
         Each disc keeps its own wrench until set again or :meth:`reset`; ``truth().wrench`` is the end disc's.
         """
-        k = integer("disc", disc, 1, self.robot.n_sections)
-        w = vector("wrench", wrench, 6, -1e3, 1e3)
+        self._put_wrench(integer("disc", disc, 1, self.robot.n_sections), wrench)
+
+    def _put_wrench(self, k: int, wrench) -> None:
+        """:meth:`set_disc_wrench` for a checked disc k; a float64 (6,) array within ±1e3 (NaN is not)
+        is taken without the per-entry check."""
+        if (type(wrench) is np.ndarray and wrench.shape == (6,) and wrench.dtype == np.float64
+                and np.abs(wrench).max() <= 1e3):
+            w = wrench
+        else:
+            w = vector("wrench", wrench, 6, -1e3, 1e3)
         self._disc_wrench[k - 1] = w
         self.data.xfrc_applied[self._discs[k - 1]] = w   # a disc body's CoM (inertial frame) is its centre
         self._synced = None

@@ -38,7 +38,7 @@ from scenarios.io.recording import stream_frame
 from scenarios.io.results import Frame, FrameKeeper, FrameSampler, ScenarioResult
 from twin import Twin
 
-__all__ = ["PushConfig", "PushRun", "push_profile", "simulate", "estimator_model", "observers",
+__all__ = ["PushConfig", "PushRun", "push_profile", "push_at", "simulate", "estimator_model", "observers",
            "estimator_parameters", "estimate", "score", "simulate_model", "to_result", "run_push", "save_lab_log",
            "PRIOR_NAMES", "PRIORS", "AXES"]
 
@@ -156,6 +156,22 @@ def push_profile(config: PushConfig, t: np.ndarray) -> np.ndarray:
     return f
 
 
+def push_at(config: PushConfig, t: float) -> float:
+    """Push magnitude, N, at one time t s after the pre-roll start: :func:`push_profile` in float
+    arithmetic for the ramp and step profiles (the same operations, the same numbers), its
+    array form otherwise."""
+    if config.push_profile not in ("ramp", "step"):
+        return float(push_profile(config, np.array([t]))[0])
+    t = float(t) - config.preroll_s
+    if config.push_profile == "step":
+        f = config.force_max_N if t >= 0.0 else 0.0
+        return 0.0 if config.unload and t >= config.ramp_s + config.hold_s else float(f)
+    f = config.force_max_N * min(max(t / config.ramp_s, 0.0), 1.0)
+    if config.unload:
+        f = f * (1.0 - min(max((t - config.ramp_s - config.hold_s) / config.ramp_s, 0.0), 1.0))
+    return float(f)
+
+
 def _duration(config: PushConfig) -> float:
     return config.preroll_s + config.ramp_s + config.hold_s + (config.ramp_s if config.unload else 0.0)
 
@@ -222,6 +238,7 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
     t0, total = twin.time, _duration(config)
     sampler, frames = FrameSampler(config.frame_interval_s), FrameKeeper()
     wrench = np.zeros(6)   # [F, 0]: set_tip_wrench copies it
+    half_period = 0.5 / config.mocap_rate
 
     def on_sample(tw, sample):
         t = sample.time - t0
@@ -233,8 +250,7 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
             frames.offer(frame)  # at most FrameKeeper.limit kept; every one streamed live
             stream_frame(frame)
         # the push for the next interval, evaluated at its midpoint
-        f = push_profile(config, np.array([t + 0.5 / config.mocap_rate]))[0]
-        wrench[:3] = f * direction
+        wrench[:3] = push_at(config, t + half_period) * direction
         tw.set_tip_wrench(wrench)
 
     # the oracle's Lc on the nominal length: the true compression (scenarios/experiments/lab.py)
