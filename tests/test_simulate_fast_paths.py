@@ -88,7 +88,7 @@ def test_tendon_jacobians_are_derivatives_of_the_route_lengths(bent_twin):
     mujoco.mj_forward(m, d)
     n, nv = c.route.shape[1] - 1, m.nv
     jac, wraps = np.zeros((3, n, nv)), np.zeros((3, n))
-    _tendon_jacobians(d.site_xpos, c.route, c._nanc, d.cdof, d.subtree_com[c._root], n, jac, wraps)
+    _tendon_jacobians(d.site_xpos, c.route, c._nanc, d.cdof, d.subtree_com[c._root], n, jac, wraps, np.empty(nv))
     q0, eps, fd = d.qpos.copy(), 1e-6, np.zeros((3, n, nv))
     s = mujoco.MjData(m)
     for i in range(nv):                                  # central differences along each dof

@@ -19,7 +19,7 @@ from .cable_rows import gauge, solve_rows
 __all__ = ["cable_solve", "gauge_after_step"]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _unit(xpos, a, b):
     """u = (p_b − p_a)/|p_b − p_a| of sites a, b of xpos (nsite, 3) m, as three scalars."""
     u0, u1, u2 = xpos[b, 0] - xpos[a, 0], xpos[b, 1] - xpos[a, 1], xpos[b, 2] - xpos[a, 2]
@@ -27,19 +27,20 @@ def _unit(xpos, a, b):
     return u0 / s, u1 / s, u2 / s
 
 
-@numba.njit(cache=True)
-def _tendon_jacobians(xpos, route, nanc, cdof, com, n_jac, jac, wraps):
+@numba.njit(cache=True, _nrt=False)
+def _tendon_jacobians(xpos, route, nanc, cdof, com, n_jac, jac, wraps, acc):
     """Partial-tendon Jacobians jac[j, k] = ∂L_k/∂q (nv,) for k < n_jac and hole wrap angles.
 
     L_k = Σ_{i≥k} |s_i|, s_i = p_{i+1} − p_i between route sites. A dof moving both ends of
     s_i moves it rigidly, so only the dofs between the two sites count (the chain moves site
     (j, k) by its first nanc[j, k] dofs): ∂|s_i|/∂q_d = u·(cdof_lin,d + cdof_rot,d × (p_{i+1} − com)).
+    acc (nv,): scratch. No allocation (compiled without reference counting).
     """
     nv = cdof.shape[0]
     n = route.shape[1] - 1
-    acc = np.empty(nv)
     for j in range(3):
-        acc[:] = 0.0
+        for i in range(nv):
+            acc[i] = 0.0
         for k in range(n - 1, -1, -1):
             u0, u1, u2 = _unit(xpos, route[j, k], route[j, k + 1])
             s = route[j, k + 1]
@@ -79,7 +80,7 @@ def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, dia
     nv, n = qvel.shape[0], route.shape[1] - 1
     n_jac = n if mu > 0.0 else 1
     jac = np.zeros((3, n_jac, nv))
-    _tendon_jacobians(xpos, route, nanc, cdof, com, n_jac, jac, wraps)
+    _tendon_jacobians(xpos, route, nanc, cdof, com, n_jac, jac, wraps, np.empty(nv))
     act = np.zeros(3, dtype=np.bool_)
     for j in range(3):
         act[j] = pull[j] > 0.0 or mass[j] > 0.0
@@ -159,7 +160,7 @@ def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, dia
     return used
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def gauge_after_step(ten_j, qvel0, qvel1, pull, mass, g, h, out):
     """Rope tensions (3,) N pull + m(g + l̈), l̈ = J·(q̇1 − q̇0)/h; returns min over the cables."""
     lo = np.inf

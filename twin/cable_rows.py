@@ -16,13 +16,13 @@ import numpy as np
 __all__ = ["solve_rows", "gauge"]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def gauge(pull, mass, g, h, vel0, v00, phi):
     """Gauge tension T_g = pull + m(g + (l̇_0' − l̇_0)/h) − φ, N."""
     return pull + mass * (g + (vel0 - v00) / h) - phi
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _add(vel, amat, a, d):
     for b in range(vel.shape[0]):
         vel[b] += amat[b, a] * d

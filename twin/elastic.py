@@ -32,7 +32,7 @@ import numpy as np
 __all__ = ["rotation_vectors", "ball_torques", "torsion_torques", "elastic_energy"]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _log(w: float, x: float, y: float, z: float) -> tuple:
     if w < 0.0:                      # q and −q: the same rotation, take |φ| ≤ π
         w, x, y, z = -w, -x, -y, -z
@@ -42,7 +42,7 @@ def _log(w: float, x: float, y: float, z: float) -> tuple:
     return f * x, f * y, f * z
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def rotation_vectors(qpos: np.ndarray, qadr: np.ndarray, out: np.ndarray) -> None:
     """φ = log(q) (N, 3) rad into ``out`` for the quaternions at ``qpos[qadr[i]:qadr[i] + 4]``."""
     for i in range(qadr.shape[0]):
@@ -50,7 +50,7 @@ def rotation_vectors(qpos: np.ndarray, qadr: np.ndarray, out: np.ndarray) -> Non
         out[i, 0], out[i, 1], out[i, 2] = _log(qpos[a], qpos[a + 1], qpos[a + 2], qpos[a + 3])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _jl_inv(px: float, py: float, pz: float, fx: float, fy: float, fz: float) -> tuple:
     t2 = px * px + py * py + pz * pz
     if t2 < 1e-6:                    # c(θ) = 1/12 + θ²/720 + O(θ⁴)
@@ -63,7 +63,7 @@ def _jl_inv(px: float, py: float, pz: float, fx: float, fy: float, fz: float) ->
     return fx - 0.5 * ax + c * bx, fy - 0.5 * ay + c * by, fz - 0.5 * az + c * bz
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def ball_torques(phi: np.ndarray, moment: np.ndarray, dk: np.ndarray, vadr: np.ndarray, qfrc: np.ndarray) -> None:
     """qfrc[vadr[i]:vadr[i] + 3] = J_l⁻¹(φ_i)·(m_x, m_y, −dk_i·φ_z): torsion and bending moments (N, 2) N·m.
 
@@ -76,7 +76,7 @@ def ball_torques(phi: np.ndarray, moment: np.ndarray, dk: np.ndarray, vadr: np.n
         qfrc[a], qfrc[a + 1], qfrc[a + 2] = tx, ty, tz
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def torsion_torques(qpos: np.ndarray, qadr: np.ndarray, dk: np.ndarray, vadr: np.ndarray, qfrc: np.ndarray) -> None:
     """Fused :func:`rotation_vectors` + :func:`ball_torques` without bending moments (linear law); dk (N,)."""
     for i in range(qadr.shape[0]):

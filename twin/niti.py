@@ -64,13 +64,13 @@ class NiTiLaw:
                          self.eps_l, self.eps_res])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _root(a: float, b: float, c: float) -> float:
     """Larger root of a·x² + b·x + c = 0 (a ≥ 0, b > 0), stable for a → 0."""
     return -2.0 * c / (b + math.sqrt(max(b * b - 4.0 * a * c, 0.0)))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _fibre(eps, p, st):
     """σ (Pa) of a fibre at strain ``eps``; advances its state st = [ξ, s, εp, ξpk] in place."""
     ea, em, sas, saf, sms, smf, el, er = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]
@@ -122,7 +122,7 @@ def fibre_stress(strains, p, state):
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _section(theta, inv_le, fx, fy, fw, p, state, k_lin, out):
     """out (N, 2) = k_lin·θ − M(θ) N·m for joints θ (N, 2); fibre states (N, F, 4) advance.
 
