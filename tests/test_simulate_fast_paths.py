@@ -1,5 +1,5 @@
 """The simulate stage's per-sample fast paths against their general forms, and the cable kernel's
-partial-tendon Jacobians against finite differences of the route lengths."""
+hole wrap angles against numpy."""
 
 import math
 
@@ -72,15 +72,9 @@ def test_frame_from_twin_equals_the_checked_constructor(bent_twin):
         Frame.from_twin(tw, forces={"true": (origin, np.zeros(2))})
 
 
-def _route_lengths(model, data, route, qpos):
-    """Partial tendon lengths L_k (3, n) m of the routes at ``qpos``: Σ_{i≥k} |p_{i+1} − p_i|."""
-    data.qpos[:] = qpos
-    mujoco.mj_kinematics(model, data)
-    seg = np.linalg.norm(np.diff(data.site_xpos[route], axis=1), axis=2)     # (3, n)
-    return np.cumsum(seg[:, ::-1], axis=1)[:, ::-1]
-
-
-def test_tendon_jacobians_are_derivatives_of_the_route_lengths(bent_twin):
+def test_hole_wrap_angles_are_the_turns_of_the_route(bent_twin):
+    """η_k = angle between segment k − 1 (the vertical entry for k = 0) and segment k, from the
+    site positions in numpy (the Jacobians: tests/test_twin_friction.py)."""
     tw = bent_twin
     m, c = tw.model, tw._cables
     d = mujoco.MjData(m)
@@ -89,18 +83,6 @@ def test_tendon_jacobians_are_derivatives_of_the_route_lengths(bent_twin):
     n, nv = c.route.shape[1] - 1, m.nv
     jac, wraps = np.zeros((3, n, nv)), np.zeros((3, n))
     _tendon_jacobians(d.site_xpos, c.route, c._nanc, d.cdof, d.subtree_com[c._root], n, jac, wraps, np.empty(nv))
-    q0, eps, fd = d.qpos.copy(), 1e-6, np.zeros((3, n, nv))
-    s = mujoco.MjData(m)
-    for i in range(nv):                                  # central differences along each dof
-        dq = np.zeros(nv)
-        dq[i] = eps
-        qp, qm = q0.copy(), q0.copy()
-        mujoco.mj_integratePos(m, qp, dq, 1.0)
-        mujoco.mj_integratePos(m, qm, dq, -1.0)
-        fd[:, :, i] = (_route_lengths(m, s, c.route, qp) - _route_lengths(m, s, c.route, qm)) / (2 * eps)
-    scale = np.abs(fd).max()
-    assert scale > 1e-3
-    np.testing.assert_allclose(jac, fd, rtol=0, atol=1e-7 * scale)
     u = np.diff(d.site_xpos[c.route], axis=1)
     u /= np.linalg.norm(u, axis=2, keepdims=True)
     prev = np.concatenate([np.broadcast_to([0.0, 0.0, 1.0], (3, 1, 3)), u[:, :-1]], axis=1)

@@ -18,7 +18,7 @@ def _jacobians(twin):
     mujoco.mj_forward(m, d)
     n = twin.robot.n_sections
     jac, wraps = np.zeros((3, n, m.nv)), np.zeros((3, n))
-    _tendon_jacobians(d.site_xpos, c.route, c._nanc, d.cdof, d.subtree_com[c._root], n, jac, wraps)
+    _tendon_jacobians(d.site_xpos, c.route, c._nanc, d.cdof, d.subtree_com[c._root], n, jac, wraps, np.empty(m.nv))
     return jac, wraps
 
 
