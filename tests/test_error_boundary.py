@@ -102,7 +102,7 @@ def test_sigint_at_start_up_is_one_line_and_130(when):
     """Ctrl-C while ctwin imports its command (numpy, then MuJoCo just mapped) or once it runs:
     no traceback, exit code 130. (The interpreter's own start-up, before any project code
     runs, is Python's.)"""
-    p = subprocess.Popen([sys.executable, "-m", "scenarios.cli", "x-push", "--quiet", "--set", "ramp_s=5"],
+    p = subprocess.Popen([sys.executable, "-m", "scenarios.cli", "x-push", "--quiet", "--set", "ramp_s=60"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
     library = {"numpy loaded": "_multiarray_umath", "mujoco loaded": "mujoco", "running": "mujoco"}[when]
     deadline = time.monotonic() + 60
