@@ -28,7 +28,6 @@ __all__ = ["friction", "forward_one", "forward_batch", "forward", "forcing", "st
 
 _BETA_EFF = 1e-100
 REFINE = 256  # substeps of an RK4 step that crosses a break of the modulus law
-_FULL = ((0, 3, 4), (3, 1, 5), (4, 5, 2))  # (bb, gg, LL, bg, bL, gL) → symmetric 3×3
 
 
 def friction(model, q, qd, f_tot, dmat):

@@ -96,6 +96,24 @@ def test_lab_measure_draws_the_same_stream_as_three_normal_draws(sigmas):
     assert a.random() == b.random()   # the generators are left in the same state
 
 
+def test_lab_noise_set_after_construction_is_used_and_checked():
+    sigmas = (0.2e-3, 5e-3, 0.01)
+    lab = Lab(position_noise=0.0, orientation_noise=0.0, tension_noise=0.0)
+    lab.position_noise, lab.orientation_noise, lab.tension_noise = sigmas
+    ref = Lab(position_noise=sigmas[0], orientation_noise=sigmas[1], tension_noise=sigmas[2])
+    truth = TwinTruth(q=[0.1, 0.2, 0.18], wrench=np.zeros(6), tensions=[5.0, 4.0, 3.0], tip_position=[0.0, 0.0, 0.2],
+                      tip_rotation=np.eye(3))
+    got = lab.measure(np.random.default_rng(3), 0.0, truth)
+    p, r, t = _reference_measure(ref, np.random.default_rng(3), 0.0, truth)
+    assert _same(got.tip_position, p) and _same(got.tip_rotation, r) and _same(got.tensions, t)
+    assert not _same(got.tensions, truth.tensions)
+    for name, bad in (("position_noise", -1e-4), ("orientation_noise", math.nan), ("tension_noise", math.inf)):
+        with pytest.raises(ValueError, match=name):
+            setattr(lab, name, bad)
+        with pytest.raises(ValueError, match=name):
+            Lab(**{"position_noise": 0.0, "orientation_noise": 0.0, "tension_noise": 0.0, name: bad})
+
+
 def test_trusted_truth_equals_the_validated_one_and_nan_is_named(pushed):
     twin = pushed
     twin.step(1)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.validation import array
+from models.validation import array, number
 
 __all__ = ["small_rotation", "rotation_of", "bend_from_rotation", "TwinTruth", "LabSample", "LabRecord", "Lab"]
 
@@ -198,15 +198,28 @@ class Lab:
     def __init__(self, *, position_noise: float, orientation_noise: float, tension_noise: float,
                  gauge_offset=(0.0, 0.0, 0.0), gauge_gain=(1.0, 1.0, 1.0), time_skew: float = 0.0,
                  sample_period: float = 1.0) -> None:
-        self.position_noise = float(position_noise)
-        self.orientation_noise = float(orientation_noise)
-        self.tension_noise = float(tension_noise)
+        self._scales = np.zeros(9)  # σ of the 9 normals drawn per sample: position, orientation, tension
+        self.position_noise = position_noise
+        self.orientation_noise = orientation_noise
+        self.tension_noise = tension_noise
         self.gauge_offset = array("gauge_offset", gauge_offset, (3,))
         self.gauge_gain = array("gauge_gain", gauge_gain, (3,))
         self.time_skew = float(time_skew)
         self.sample_period = float(sample_period)
-        self._scales = np.repeat([self.position_noise, self.orientation_noise, self.tension_noise], 3)
         self.reset()
+
+    def _noise(slot: int, name: str, unit: str):  # a σ >= 0 kept in self._scales[3 slot : 3 slot + 3]
+        def get(self) -> float:
+            return float(self._scales[3 * slot])
+
+        def put(self, value) -> None:
+            self._scales[3 * slot:3 * slot + 3] = number(name, value, 0.0)
+        return property(get, put, doc=f"σ of the {name.split('_')[0]} noise, {unit} (>= 0)")
+
+    position_noise = _noise(0, "position_noise", "m")
+    orientation_noise = _noise(1, "orientation_noise", "rad")
+    tension_noise = _noise(2, "tension_noise", "N")
+    del _noise
 
     def reset(self) -> None:
         """Forget the previous sample (a new run)."""

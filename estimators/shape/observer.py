@@ -210,6 +210,8 @@ class SAFE:
             *self._rod_args(), out.wrench, out.tau, out.q, out.covariance)
         if index > 0:
             self._t = float(times[index - 1])
+        elif start:  # failed on the first sample: nothing was filtered, the next call starts afresh
+            self.q = None
         if status == NOT_CONVERGED:
             tensions = gauge[index] + self.friction_state
             raise RuntimeError("SAFE: the rod statics did not converge in 100 Newton iterations "
