@@ -1,5 +1,6 @@
-"""The simulate stage's per-sample fast paths against their general forms, and the cable kernel's
-hole wrap angles against numpy."""
+"""The simulate stage's fast paths against their general forms (the per-sample push, wrench and frame;
+the lab-sample loop in compiled blocks against the per-sample loop), and the cable kernel's hole wrap
+angles against numpy."""
 
 import math
 
@@ -7,11 +8,15 @@ import mujoco
 import numpy as np
 import pytest
 
+from models import load_robot
 from scenarios.experiments import push_pipeline, x_push
 from scenarios.io.config import load_config
 from scenarios.io.results import Frame
-from twin import Twin
+from twin import SimulationDiverged, Twin, lab_run
 from twin.cable_kernel import _tendon_jacobians
+from twin.lab_kernel import PUSH_RAMP, PUSH_STEP, SUM_MAX, numpy_sum, push_magnitude
+from twin.lab_run import TipPush
+from twin.sensors import Lab, TwinTruth, bend_from_rotation, bends_from_rotations, rotation_of, rotations_of
 
 
 @pytest.fixture(scope="module")
@@ -89,3 +94,156 @@ def test_hole_wrap_angles_are_the_turns_of_the_route(bent_twin):
     expected = np.arccos(np.clip(np.sum(prev * u, axis=2), -1.0, 1.0))
     np.testing.assert_allclose(wraps, expected, rtol=0, atol=1e-12)
     assert wraps.max() > 1e-3 and math.isfinite(wraps.sum())
+
+
+# ---- the lab-sample loop in compiled blocks (twin/lab_run.py, twin/lab_kernel.py) ----------------
+
+_RECORD_FIELDS = ("time", "tip_position", "tip_rotation", "tensions", "true_q", "true_wrench", "true_tensions",
+                  "true_tip_position", "true_tip_rotation")
+
+
+def _pushed_pair(**options):
+    """Two identical settled twins (as-built seed 0: gauge skew, gain and offset) and a push on them."""
+    pair = [Twin.from_robot("paper-7disc", as_built=0, hanging_masses=(0.5, 0.0, 0.0), seed=5, **options)
+            for _ in range(2)]
+    for tw in pair:
+        tw.settle()
+    push = TipPush(direction=(0.6, 0.8, 0.0), force_max=1.5, ramp_s=0.25, hold_s=0.05, unload=True,
+                   origin=pair[0].time, lead=0.5 / pair[0].options.mocap_rate, start=0.05)
+    return pair, push
+
+
+def _same_run(a, b, rec_a, rec_b):
+    assert len(rec_a) == len(rec_b) > 0
+    for name in _RECORD_FIELDS:
+        assert np.array_equal(getattr(rec_a, name), getattr(rec_b, name)), name
+    assert a.time == b.time and a.steps_taken == b.steps_taken
+    for name in ("qpos", "qvel", "xfrc_applied", "qacc_warmstart"):
+        assert np.array_equal(getattr(a.data, name), getattr(b.data, name)), name
+    assert np.array_equal(a.disc_wrenches, b.disc_wrenches)
+    assert a._next_sample == b._next_sample
+    assert a._lab._last[0] == b._lab._last[0] and np.array_equal(a._lab._last[1], b._lab._last[1])
+    assert np.array_equal(a.rng.standard_normal(4), b.rng.standard_normal(4))   # the same stream position
+
+
+@pytest.mark.parametrize("rows", [512, 7])
+def test_compiled_blocks_equal_the_per_sample_loop(monkeypatch, rows):
+    """Friction + NiTi (the compiled step): blocks ending at every 5th sample's slot and at the noise
+    draws (7 rows: many draws) give the reference loop's record and twin state bit for bit."""
+    monkeypatch.setattr(lab_run, "NOISE_ROWS", rows)
+    (fast, ref), push = _pushed_pair(material="niti", friction=True)
+    assert lab_run._compiled(fast)
+    period = 1.0 / fast.options.mocap_rate
+    slots = {"next": -math.inf}
+    blocks = []
+
+    def block_end():
+        return slots["next"], 1e-12
+
+    def on_block(tw, record, start, stop):
+        blocks.append((start, stop))
+        slots["next"] = tw.time - push.origin + 4.5 * period
+        assert len(record) == stop and tw.time == record.time[stop - 1]
+    rec_fast = fast.run_push(0.4, push, block_end=block_end, on_block=on_block)
+    rec_ref = lab_run.run_push_reference(ref, 0.4, push)
+    _same_run(fast, ref, rec_fast, rec_ref)
+    assert blocks[0] == (0, 1) and all(b[0] == a[1] for a, b in zip(blocks, blocks[1:]))
+    assert max(b - a for a, b in blocks) <= min(5, rows) and blocks[-1][1] == len(rec_fast)
+    assert rec_fast.true_wrench[:, :3].max() > 1.0   # the push was on
+
+
+def test_a_twin_without_the_compiled_step_runs_the_reference_loop():
+    (fast, ref), push = _pushed_pair(material="linear", friction=False)
+    fast.set_hanging_masses([0.0, 0.0, 0.0])
+    ref.set_hanging_masses([0.0, 0.0, 0.0])
+    assert not lab_run._compiled(fast)
+    _same_run(fast, ref, fast.run_push(0.1, push), lab_run.run_push_reference(ref, 0.1, push))
+
+
+@pytest.mark.parametrize("profile", ["ramp", "step"])
+def test_simulate_in_blocks_equals_the_per_sample_callback(monkeypatch, profile):
+    """push_pipeline.simulate: the compiled blocks against the Twin.run callback path (push_at per
+    sample), log, frames and time base bit for bit."""
+    config = load_config(x_push.CONFIG, None, {"push_profile": profile, "unload": True, "ramp_s": 0.2,
+                                               "hold_s": 0.1, "preroll_s": 0.1})
+    robot = load_robot("paper-7disc")
+    fast = push_pipeline.simulate(config, robot=robot, seed=2)
+    monkeypatch.setattr(TipPush, "PROFILES", ())
+    slow = push_pipeline.simulate(config, robot=robot, seed=2)
+    for name in _RECORD_FIELDS:
+        assert np.array_equal(getattr(fast.log, name), getattr(slow.log, name)), name
+    assert np.array_equal(fast.t, slow.t) and len(fast.frames) == len(slow.frames) > 5
+    for a, b in zip(fast.frames, slow.frames):
+        assert a.time == b.time
+        for name in ("backbone", "disc_centers", "disc_rotations", "tip_position", "tip_rotation"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+        assert all(np.array_equal(x, y) for x, y in zip(a.cables, b.cables))
+        assert all(np.array_equal(x, y) for x, y in zip(a.forces["true"], b.forces["true"]))
+
+
+def test_a_divergence_in_a_block_is_named_as_by_the_step(monkeypatch):
+    """Hinges without armature blow up at 2 ms (tests/test_twin_runtime.py): the compiled block hands
+    the failure to the per-sample replay, which names the same step, warning and joint."""
+    def diverging():
+        tw = Twin.from_robot("paper-7disc", armature_time=0.0, friction=True, hanging_masses=(0.3, 0.0, 0.0))
+        tw.set_tensions([5.0, 0.0, 0.0])
+        tw.step(1)
+        return tw
+    push = TipPush(direction=(1.0, 0.0, 0.0), force_max=0.5, ramp_s=1.0)
+    replays = []
+    replay = lab_run._replay
+    monkeypatch.setattr(lab_run, "_replay", lambda *a: replays.append(a[-1]) or replay(*a))
+    errors = []
+    for run in (lambda tw: tw.run_push(2.0, push), lambda tw: lab_run.run_push_reference(tw, 2.0, push)):
+        with pytest.raises(SimulationDiverged) as err:
+            run(diverging())
+        errors.append(err.value)
+    assert (errors[0].time, errors[0].warning, errors[0].joint) == (errors[1].time, errors[1].warning,
+                                                                    errors[1].joint)
+    assert str(errors[0]) == str(errors[1]) and replays == [lab_run.DIVERGED]
+
+
+def test_numpy_sum_is_numpys_order():
+    rng = np.random.default_rng(0)
+    for n in range(0, SUM_MAX + 1):
+        for _ in range(20):
+            a = rng.normal(size=n) * 10.0 ** rng.integers(-12, 12, n)
+            assert numpy_sum(a, n) == a.sum(), n
+
+
+@pytest.mark.parametrize("profile", ["ramp", "step"])
+@pytest.mark.parametrize("unload", [False, True])
+def test_push_magnitude_is_push_profile_bit_for_bit(profile, unload):
+    config = load_config(x_push.CONFIG, None, {"push_profile": profile, "unload": unload, "ramp_s": 0.7,
+                                               "hold_s": 0.3, "preroll_s": 0.2})
+    t = np.concatenate([np.linspace(-0.5, 3.0, 3001), [0.2, 0.9, 1.2, 1.9, 0.2 + 1e-17, 0.2 - 1e-17]])
+    kind = PUSH_STEP if profile == "step" else PUSH_RAMP
+    got = [push_magnitude(kind, float(x) - 0.2, 1.5, 0.7, 0.3, unload) for x in t]
+    assert np.array_equal(np.array(got), push_pipeline.push_profile(config, t))
+    assert math.copysign(1.0, push_magnitude(PUSH_RAMP, -0.0, 1.5, 0.7, 0.3, False)) == -1.0   # as max/min
+
+
+def test_block_noise_is_the_per_sample_noise():
+    """Lab.noise_block (n draws at once, vectorised rotations) against n calls of Lab.measure."""
+    lab = Lab(position_noise=2e-4, orientation_noise=5e-3, tension_noise=0.01)
+    truth = TwinTruth(q=np.zeros(3), wrench=np.zeros(6), tensions=np.ones(3), tip_position=np.zeros(3),
+                      tip_rotation=np.eye(3))
+    a, b = np.random.default_rng(9), np.random.default_rng(9)
+    samples = [lab.measure(a, 0.01 * k, truth) for k in range(300)]
+    noise, rot = lab.noise_block(b, 300)
+    assert np.array_equal(noise[:, :3], np.array([s.tip_position for s in samples]))
+    assert np.array_equal(rot, np.array([s.tip_rotation for s in samples]))
+    assert np.array_equal(a.standard_normal(3), b.standard_normal(3))
+    w = np.random.default_rng(1).normal(0.0, 0.3, (500, 3))
+    w[::7] = 0.0
+    assert np.array_equal(rotations_of(w), np.array([rotation_of(x.copy()) for x in w]))
+    r = rotations_of(w)
+    beta, gamma = bends_from_rotations(r)
+    assert np.array_equal(np.stack([beta, gamma], 1), np.array([bend_from_rotation(x) for x in r]))
+
+
+def test_tip_push_checks_its_fields():
+    for field_, value in (("direction", (2.0, 0.0, 0.0)), ("force_max", 1e4), ("ramp_s", 0.0),
+                          ("profile", "sine"), ("unload", 1), ("origin", math.nan)):
+        with pytest.raises(ValueError, match=field_):
+            TipPush(**{"direction": (1.0, 0.0, 0.0), "force_max": 1.0, "ramp_s": 1.0, field_: value})

@@ -19,7 +19,8 @@ from numba import types
 from numba.extending import intrinsic
 
 __all__ = ["STEP1", "STEP2", "FWD_ACTUATION", "FWD_ACCELERATION", "INTEGRATE_POS", "FACTOR_M", "SOLVE_M",
-           "call_md", "call_integrate", "call_solve"]
+           "KINEMATICS", "SENSOR_POS", "QUAT2MAT", "SET_STATE", "STATE_TIME", "call_md", "call_integrate",
+           "call_solve", "call_state"]
 
 
 def _library() -> ctypes.CDLL:
@@ -44,6 +45,12 @@ FACTOR_M = _address("mj_factorM")
 INTEGRATE_POS = _address("mj_integratePos")
 #: mj_solveM(m, d, x*, y*, n): x = M⁻¹ y for n rows, with the factor in d.qLD
 SOLVE_M = _address("mj_solveM")
+#: void f(const mjModel*, mjData*): mj_kinematics, mj_sensorPos (the pose readouts)
+KINEMATICS, SENSOR_POS = _address("mj_kinematics"), _address("mj_sensorPos")
+#: mju_quat2Mat(mjtNum res[9], const mjtNum quat[4]): two pointers, called through :func:`call_md`
+QUAT2MAT = _address("mju_quat2Mat")
+#: mj_setState(m, d, const mjtNum* state, int sig); STATE_TIME: the signature of d->time alone
+SET_STATE, STATE_TIME = _address("mj_setState"), int(mujoco.mjtState.mjSTATE_TIME)
 
 _P = types.uint64                                        # pointers as integers
 
@@ -97,3 +104,16 @@ def call_solve(typingctx, f, m, d, x, y, n):
         return context.get_dummy_value()
 
     return types.none(f, m, d, x, y, n), codegen
+
+
+@intrinsic
+def call_state(typingctx, f, m, d, x, sig):
+    """mj_setState at address ``f``: (const mjModel*, mjData*, const mjtNum* state, int sig)."""
+    if not _integers(f, m, d, x, sig):
+        return None
+
+    def codegen(context, builder, sig_, args):
+        _emit(context, builder, sig_, args, (_P, _P, _P, types.int32))
+        return context.get_dummy_value()
+
+    return types.none(f, m, d, x, sig), codegen

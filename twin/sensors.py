@@ -14,7 +14,8 @@ import numpy as np
 
 from models.validation import array, number
 
-__all__ = ["small_rotation", "rotation_of", "bend_from_rotation", "TwinTruth", "LabSample", "LabRecord", "Lab"]
+__all__ = ["small_rotation", "rotation_of", "rotations_of", "bend_from_rotation", "bends_from_rotations", "TwinTruth",
+           "LabSample", "LabRecord", "Lab"]
 
 
 def small_rotation(rng: np.random.Generator, sigma: float) -> np.ndarray:
@@ -41,6 +42,24 @@ _EYE = np.eye(3)
 _EYE.flags.writeable = False
 
 
+def rotations_of(w: np.ndarray) -> np.ndarray:
+    """:func:`rotation_of` of each row of w (n, 3) rad: (n, 3, 3), the same numbers row by row (|w|² by
+    the same BLAS dot, a² by Python's power, numpy's elementwise sin, cos and stacked matrix products)."""
+    w = np.ascontiguousarray(w, dtype=float)
+    a = np.sqrt(np.array([r.dot(r) for r in w]))
+    k = np.zeros((len(w), 3, 3))
+    x, y, z = w[:, 0], w[:, 1], w[:, 2]
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 0], k[:, 1, 2], k[:, 2, 0], k[:, 2, 1] = -z, y, z, -x, -y, x
+    small = a < 1e-12
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (np.sin(a) / a)[:, None, None]
+        c = ((1.0 - np.cos(a)) / np.array([v**2 for v in a.tolist()]))[:, None, None]
+        out = _EYE + s * k + c * np.matmul(k, k)
+    if small.any():
+        out[small] = _EYE + k[small]
+    return out
+
+
 def bend_from_rotation(rotation: np.ndarray) -> tuple[float, float]:
     """(β, γ) rad of an end disc whose axis is z = R[:, 2] = [sβcγ, sβsγ, cβ]; γ = 0 at β = 0.
 
@@ -49,6 +68,12 @@ def bend_from_rotation(rotation: np.ndarray) -> tuple[float, float]:
     """
     z = rotation[:, 2]
     return float(np.arctan2(np.hypot(z[0], z[1]), z[2])), float(np.arctan2(z[1], z[0]))
+
+
+def bends_from_rotations(rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`bend_from_rotation` of each of rotations (n, 3, 3): (β (n,), γ (n,)) rad, the same numbers."""
+    z = rotations[:, :, 2]
+    return np.arctan2(np.hypot(z[:, 0], z[:, 1]), z[:, 2]), np.arctan2(z[:, 1], z[:, 0])
 
 
 @dataclass(frozen=True)
@@ -234,6 +259,12 @@ class Lab:
         if not 0.0 < dt <= 1.5 * self.sample_period:
             return tensions
         return tensions - (tensions - last[1]) * (self.time_skew / dt)
+
+    def noise_block(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """The noise of the next n samples: (n, 9) σ-scaled normals (position m, orientation rad, tension N)
+        and (n, 3, 3) the orientation noises exp([ω]×); the draws and numbers of n calls of :meth:`measure`."""
+        noise = 0.0 + self._scales * rng.standard_normal((n, 9))
+        return noise, rotations_of(noise[:, 3:6])
 
     def measure(self, rng: np.random.Generator, time: float, truth: TwinTruth) -> LabSample:
         """One sample of all sensors around ``truth`` at ``time`` s."""

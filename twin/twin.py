@@ -8,8 +8,6 @@ joints, ``twin.elastic``).
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 
@@ -25,6 +23,7 @@ from .friction import CableSolver
 from .material import BendingMaterial
 from .niti import NiTiBending, NiTiLaw
 from .options import TwinOptions
+from .lab_run import TipPush, run_push, sample_schedule
 from .readouts import TwinReadouts
 from .sensors import Lab, LabRecord
 from .step_kernel import LAW_GIVEN, LAW_LINEAR, LAW_NITI, loop_arguments, run_steps
@@ -304,19 +303,8 @@ class Twin(TwinReadouts):
         tensions, weights or the wrench). Returns the measurements, in time order, as a
         :class:`LabRecord` (fixed-size buffers sized for the run; a sequence of LabSample).
         """
-        if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 <= duration <= 1e6:
-            raise ValueError(f"duration = {duration!r} is out of range: allowed [0, 1e6] s")
-        h, period = self.model.opt.timestep, 1.0 / self.options.mocap_rate
-        end = round((self.time + duration) / h)  # in steps
-        self._next_sample = max(self._next_sample, math.ceil(self.time / period - 1e-9))
-
-        def due_step(k: int) -> int:  # step index of sample k
-            return math.ceil(k * period / h - 1e-9)
-
-        last = max(self._next_sample - 1, int(end * h / period) + 2)  # the last sample due by `end`
-        while last >= self._next_sample and due_step(last) > end:
-            last -= 1
-        count = last - self._next_sample + 1
+        count, end, due_step = sample_schedule(self, duration)
+        h = self.model.opt.timestep
         record = LabRecord(count)
         for _ in range(count):
             due, now = due_step(self._next_sample), round(self.time / h)
@@ -331,6 +319,19 @@ class Twin(TwinReadouts):
         if end > now:
             self._step(end - now)
         return record
+
+    def run_push(self, duration: float, push: TipPush, *, block_end=None, on_block=None) -> LabRecord:
+        """:meth:`run` with the tip wrench of ``push`` (:class:`twin.lab_run.TipPush`) set after every
+        sample, in compiled blocks of samples (twin/lab_kernel.py): the numbers of that per-sample loop.
+
+        ``block_end()`` -> (τ s, slack s): a block ends after the first sample whose time − push.origin +
+        slack ≥ τ (asked before each block; None: blocks end only with the noise draws).
+        ``on_block(twin, record, start, stop)`` runs after each block with its rows filled and the twin
+        at its last sample (the push for the next interval already set); it must not change the twin's
+        inputs or draw from ``twin.rng``. Twins that the compiled loop does not step (the paper's eq 44–46
+        laws, no compiled term at all) or whose gauge is not from the last step run the per-sample loop.
+        """
+        return run_push(self, duration, push, block_end=block_end, on_block=on_block)
 
     def settle(self, *, tol: float = 1e-7, max_time: float = 20.0, damping_time: float = 0.05) -> float:
         """Run until at rest: returns the simulated time it took, s.

@@ -37,6 +37,7 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.recording import stream_frame
 from scenarios.io.results import Frame, FrameKeeper, FrameSampler, ScenarioResult
 from twin import Twin
+from twin.lab_run import TipPush
 
 __all__ = ["PushConfig", "PushRun", "push_profile", "push_at", "simulate", "estimator_model", "observers",
            "estimator_parameters", "estimate", "score", "simulate_model", "to_result", "run_push", "save_lab_log",
@@ -237,24 +238,47 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
     twin.settle()
     t0, total = twin.time, _duration(config)
     sampler, frames = FrameSampler(config.frame_interval_s), FrameKeeper()
-    wrench = np.zeros(6)   # [F, 0]: set_tip_wrench copies it
     half_period = 0.5 / config.mocap_rate
 
-    def on_sample(tw, sample):
-        t = sample.time - t0
-        _check_gauges(config, sample.tensions, sample.truth.tensions, t)
-        progress(t / total, f"t = {t:.1f} s")
-        if sampler.due(t):
-            frame = Frame.from_twin(tw, forces={"true": (sample.truth.tip_position, sample.truth.wrench[:3])})
-            frame.time -= t0
-            frames.offer(frame)  # at most FrameKeeper.limit kept; every one streamed live
-            stream_frame(frame)
-        # the push for the next interval, evaluated at its midpoint
-        wrench[:3] = push_at(config, t + half_period) * direction
-        tw.set_tip_wrench(wrench)
+    def frame(tw, t, tip_position, force):
+        fr = Frame.from_twin(tw, forces={"true": (tip_position, force)})
+        fr.time -= t0
+        frames.offer(fr)  # at most FrameKeeper.limit kept; every one streamed live
+        stream_frame(fr)
 
+    if config.push_profile in TipPush.PROFILES:   # the push set in the twin's compiled sample loop
+        push = TipPush(direction=tuple(direction.tolist()), force_max=config.force_max_N, ramp_s=config.ramp_s,
+                       hold_s=config.hold_s, unload=config.unload, profile=config.push_profile, origin=t0,
+                       lead=half_period, start=config.preroll_s)
+
+        def on_block(tw, record, start, stop):
+            b = record._buf
+            tensions, true_tensions, times = b["tensions"], b["true_tensions"], b["time"]
+            if tensions[start:stop].min() < -TENSION_TOLERANCE:
+                for k in range(start, stop):
+                    _check_gauges(config, tensions[k], true_tensions[k], times[k] - t0)
+            t = times[stop - 1] - t0
+            progress(t / total, f"t = {t:.1f} s")
+            if sampler.due(t):
+                frame(tw, t, b["true_tip_position"][stop - 1], b["true_wrench"][stop - 1, :3])
+
+        record = twin.run_push(total, push, block_end=sampler.threshold, on_block=on_block)
+    else:
+        wrench = np.zeros(6)   # [F, 0]: set_tip_wrench copies it
+
+        def on_sample(tw, sample):
+            t = sample.time - t0
+            _check_gauges(config, sample.tensions, sample.truth.tensions, t)
+            progress(t / total, f"t = {t:.1f} s")
+            if sampler.due(t):
+                frame(tw, t, sample.truth.tip_position, sample.truth.wrench[:3])
+            # the push for the next interval, evaluated at its midpoint
+            wrench[:3] = push_at(config, t + half_period) * direction
+            tw.set_tip_wrench(wrench)
+
+        record = twin.run(total, callback=on_sample)
     # the oracle's Lc on the nominal length: the true compression (scenarios/experiments/lab.py)
-    log = to_log(twin.run(total, callback=on_sample), length_offset=twin.robot.length - robot.length)
+    log = to_log(record, length_offset=twin.robot.length - robot.length)
     h = float(twin.model.opt.timestep)
     for fr in frames:
         fr.time = float(step_times(fr.time, h, t0))

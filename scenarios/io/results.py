@@ -102,6 +102,10 @@ class FrameSampler:
         self.interval = number("frame interval", interval, 0.0, lo_open=True)
         self._next = -math.inf
 
+    def threshold(self) -> tuple[float, float]:
+        """(start s of the next slot, slack s): :meth:`due` (t) is True when t + slack >= start."""
+        return self._next, 1e-9 * self.interval
+
     def due(self, t: float) -> bool:
         """True (and re-armed for the next slot) if ``t`` s opens a new slot."""
         slack = 1e-9 * self.interval

@@ -1,0 +1,224 @@
+"""A pushed run of the twin sampled by the lab, in compiled blocks of lab samples.
+
+:func:`run_push` is :meth:`twin.Twin.run` with the end disc pushed by a :class:`TipPush`
+set after every sample, the samples taken in compiled blocks (``twin.lab_kernel.lab_block``)
+between the caller's block boundaries (its frames, its checks) instead of a Python callback
+per sample. Its numbers are those of the per-sample loop :func:`run_push_reference` (the
+test reference, and the replay that names a failure): the same steps, readouts and noise
+stream (drawn ``NOISE_ROWS`` samples at a time; nothing else may draw from the twin's
+generator meanwhile).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from models.validation import boolean, choice, number, vector
+
+from . import mjc
+from .lab_kernel import DIVERGED, OK, PUSH_RAMP, PUSH_STEP, SUM_MAX, lab_block
+from .sensors import LabRecord, bends_from_rotations
+from .step_kernel import LAW_GIVEN
+
+__all__ = ["TipPush", "sample_schedule", "run_push", "run_push_reference", "NOISE_ROWS"]
+
+NOISE_ROWS = 512   # lab samples per noise draw
+
+
+@dataclass(frozen=True)
+class TipPush:
+    """A push on the end-disc centre: after the lab sample at twin time t the tip wrench becomes
+    [f(t − origin + lead − start)·direction, 0] until the next sample.
+
+    f(τ), N: ``"ramp"``: F·clip(τ/T_r, 0, 1), × (1 − clip((τ − T_r − T_h)/T_r, 0, 1)) with ``unload``;
+    ``"step"``: F for τ ≥ 0 (0 again from T_r + T_h on with ``unload``); 0 before.
+
+    Attributes: direction (3,) base frame (|·| = 1 for F in N); force_max F N in [0, 1e3]; ramp_s T_r s > 0;
+    hold_s T_h s >= 0; unload; profile; origin, lead, start s (the push start is origin + start − lead).
+    """
+
+    direction: tuple
+    force_max: float
+    ramp_s: float
+    hold_s: float = 0.0
+    unload: bool = False
+    profile: str = "ramp"
+    origin: float = 0.0
+    lead: float = 0.0
+    start: float = 0.0
+
+    PROFILES = ("ramp", "step")
+
+    def __post_init__(self) -> None:
+        d = vector("direction", self.direction, 3, -1.0, 1.0)
+        object.__setattr__(self, "direction", tuple(d.tolist()))
+        number("force_max", self.force_max, 0.0, 1e3)
+        number("ramp_s", self.ramp_s, 0.0, lo_open=True)
+        number("hold_s", self.hold_s, 0.0)
+        boolean("unload", self.unload)
+        choice("profile", self.profile, self.PROFILES)
+        for name in ("origin", "lead", "start"):
+            number(name, getattr(self, name))
+
+    def kernel_args(self) -> np.ndarray:
+        """(8,) the push row of ``lab_block``."""
+        kind = PUSH_STEP if self.profile == "step" else PUSH_RAMP
+        return np.array([kind, self.origin, self.lead, self.start, self.force_max, self.ramp_s, self.hold_s,
+                         1.0 if self.unload else 0.0])
+
+
+def sample_schedule(twin, duration: float) -> tuple[int, int, object]:
+    """(number of lab samples due within ``duration`` s from now, the end step, due_step(k) -> step)."""
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 <= duration <= 1e6:
+        raise ValueError(f"duration = {duration!r} is out of range: allowed [0, 1e6] s")
+    h, period = twin.model.opt.timestep, 1.0 / twin.options.mocap_rate
+    end = round((twin.time + duration) / h)  # in steps
+    twin._next_sample = max(twin._next_sample, math.ceil(twin.time / period - 1e-9))
+
+    def due_step(k: int) -> int:  # step index of sample k
+        return math.ceil(k * period / h - 1e-9)
+
+    last = max(twin._next_sample - 1, int(end * h / period) + 2)  # the last sample due by `end`
+    while last >= twin._next_sample and due_step(last) > end:
+        last -= 1
+    return last - twin._next_sample + 1, end, due_step
+
+
+def _set_push(twin, push: TipPush, time: float) -> None:
+    f = float(_magnitude(push, time))
+    twin.set_tip_wrench(np.array([f * d for d in push.direction] + [0.0, 0.0, 0.0]))
+
+
+def _magnitude(push: TipPush, time: float) -> float:
+    from .lab_kernel import push_magnitude
+    a = push.kernel_args()
+    return push_magnitude(int(a[0]), ((time - push.origin) + push.lead) - push.start, push.force_max, push.ramp_s,
+                          push.hold_s, push.unload)
+
+
+def run_push_reference(twin, duration: float, push: TipPush, *, on_block=None) -> LabRecord:
+    """:func:`run_push` one sample at a time in Python (``Twin.measure``, ``set_tip_wrench``): every
+    sample its own block."""
+    count, end, due_step = sample_schedule(twin, duration)
+    h = twin.model.opt.timestep
+    record = LabRecord(count)
+    for _ in range(count):
+        due, now = due_step(twin._next_sample), round(twin.time / h)
+        if due > now:
+            twin._step(due - now)
+        record.append(twin.measure())
+        twin._next_sample += 1
+        _set_push(twin, push, twin.time)
+        if on_block is not None:
+            on_block(twin, record, len(record) - 1, len(record))
+    now = round(twin.time / h)
+    if end > now:
+        twin._step(end - now)
+    return record
+
+
+def _compiled(twin) -> bool:
+    """The twin steps in ``run_steps``, its gauge is the last step's (``Twin._advance``) and Lc sums at
+    most ``SUM_MAX`` axial joints."""
+    m = twin.model
+    return (twin._law != LAW_GIVEN and twin._gauge_fresh and len(twin._axial_q) <= SUM_MAX
+            and (twin._material is not None or twin._mu > 0.0 or twin._dk_any
+                 or bool(np.any(m.tendon_armature[twin._cable] > 0.0))))
+
+
+def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=None) -> LabRecord:
+    """:meth:`twin.Twin.run_push` (its docstring)."""
+    if not _compiled(twin):
+        return run_push_reference(twin, duration, push, on_block=on_block)
+    count, end, _ = sample_schedule(twin, duration)
+    m, d, lab, view = twin.model, twin.data, twin._lab, twin._view
+    h, period = float(m.opt.timestep), 1.0 / twin.options.mocap_rate
+    record = LabRecord(count)
+    b = record._buf
+    time_, p_, tens_, q_ = b["time"], b["tip_position"], b["tensions"], b["true_q"]
+    w_, tt_, tp_, tr_ = b["true_wrench"], b["true_tensions"], b["true_tip_position"], b["true_tip_rotation"]
+    tr9, lc = tr_.reshape(count, 9), np.empty(count)
+    last = np.zeros(5)
+    if lab._last is not None:
+        last[0], last[1], last[2:] = 1.0, lab._last[0], lab._last[1]
+    args = (twin._kargs, 0.0, float(twin._mu), _CHUNK, mjc.KINEMATICS, mjc.SENSOR_POS, mjc.QUAT2MAT, mjc.SET_STATE,
+            m._address, d._address, view._address, view.qpos, view.sensordata, d.qpos, d.qvel, d.warning.number,
+            twin._cables.gauge)
+    fixed = (period, h, twin._tip_sensors[0], twin._tip_sensors[1], np.asarray(twin._axial_q, dtype=np.int64),
+             np.empty(len(twin._axial_q)), float(twin.robot.length), int(twin._discs[-1]), d.xfrc_applied,
+             twin._disc_wrench[-1])
+    lab_args = (float(lab.time_skew), lab.gauge_gain, lab.gauge_offset, last, push.kernel_args(),
+                np.asarray(push.direction, dtype=float))
+    status, tbuf = np.zeros(3, dtype=np.int64), np.zeros(1)
+    i = 0
+    while i < count:
+        rows = min(count - i, NOISE_ROWS)
+        noise, noise_rot = lab.noise_block(twin.rng, rows)
+        j = 0
+        while j < rows:
+            saved = twin._checkpoint()
+            nxt, slack = block_end() if block_end is not None else (math.inf, 0.0)
+            start = i + j
+            t = lab_block(args[0], float(d.time), *args[2:], twin._next_sample, start, rows - j, *fixed, noise[j:],
+                          *lab_args, float(nxt), float(slack), time_, p_, tens_, lc, w_, tt_, tp_, tr9, status, tbuf)
+            done, steps, flag = (int(v) for v in status)
+            twin.steps_taken += steps
+            _twin_class().steps_all_twins += steps
+            twin._gauge_fresh, twin._synced = True, None
+            if flag != OK:
+                _replay(twin, saved, push, start, done, flag)
+            if twin._mu > 0.0:
+                d.time = t
+            twin._view_key = [d.time, d.qpos.copy(), False]
+            twin._next_sample += done
+            stop = start + done
+            _finish(record, start, stop, lc, noise_rot[j:j + done])
+            lab._last = (float(last[1]), last[2:].copy())
+            if on_block is not None:
+                on_block(twin, record, start, stop)
+            j += done
+        i += rows
+    now = round(twin.time / h)
+    if end > now:
+        twin._step(end - now)
+    return record
+
+
+_CHUNK = 500   # Twin._step's steps between divergence checks
+
+
+def _twin_class():
+    from .twin import Twin
+    return Twin
+
+
+def _finish(record: LabRecord, start: int, stop: int, lc: np.ndarray, noise_rot: np.ndarray) -> None:
+    """Rows start..stop of the record: β, γ and Lc of the truth, the measured orientation R·exp([ω]×)."""
+    b = record._buf
+    rot = b["true_tip_rotation"][start:stop]
+    q = b["true_q"][start:stop]
+    q[:, 0], q[:, 1] = bends_from_rotations(rot)
+    q[:, 2] = lc[start:stop]
+    b["tip_rotation"][start:stop] = np.matmul(rot, noise_rot)
+    record._n = stop
+
+
+def _replay(twin, saved: tuple, push: TipPush, start: int, done: int, flag: int) -> None:
+    """Back to the block's start and its samples again one by one in Python, which raises the failure
+    (:class:`twin.errors.SimulationDiverged` or the truth's ValueError) at the same step."""
+    from .errors import SimulationDiverged
+    twin._restore(saved)
+    twin._disc_wrench[-1] = twin.data.xfrc_applied[twin._discs[-1]]
+    h = twin.model.opt.timestep
+    _, _, due_step = sample_schedule(twin, 0.0)
+    for k in range(twin._next_sample, twin._next_sample + done + 1):
+        due, now = due_step(k), round(twin.time / h)
+        if due > now:
+            twin._step(due - now)
+        twin.truth()
+        _set_push(twin, push, twin.time)
+    what = "divergence" if flag == DIVERGED else "non-finite readout"
+    raise SimulationDiverged(twin.time, "", f"{what} in a compiled block not reproduced on replay")
