@@ -153,6 +153,7 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
     lab_args = (float(lab.time_skew), lab.gauge_gain, lab.gauge_offset, last, push.kernel_args(),
                 np.asarray(push.direction, dtype=float))
     status, tbuf = np.zeros(3, dtype=np.int64), np.zeros(1)
+    twin_class = _twin_class()
     i = 0
     while i < count:
         rows = min(count - i, NOISE_ROWS)
@@ -166,7 +167,7 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
                           *lab_args, float(nxt), float(slack), time_, p_, tens_, lc, w_, tt_, tp_, tr9, status, tbuf)
             done, steps, flag = (int(v) for v in status)
             twin.steps_taken += steps
-            _twin_class().steps_all_twins += steps
+            twin_class.steps_all_twins += steps
             twin._gauge_fresh, twin._synced = True, None
             if flag != OK:
                 _replay(twin, saved, push, start, done, flag)

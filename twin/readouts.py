@@ -20,6 +20,8 @@ __all__ = ["TwinReadouts"]
 
 _Z = np.array([0.0, 0.0, 1.0])
 _Z.flags.writeable = False
+_EYE = np.eye(3)
+_EYE.flags.writeable = False
 
 
 class TwinReadouts:
@@ -155,11 +157,32 @@ class TwinReadouts:
         The hook hangs ``WEIGHT_DROP`` below the base hole when the robot is straight and
         moves with the cable: z = −WEIGHT_DROP − (L0 − l_j).
         """
-        d = self._posed(tendons=True)
+        return self._cables_of(self._posed(tendons=True))
+
+    def _cables_of(self, d: mujoco.MjData) -> list[np.ndarray]:
         holes = d.site_xpos[self._route]
         drop = WEIGHT_DROP + self.robot.length - d.ten_length[self._cable]
         hooks = holes[:, 0] - drop[:, None] * _Z
         return list(np.concatenate([hooks[:, None], holes], axis=1))   # three (n + 2, 3) views
+
+    def geometry(self) -> dict:
+        """The drawing's geometry now in one readout (each entry as its own method returns it):
+        tip_position (3,), tip_rotation (3, 3) (:meth:`tip_pose`), backbone (N + 2, 3)
+        (:meth:`backbone_points`), disc_centers (n + 1, 3), disc_rotations (n + 1, 3, 3)
+        (:meth:`disc_poses`), cables: three (n + 2, 3) (:meth:`cable_paths`); m, base frame."""
+        d = self._posed(tendons=True)
+        p, r = self._tip_pose(d)
+        n_el, n = len(self._elements), len(self._discs)
+        backbone = np.zeros((n_el + 2, 3))
+        backbone[1:n_el + 1] = d.xpos[self._elements]
+        backbone[-1] = d.site_xpos[self._tip_site]
+        centers = np.zeros((n + 1, 3))
+        centers[1:] = d.xpos[self._discs]
+        rotations = np.empty((n + 1, 3, 3))
+        rotations[0] = _EYE
+        rotations[1:] = d.xmat[self._discs].reshape(-1, 3, 3)
+        return {"tip_position": p, "tip_rotation": r, "backbone": backbone, "disc_centers": centers,
+                "disc_rotations": rotations, "cables": self._cables_of(d)}
 
     def joint_rotations(self) -> np.ndarray:
         """(N, 3) rad: rotation vector φ of each ball joint (relative rotation of element i to

@@ -82,12 +82,8 @@ class Frame:
     @classmethod
     def from_twin(cls, twin, *, forces: dict | None = None) -> "Frame":
         """Snapshot of a ``twin.Twin`` now (true geometry, not the noisy lab readings)."""
-        tip_position, tip_rotation = twin.tip_pose()
-        centers, rotations = twin.disc_poses()
         frame = object.__new__(cls)   # the twin's readouts are float64 arrays of the field shapes: no re-check
-        frame.__dict__.update(time=float(twin.time), backbone=twin.backbone_points(), disc_centers=centers,
-                              disc_rotations=rotations, cables=twin.cable_paths(), tip_position=tip_position,
-                              tip_rotation=tip_rotation, streamed=None,
+        frame.__dict__.update(time=float(twin.time), **twin.geometry(), streamed=None,
                               forces={str(k): (_arr(f"forces[{k}] origin", o, (3,)),
                                                _arr(f"forces[{k}] vector", v, (3,)))
                                       for k, (o, v) in (forces or {}).items()})
