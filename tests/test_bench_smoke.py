@@ -17,6 +17,12 @@ def test_bench_quick_prints_json(target, capsys):
     assert doc
 
 
+def test_bench_twin_lab_blocks_prints_both_paths(capsys):
+    assert cli_main(["bench", "twin", "--quick", "--repeats", "1", "--lab-blocks"]) == 0
+    doc = json.loads(capsys.readouterr().out)["lab_blocks"]
+    assert set(doc["cpu_s"]) == {"blocks", "per_sample", "per_sample_in_run_steps"} and doc["ramp_s"] == 1.0
+
+
 def test_bench_rejects_zero_repeats(capsys):
     assert cli_main(["bench", "twin", "--repeats", "0"]) == 2
     assert "--repeats = 0 is out of range" in capsys.readouterr().err

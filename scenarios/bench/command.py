@@ -27,6 +27,9 @@ def add_arguments(parser) -> None:
                         choices=["simulate", "x-push", "job"],
                         help="memory: cases to measure: simulate stage, x-push run, whole CLI job with --out "
                              "and --rrd (default all)")
+    parser.add_argument("--lab-blocks", action="store_true",
+                        help="twin: also x-push's simulate stage, lab samples in compiled blocks vs a Python "
+                             "callback per sample")
 
 
 def main(args) -> int:

@@ -35,6 +35,9 @@ def add_arguments(parser) -> None:
                         help="also time friction=True and material='eq46' (per-step Python work)")
     parser.add_argument("--kernels", action="store_true",
                         help="also time the per-step ball-joint torque kernel: numba vs vectorised numpy")
+    parser.add_argument("--lab-blocks", action="store_true",
+                        help="also time x-push's simulate stage: lab samples in compiled blocks vs one Python "
+                             "callback per sample (interleaved, CPU medians)")
 
 
 def bench_one(robot: str, *, duration: float, repeats: int, **options) -> dict:
@@ -94,6 +97,54 @@ def bench_kernels(robot: str = "paper-7disc", calls: int = 20000) -> dict:
     return {"robot": robot, "elements": twin.layout.n_elements, **out}
 
 
+def bench_lab_blocks(repeats: int, ramp_s: float = 20.0) -> dict:
+    """x-push's simulate stage (default config, ``ramp_s``) in one process, CPU s, medians of
+    ``repeats`` interleaved runs: ``Twin.run_push`` (lab samples in compiled blocks) against the
+    per-sample path (``Twin.run`` with a Python callback that sets the push), and the per-sample
+    path's time inside the compiled step loop (``run_steps``): the rest is the Python around it."""
+    from unittest import mock
+
+    import twin.twin as twin_module
+    from models import load_robot
+    from scenarios.experiments import push_pipeline, x_push
+    from scenarios.io.config import load_config
+    from twin.lab_run import TipPush
+
+    robot = load_robot("paper-7disc")
+    config = load_config(x_push.CONFIG, None, {"ramp_s": ramp_s})
+    inside = [0.0]
+    steps = twin_module.run_steps
+
+    def timed_steps(*a):
+        c = time.process_time()
+        out = steps(*a)
+        inside[0] += time.process_time() - c
+        return out
+
+    def run(blocks: bool) -> tuple[float, float]:
+        inside[0] = 0.0
+        with mock.patch.object(TipPush, "PROFILES", TipPush.PROFILES if blocks else ()), \
+                mock.patch.object(twin_module, "run_steps", timed_steps):
+            c = time.process_time()
+            push_pipeline.simulate(config, robot=robot, seed=0)
+            return time.process_time() - c, inside[0]
+
+    run(True), run(False)                                      # JIT warm
+    times: dict = {"blocks": [], "per_sample": [], "per_sample_in_run_steps": []}
+    for r in range(repeats):
+        for blocks in ((True, False) if r % 2 == 0 else (False, True)):
+            total, steps_s = run(blocks)
+            times["blocks" if blocks else "per_sample"].append(total)
+            if not blocks:
+                times["per_sample_in_run_steps"].append(steps_s)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    around = med["per_sample"] - med["per_sample_in_run_steps"]
+    return {"ramp_s": ramp_s, "repeats": repeats, "cpu_s": {k: round(v, 3) for k, v in med.items()},
+            "blocks_over_per_sample": round(med["blocks"] / med["per_sample"], 3),
+            "python_around_steps_s": {"per_sample": round(around, 3),
+                                      "blocks": round(med["blocks"] - med["per_sample_in_run_steps"], 3)}}
+
+
 def main(args) -> int:
     repeats = int(getattr(args, "repeats", 5))
     duration = float(getattr(args, "duration", 2.0))
@@ -107,10 +158,13 @@ def main(args) -> int:
         for extra in ({"friction": True}, {"material": "eq46"}):
             runs += [bench_one(r, duration=duration, repeats=repeats, **extra) for r in PRESETS]
     kernels = bench_kernels() if getattr(args, "kernels", False) else None
+    blocks = (bench_lab_blocks(repeats, 1.0 if getattr(args, "quick", False) else 20.0)
+              if getattr(args, "lab_blocks", False) else None)
     seven = next(r for r in runs if r["robot"] == "paper-7disc" and not r["options"])
     print(json.dumps({
         "benchmark": "twin", "threads": 1, "machine": platform.processor() or platform.machine(),
         "python": platform.python_version(), "runs": runs, **({"kernels": kernels} if kernels else {}),
+        **({"lab_blocks": blocks} if blocks else {}),
         "target": {"robot": "paper-7disc", "real_time_factor": TARGET_REAL_TIME,
                    "met": seven["real_time_factor"] >= TARGET_REAL_TIME},
     }, indent=2))
