@@ -19,7 +19,8 @@ import numpy as np
 from models.validation import boolean, choice, number, vector
 
 from . import mjc
-from .lab_kernel import DIVERGED, OK, PUSH_RAMP, PUSH_STEP, SUM_MAX, lab_block
+from .errors import SimulationDiverged
+from .lab_kernel import DIVERGED, OK, PUSH_RAMP, PUSH_STEP, SUM_MAX, lab_block, push_magnitude
 from .sensors import LabRecord, bends_from_rotations
 from .step_kernel import LAW_GIVEN
 
@@ -93,7 +94,6 @@ def _set_push(twin, push: TipPush, time: float) -> None:
 
 
 def _magnitude(push: TipPush, time: float) -> float:
-    from .lab_kernel import push_magnitude
     a = push.kernel_args()
     return push_magnitude(int(a[0]), ((time - push.origin) + push.lead) - push.start, push.force_max, push.ramp_s,
                           push.hold_s, push.unload)
@@ -153,7 +153,6 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
     lab_args = (float(lab.time_skew), lab.gauge_gain, lab.gauge_offset, last, push.kernel_args(),
                 np.asarray(push.direction, dtype=float))
     status, tbuf = np.zeros(3, dtype=np.int64), np.zeros(1)
-    twin_class = _twin_class()
     i = 0
     while i < count:
         rows = min(count - i, NOISE_ROWS)
@@ -166,8 +165,7 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
             t = lab_block(args[0], float(d.time), *args[2:], twin._next_sample, start, rows - j, *fixed, noise[j:],
                           *lab_args, float(nxt), float(slack), time_, p_, tens_, lc, w_, tt_, tp_, tr9, status, tbuf)
             done, steps, flag = (int(v) for v in status)
-            twin.steps_taken += steps
-            twin_class.steps_all_twins += steps
+            twin._count_steps(steps)
             twin._gauge_fresh, twin._synced = True, None
             if flag != OK:
                 _replay(twin, saved, push, start, done, flag)
@@ -191,11 +189,6 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
 _CHUNK = 500   # Twin._step's steps between divergence checks
 
 
-def _twin_class():
-    from .twin import Twin
-    return Twin
-
-
 def _finish(record: LabRecord, start: int, stop: int, lc: np.ndarray, noise_rot: np.ndarray) -> None:
     """Rows start..stop of the record: β, γ and Lc of the truth, the measured orientation R·exp([ω]×)."""
     b = record._buf
@@ -210,7 +203,6 @@ def _finish(record: LabRecord, start: int, stop: int, lc: np.ndarray, noise_rot:
 def _replay(twin, saved: tuple, push: TipPush, start: int, done: int, flag: int) -> None:
     """Back to the block's start and its samples again one by one in Python, which raises the failure
     (:class:`twin.errors.SimulationDiverged` or the truth's ValueError) at the same step."""
-    from .errors import SimulationDiverged
     twin._restore(saved)
     twin._disc_wrench[-1] = twin.data.xfrc_applied[twin._discs[-1]]
     h = twin.model.opt.timestep

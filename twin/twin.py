@@ -231,8 +231,11 @@ class Twin(TwinReadouts):
             chunk = min(int(n) - done, _CHUNK)
             self._advance(chunk)
             done += chunk
-            self.steps_taken += chunk
-            Twin.steps_all_twins += chunk
+            self._count_steps(chunk)
+
+    def _count_steps(self, n: int) -> None:
+        self.steps_taken += n
+        Twin.steps_all_twins += n
 
     def _advance(self, n: int) -> None:
         m, d = self.model, self.data

@@ -17,9 +17,10 @@ from __future__ import annotations
 import numpy as np
 
 from estimators.measurement import Measurement, MeasurementLog, Truth
+from twin.lab_run import TipPush
 from twin.sensors import LabRecord, LabSample, TwinTruth
 
-__all__ = ["to_truth", "to_measurement", "to_log", "step_times", "TENSION_TOLERANCE", "check_gauges"]
+__all__ = ["to_truth", "to_measurement", "to_log", "step_times", "TENSION_TOLERANCE", "check_gauges", "push_samples"]
 
 
 def to_truth(truth: TwinTruth, length_offset: float = 0.0) -> Truth:
@@ -86,3 +87,47 @@ def check_gauges(config, tensions: np.ndarray, true_tensions: np.ndarray, t: flo
                          f"{float(true_tensions[j]):.3g} N), below the estimators' tolerance -{TENSION_TOLERANCE:g} N: "
                          f"lower tension_noise = {config.tension_noise:g} N (a slack rope reads 0 N plus this noise)"
                          + taut)
+
+
+def push_samples(twin, config, *, direction: np.ndarray, t0: float, total: float, sampler, on_frame, progress,
+                 push_at) -> LabRecord:
+    """The push experiment's lab samples over ``total`` s from the settled twin at time ``t0`` s.
+
+    After every sample the push for the next interval, ``push_at(config, t + Δt/2) · direction``
+    (t s after t0, Δt the sample period), is set on the end disc, the gauges are checked
+    (:func:`check_gauges`) and ``progress`` told; at a sample that opens a frame slot of ``sampler``
+    (``FrameSampler``), ``on_frame(twin, true tip position (3,) m, true force (3,) N)``. The ramp and
+    step profiles run in the twin's compiled sample blocks (``Twin.run_push``: ``TipPush`` evaluates
+    ``push_at`` in the same operations, one block per frame slot), the others with a Python callback
+    per sample (``Twin.run``); the same numbers either way.
+    """
+    half_period = 0.5 / config.mocap_rate
+    if config.push_profile in TipPush.PROFILES:
+        push = TipPush(direction=tuple(direction.tolist()), force_max=config.force_max_N, ramp_s=config.ramp_s,
+                       hold_s=config.hold_s, unload=config.unload, profile=config.push_profile, origin=t0,
+                       lead=half_period, start=config.preroll_s)
+
+        def on_block(tw, record, start, stop):
+            b = record._buf
+            tensions, true_tensions, times = b["tensions"], b["true_tensions"], b["time"]
+            if tensions[start:stop].min() < -TENSION_TOLERANCE:
+                for k in range(start, stop):
+                    check_gauges(config, tensions[k], true_tensions[k], times[k] - t0)
+            t = times[stop - 1] - t0
+            progress(t / total, f"t = {t:.1f} s")
+            if sampler.due(t):
+                on_frame(tw, b["true_tip_position"][stop - 1], b["true_wrench"][stop - 1, :3])
+
+        return twin.run_push(total, push, block_end=sampler.threshold, on_block=on_block)
+    wrench = np.zeros(6)   # [F, 0]: set_tip_wrench copies it
+
+    def on_sample(tw, sample):
+        t = sample.time - t0
+        check_gauges(config, sample.tensions, sample.truth.tensions, t)
+        progress(t / total, f"t = {t:.1f} s")
+        if sampler.due(t):
+            on_frame(tw, sample.truth.tip_position, sample.truth.wrench[:3])
+        wrench[:3] = push_at(config, t + half_period) * direction   # the next interval, at its midpoint
+        tw.set_tip_wrench(wrench)
+
+    return twin.run(total, callback=on_sample)

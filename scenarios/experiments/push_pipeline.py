@@ -26,7 +26,7 @@ from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OB
 from scenarios.experiments.attribution import attribution_scores
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
 from scenarios.experiments import push_report as report
-from scenarios.experiments.lab import TENSION_TOLERANCE, check_gauges as _check_gauges, step_times, to_log
+from scenarios.experiments.lab import TENSION_TOLERANCE, check_gauges as _check_gauges, push_samples, step_times, to_log
 from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.experiments import push_stream
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
@@ -37,7 +37,6 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.recording import stream_frame
 from scenarios.io.results import Frame, FrameKeeper, FrameSampler, ScenarioResult
 from twin import Twin
-from twin.lab_run import TipPush
 
 __all__ = ["PushConfig", "PushRun", "push_profile", "push_at", "simulate", "estimator_model", "observers",
            "estimator_parameters", "estimate", "score", "simulate_model", "to_result", "run_push", "save_lab_log",
@@ -238,45 +237,15 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
     twin.settle()
     t0, total = twin.time, _duration(config)
     sampler, frames = FrameSampler(config.frame_interval_s), FrameKeeper()
-    half_period = 0.5 / config.mocap_rate
 
-    def frame(tw, t, tip_position, force):
+    def frame(tw, tip_position, force):
         fr = Frame.from_twin(tw, forces={"true": (tip_position, force)})
         fr.time -= t0
         frames.offer(fr)  # at most FrameKeeper.limit kept; every one streamed live
         stream_frame(fr)
 
-    if config.push_profile in TipPush.PROFILES:   # the push set in the twin's compiled sample loop
-        push = TipPush(direction=tuple(direction.tolist()), force_max=config.force_max_N, ramp_s=config.ramp_s,
-                       hold_s=config.hold_s, unload=config.unload, profile=config.push_profile, origin=t0,
-                       lead=half_period, start=config.preroll_s)
-
-        def on_block(tw, record, start, stop):
-            b = record._buf
-            tensions, true_tensions, times = b["tensions"], b["true_tensions"], b["time"]
-            if tensions[start:stop].min() < -TENSION_TOLERANCE:
-                for k in range(start, stop):
-                    _check_gauges(config, tensions[k], true_tensions[k], times[k] - t0)
-            t = times[stop - 1] - t0
-            progress(t / total, f"t = {t:.1f} s")
-            if sampler.due(t):
-                frame(tw, t, b["true_tip_position"][stop - 1], b["true_wrench"][stop - 1, :3])
-
-        record = twin.run_push(total, push, block_end=sampler.threshold, on_block=on_block)
-    else:
-        wrench = np.zeros(6)   # [F, 0]: set_tip_wrench copies it
-
-        def on_sample(tw, sample):
-            t = sample.time - t0
-            _check_gauges(config, sample.tensions, sample.truth.tensions, t)
-            progress(t / total, f"t = {t:.1f} s")
-            if sampler.due(t):
-                frame(tw, t, sample.truth.tip_position, sample.truth.wrench[:3])
-            # the push for the next interval, evaluated at its midpoint
-            wrench[:3] = push_at(config, t + half_period) * direction
-            tw.set_tip_wrench(wrench)
-
-        record = twin.run(total, callback=on_sample)
+    record = push_samples(twin, config, direction=direction, t0=t0, total=total, sampler=sampler, on_frame=frame,
+                          progress=progress, push_at=push_at)
     # the oracle's Lc on the nominal length: the true compression (scenarios/experiments/lab.py)
     log = to_log(record, length_offset=twin.robot.length - robot.length)
     h = float(twin.model.opt.timestep)
