@@ -126,12 +126,16 @@ def _same_run(a, b, rec_a, rec_b):
     assert np.array_equal(a.rng.standard_normal(4), b.rng.standard_normal(4))   # the same stream position
 
 
-@pytest.mark.parametrize("rows", [512, 7])
-def test_compiled_blocks_equal_the_per_sample_loop(monkeypatch, rows):
-    """Friction + NiTi (the compiled step): blocks ending at every 5th sample's slot and at the noise
-    draws (7 rows: many draws) give the reference loop's record and twin state bit for bit."""
+@pytest.mark.parametrize("rows, options", [(512, {"material": "niti", "friction": True}),
+                                           (7, {"material": "niti", "friction": True}),
+                                           (512, {"material": "niti", "friction": False}),
+                                           (7, {"material": "linear", "friction": False})])
+def test_compiled_blocks_equal_the_per_sample_loop(monkeypatch, rows, options):
+    """The compiled step with friction (the loop integrates itself) and without (mj_step2, the weight's
+    slack check): blocks ending at every 5th sample's slot and at the noise draws (7 rows: many
+    draws) give the reference loop's record and twin state bit for bit."""
     monkeypatch.setattr(lab_run, "NOISE_ROWS", rows)
-    (fast, ref), push = _pushed_pair(material="niti", friction=True)
+    (fast, ref), push = _pushed_pair(**options)
     assert lab_run._compiled(fast)
     period = 1.0 / fast.options.mocap_rate
     slots = {"next": -math.inf}
@@ -147,6 +151,7 @@ def test_compiled_blocks_equal_the_per_sample_loop(monkeypatch, rows):
     rec_fast = fast.run_push(0.4, push, block_end=block_end, on_block=on_block)
     rec_ref = lab_run.run_push_reference(ref, 0.4, push)
     _same_run(fast, ref, rec_fast, rec_ref)
+    assert np.all(np.diff(rec_fast.time) > 0.0)
     assert blocks[0] == (0, 1) and all(b[0] == a[1] for a, b in zip(blocks, blocks[1:]))
     assert max(b - a for a, b in blocks) <= min(5, rows) and blocks[-1][1] == len(rec_fast)
     assert rec_fast.true_wrench[:, :3].max() > 1.0   # the push was on

@@ -96,16 +96,17 @@ def _finite(a, n):
 
 
 @numba.njit(cache=True)
-def lab_block(kargs, time, mu, chunk, f_kin, f_sens, f_quat, f_set, m, d, view, view_qpos, sensordata, qpos, qvel,
+def lab_block(kargs, time, mu, chunk, f_kin, f_sens, f_quat, f_set, f_get, m, d, view, view_qpos, sensordata, qpos, qvel,
               warnings, gauge, k0, i0, rows, period, h, tip_pos, tip_quat, axial_q, axial, length, disc, xfrc,
               disc_wrench, noise, skew, gain, offset, last, push, direction, frame_next, frame_slack, out_time,
               out_p, out_tensions, out_lc, out_w, out_tt, out_tp, out_tr, status, tbuf):
     """Lab samples k0, k0 + 1, ... into record rows i0, ... (at most ``rows``); returns the time after them.
 
     kargs: :func:`twin.step_kernel.run_steps`'s arguments after n and before time. mu: the friction
-    coefficient (the loop then returns the time, written to ``d->time`` by ``mj_setState``); chunk: at
-    most this many steps per ``run_steps`` call. f_*: addresses of mj_kinematics, mj_sensorPos,
-    mju_quat2Mat, mj_setState; m, d, view: MjModel / MjData / readout MjData addresses, view_qpos and
+    coefficient (> 0: the loop returns the time, written to ``d->time`` by ``mj_setState``; else
+    ``mj_step2`` advances ``d->time``, read back by ``mj_getState``); chunk: at most this many steps
+    per ``run_steps`` call. f_*: addresses of mj_kinematics, mj_sensorPos, mju_quat2Mat,
+    mj_setState, mj_getState; m, d, view: MjModel / MjData / readout MjData addresses, view_qpos and
     sensordata the readout copy's arrays; warnings (mjNWARNING,) int: d->warning[].number.
     Sample k is due at step ⌈k·period/h − 1e-9⌉. tip_pos, tip_quat: sensordata addresses of the tip
     pose sensors; axial_q (N,) qpos addresses, axial (N,) scratch; disc: end-disc body id, xfrc
@@ -138,9 +139,12 @@ def lab_block(kargs, time, mu, chunk, f_kin, f_sens, f_quat, f_set, m, d, view, 
             while left > 0:
                 n = min(left, chunk)
                 time = run_steps(n, *kargs, time)
-                if mu > 0.0:
+                if mu > 0.0:                                 # the loop integrated itself: t → d->time
                     tbuf[0] = time
                     mjc.call_state(f_set, m, d, tbuf.ctypes.data, mjc.STATE_TIME)
+                else:                                        # mj_step2 advanced d->time
+                    mjc.call_state(f_get, m, d, tbuf.ctypes.data, mjc.STATE_TIME)
+                    time = tbuf[0]
                 status[1] += n
                 left -= n
                 after = 0

@@ -145,6 +145,7 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
     if lab._last is not None:
         last[0], last[1], last[2:] = 1.0, lab._last[0], lab._last[1]
     args = (twin._kargs, 0.0, float(twin._mu), _CHUNK, mjc.KINEMATICS, mjc.SENSOR_POS, mjc.QUAT2MAT, mjc.SET_STATE,
+            mjc.GET_STATE,
             m._address, d._address, view._address, view.qpos, view.sensordata, d.qpos, d.qvel, d.warning.number,
             twin._cables.gauge)
     fixed = (period, h, twin._tip_sensors[0], twin._tip_sensors[1], np.asarray(twin._axial_q, dtype=np.int64),

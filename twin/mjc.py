@@ -19,7 +19,7 @@ from numba import types
 from numba.extending import intrinsic
 
 __all__ = ["STEP1", "STEP2", "FWD_ACTUATION", "FWD_ACCELERATION", "INTEGRATE_POS", "FACTOR_M", "SOLVE_M",
-           "KINEMATICS", "SENSOR_POS", "QUAT2MAT", "SET_STATE", "STATE_TIME", "call_md", "call_integrate",
+           "KINEMATICS", "SENSOR_POS", "QUAT2MAT", "SET_STATE", "GET_STATE", "STATE_TIME", "call_md", "call_integrate",
            "call_solve", "call_state"]
 
 
@@ -49,8 +49,10 @@ SOLVE_M = _address("mj_solveM")
 KINEMATICS, SENSOR_POS = _address("mj_kinematics"), _address("mj_sensorPos")
 #: mju_quat2Mat(mjtNum res[9], const mjtNum quat[4]): two pointers, called through :func:`call_md`
 QUAT2MAT = _address("mju_quat2Mat")
-#: mj_setState(m, d, const mjtNum* state, int sig); STATE_TIME: the signature of d->time alone
-SET_STATE, STATE_TIME = _address("mj_setState"), int(mujoco.mjtState.mjSTATE_TIME)
+#: mj_setState(m, d, const mjtNum* state, int sig), mj_getState(m, d, mjtNum* state, int sig) (both through
+#: :func:`call_state`); STATE_TIME: the signature of d->time alone
+SET_STATE, GET_STATE = _address("mj_setState"), _address("mj_getState")
+STATE_TIME = int(mujoco.mjtState.mjSTATE_TIME)
 
 _P = types.uint64                                        # pointers as integers
 
@@ -108,7 +110,7 @@ def call_solve(typingctx, f, m, d, x, y, n):
 
 @intrinsic
 def call_state(typingctx, f, m, d, x, sig):
-    """mj_setState at address ``f``: (const mjModel*, mjData*, const mjtNum* state, int sig)."""
+    """mj_setState or mj_getState at address ``f``: (const mjModel*, mjData*, mjtNum* state, int sig)."""
     if not _integers(f, m, d, x, sig):
         return None
 
