@@ -138,21 +138,20 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
     h, period = float(m.opt.timestep), 1.0 / twin.options.mocap_rate
     record = LabRecord(count)
     b = record._buf
-    time_, p_, tens_, q_ = b["time"], b["tip_position"], b["tensions"], b["true_q"]
-    w_, tt_, tp_, tr_ = b["true_wrench"], b["true_tensions"], b["true_tip_position"], b["true_tip_rotation"]
-    tr9, lc = tr_.reshape(count, 9), np.empty(count)
+    out = (b["time"], b["tip_position"], b["tensions"], np.empty(count), b["true_wrench"], b["true_tensions"],
+           b["true_tip_position"], b["true_tip_rotation"].reshape(count, 9))   # rows written by lab_block
+    lc = out[3]
     last = np.zeros(5)
     if lab._last is not None:
         last[0], last[1], last[2:] = 1.0, lab._last[0], lab._last[1]
-    args = (twin._kargs, 0.0, float(twin._mu), _CHUNK, mjc.KINEMATICS, mjc.SENSOR_POS, mjc.QUAT2MAT, mjc.SET_STATE,
-            mjc.GET_STATE,
+    loop = (float(twin._mu), _CHUNK, mjc.KINEMATICS, mjc.SENSOR_POS, mjc.QUAT2MAT, mjc.SET_STATE, mjc.GET_STATE,
             m._address, d._address, view._address, view.qpos, view.sensordata, d.qpos, d.qvel, d.warning.number,
             twin._cables.gauge)
-    fixed = (period, h, twin._tip_sensors[0], twin._tip_sensors[1], np.asarray(twin._axial_q, dtype=np.int64),
-             np.empty(len(twin._axial_q)), float(twin.robot.length), int(twin._discs[-1]), d.xfrc_applied,
-             twin._disc_wrench[-1])
-    lab_args = (float(lab.time_skew), lab.gauge_gain, lab.gauge_offset, last, push.kernel_args(),
-                np.asarray(push.direction, dtype=float))
+    pose = (period, h, twin._tip_sensors[0], twin._tip_sensors[1], np.asarray(twin._axial_q, dtype=np.int64),
+            np.empty(len(twin._axial_q)), float(twin.robot.length), int(twin._discs[-1]), d.xfrc_applied,
+            twin._disc_wrench[-1])
+    gauges = (float(lab.time_skew), lab.gauge_gain, lab.gauge_offset, last, push.kernel_args(),
+              np.asarray(push.direction, dtype=float))
     status, tbuf = np.zeros(3, dtype=np.int64), np.zeros(1)
     i = 0
     while i < count:
@@ -163,8 +162,8 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
             saved = twin._checkpoint()
             nxt, slack = block_end() if block_end is not None else (math.inf, 0.0)
             start = i + j
-            t = lab_block(args[0], float(d.time), *args[2:], twin._next_sample, start, rows - j, *fixed, noise[j:],
-                          *lab_args, float(nxt), float(slack), time_, p_, tens_, lc, w_, tt_, tp_, tr9, status, tbuf)
+            t = lab_block(twin._kargs, float(d.time), *loop, twin._next_sample, start, rows - j, *pose, noise[j:],
+                          *gauges, float(nxt), float(slack), *out, status, tbuf)
             done, steps, flag = (int(v) for v in status)
             twin._count_steps(steps)
             twin._gauge_fresh, twin._synced = True, None
