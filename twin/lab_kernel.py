@@ -2,12 +2,12 @@
 
 :func:`lab_block` runs consecutive lab samples of :meth:`twin.Twin.run_push` in one call:
 per sample the physics steps up to its due step (:func:`twin.step_kernel.run_steps`, chunks
-of at most ``chunk`` steps, the time written back to ``d->time`` after each as the Python
-loop does), the divergence check (a new MuJoCo warning or a non-finite q̇), the readouts
-on the readout copy of the data (``mj_kinematics``, ``mj_sensorPos``, ``mju_quat2Mat``: the
+of at most ``chunk`` steps, ``d->time`` after each as the Python loop leaves it), the
+divergence check (a new MuJoCo warning or a non-finite q̇), the readouts on the readout copy
+of the data (``mj_kinematics``, ``mj_sensorPos``, ``mju_quat2Mat``: the
 same C functions :meth:`twin.Twin.truth` calls), Lc = L0 + Σ axial in numpy's summation
-order (:func:`numpy_sum`, up to ``SUM_MAX`` elements), the gauges' reading gain·T(t − skew) + offset + noise from a
-noise row drawn beforehand (twin/sensors.py, ``Lab``), and the tip force of the push
+order (:func:`numpy_sum`, up to ``SUM_MAX`` elements), the gauges' reading gain·T(t − skew) +
+offset + noise from a noise row drawn beforehand (twin/sensors.py, ``Lab``), and the tip force of the push
 for the next interval (:func:`push_magnitude`). It stops after the sample that opens a
 frame slot, so the caller draws the frame and runs its callbacks between calls.
 
@@ -26,7 +26,8 @@ import numpy as np
 from . import mjc
 from .step_kernel import run_steps
 
-__all__ = ["PUSH_RAMP", "PUSH_STEP", "push_magnitude", "SUM_MAX", "numpy_sum", "lab_block", "OK", "DIVERGED", "NOT_FINITE"]
+__all__ = ["PUSH_RAMP", "PUSH_STEP", "push_magnitude", "SUM_MAX", "numpy_sum", "lab_block", "OK", "DIVERGED",
+           "NOT_FINITE"]
 
 #: push profiles of :func:`push_magnitude`
 PUSH_RAMP, PUSH_STEP = 0, 1
@@ -110,7 +111,7 @@ def lab_block(kargs, time, mu, chunk, f_kin, f_sens, f_quat, f_set, f_get, m, d,
     sensordata the readout copy's arrays; warnings (mjNWARNING,) int: d->warning[].number.
     Sample k is due at step ⌈k·period/h − 1e-9⌉. tip_pos, tip_quat: sensordata addresses of the tip
     pose sensors; axial_q (N,) qpos addresses, axial (N,) scratch; disc: end-disc body id, xfrc
-    d->xfrc_applied, disc_wrench (n, 6) the twin's record of the disc wrenches.
+    d->xfrc_applied (nbody, 6), disc_wrench (6,) the twin's record of the end disc's wrench.
     noise (rows, 9): σ-scaled normals, row j for sample k0 + j (position, orientation, tension);
     skew, gain (3,), offset (3,): the gauges; last (5,) [1 if a previous sample, its time, its true
     tensions (3,)], updated. push (8,): [kind PUSH_*, origin s, lead s, start s, force_max N, ramp_s s,
