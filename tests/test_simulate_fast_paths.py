@@ -157,12 +157,37 @@ def test_compiled_blocks_equal_the_per_sample_loop(monkeypatch, rows, options):
     assert rec_fast.true_wrench[:, :3].max() > 1.0   # the push was on
 
 
-def test_a_twin_without_the_compiled_step_runs_the_reference_loop():
-    (fast, ref), push = _pushed_pair(material="linear", friction=False)
-    fast.set_hanging_masses([0.0, 0.0, 0.0])
-    ref.set_hanging_masses([0.0, 0.0, 0.0])
+def test_a_continued_run_and_a_changed_input_between_runs_stay_bit_for_bit():
+    """Two pushed runs in a row (the gauge skew over the seam, the sample count) and a tension set in
+    between (the gauge is then not the last step's: compiled only when the first sample takes steps)."""
+    (fast, ref), push = _pushed_pair(material="niti", friction=True)
+    for duration, tension in ((0.15, None), (0.1, 1.0), (0.12, None)):
+        if tension is not None:
+            fast.set_tensions([0.0, tension, 0.0])
+            ref.set_tensions([0.0, tension, 0.0])
+        _same_run(fast, ref, fast.run_push(duration, push), lab_run.run_push_reference(ref, duration, push))
+    fast.step(1)
+    ref.step(1)
+    fast.set_tensions([0.5, 0.0, 0.0])
+    ref.set_tensions([0.5, 0.0, 0.0])
+    _same_run(fast, ref, fast.run_push(0.05, push), lab_run.run_push_reference(ref, 0.05, push))
+
+
+def test_the_per_sample_loop_where_the_compiled_one_does_not_apply(monkeypatch):
+    """The paper's eq 46 law (moments from Python every step) and a first sample due before any step
+    with the gauge not from a step (a fresh twin at t = 0): the reference loop, the same numbers."""
+    blocks = []
+    block = lab_run.lab_block
+    monkeypatch.setattr(lab_run, "lab_block", lambda *a: blocks.append(1) or block(*a))
+    (fast, ref), push = _pushed_pair(material="eq46", friction=True)
     assert not lab_run._compiled(fast)
     _same_run(fast, ref, fast.run_push(0.1, push), lab_run.run_push_reference(ref, 0.1, push))
+    fresh = [Twin.from_robot("paper-7disc", friction=True, hanging_masses=(0.5, 0.0, 0.0), seed=1) for _ in range(2)]
+    assert lab_run._compiled(fresh[0]) and not fresh[0]._gauge_fresh and fresh[0].time == 0.0
+    _same_run(*fresh, fresh[0].run_push(0.05, push), lab_run.run_push_reference(fresh[1], 0.05, push))
+    assert blocks == []
+    _same_run(*fresh, fresh[0].run_push(0.05, push), lab_run.run_push_reference(fresh[1], 0.05, push))
+    assert blocks                                        # now the gauge is the last step's
 
 
 @pytest.mark.parametrize("profile", ["ramp", "step"])

@@ -121,21 +121,21 @@ def run_push_reference(twin, duration: float, push: TipPush, *, on_block=None) -
 
 
 def _compiled(twin) -> bool:
-    """The twin steps in ``run_steps``, its gauge is the last step's (``Twin._advance``) and Lc sums at
-    most ``SUM_MAX`` axial joints."""
+    """The twin steps in ``run_steps`` (``Twin._advance``) and Lc sums at most ``SUM_MAX`` axial joints."""
     m = twin.model
-    return (twin._law != LAW_GIVEN and twin._gauge_fresh and len(twin._axial_q) <= SUM_MAX
+    return (twin._law != LAW_GIVEN and len(twin._axial_q) <= SUM_MAX
             and (twin._material is not None or twin._mu > 0.0 or twin._dk_any
                  or bool(np.any(m.tendon_armature[twin._cable] > 0.0))))
 
 
 def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=None) -> LabRecord:
     """:meth:`twin.Twin.run_push` (its docstring)."""
-    if not _compiled(twin):
-        return run_push_reference(twin, duration, push, on_block=on_block)
-    count, end, _ = sample_schedule(twin, duration)
+    count, end, due_step = sample_schedule(twin, duration)
     m, d, lab, view = twin.model, twin.data, twin._lab, twin._view
     h, period = float(m.opt.timestep), 1.0 / twin.options.mocap_rate
+    steps_first = count > 0 and due_step(twin._next_sample) > round(twin.time / h)
+    if not _compiled(twin) or not (twin._gauge_fresh or steps_first):   # the gauge is the last step's
+        return run_push_reference(twin, duration, push, on_block=on_block)
     record = LabRecord(count)
     b = record._buf
     out = (b["time"], b["tip_position"], b["tensions"], np.empty(count), b["true_wrench"], b["true_tensions"],

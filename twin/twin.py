@@ -332,7 +332,8 @@ class Twin(TwinReadouts):
         ``on_block(twin, record, start, stop)`` runs after each block with its rows filled and the twin
         at its last sample (the push for the next interval already set); it must not change the twin's
         inputs or draw from ``twin.rng``. Twins that the compiled loop does not step (the paper's eq 44–46
-        laws, no compiled term at all) or whose gauge is not from the last step run the per-sample loop.
+        laws, no compiled term at all), and a run whose first sample is due before any step while the
+        gauge is not the last step's (an input changed since), run the per-sample loop.
         """
         return run_push(self, duration, push, block_end=block_end, on_block=on_block)
 
