@@ -47,6 +47,10 @@ class ModulusLaw:
         beta = np.asarray(beta, dtype=float)
         return self(beta) * beta
 
+    def moment_factor_sorted(self, beta) -> np.ndarray:
+        """:meth:`moment_factor` of β (N,) ascending (a fine grid); the same numbers."""
+        return self.moment_factor(beta)
+
     def scalar(self, beta: float) -> tuple[float, float]:
         """(E(|β|), W(β)) for one float β (fast path)."""
         return float(self(beta)), float(self.work(beta))
@@ -97,6 +101,28 @@ class PiecewiseLinearModulus(ModulusLaw):
     def __call__(self, beta):
         a, k = self._piece(beta)
         return self._c0[k] + self._c1[k] * a
+
+    def moment_factor_sorted(self, beta) -> np.ndarray:
+        """(c0_k + c1_k |β|) β for β (N,) ascending, bit for bit :meth:`moment_factor`: the
+        pieces are slices of β, found by searching the few breaks in β (β >= b_k from
+        searchsorted(β, b_k) on; |β| >= b_k for β < 0 up to searchsorted(β, −b_k, "right"))."""
+        beta = np.asarray(beta, dtype=float)
+        out = np.empty_like(beta)
+        neg = int(np.searchsorted(beta, 0.0))                          # β[:neg] < 0
+        pos_at = np.searchsorted(beta[neg:], self._b) + neg            # piece k from pos_at[k]
+        neg_to = np.searchsorted(beta[:neg], -self._b, side="right")   # piece k below neg_to[k]
+        n_pieces = len(self._b)
+        for k in range(n_pieces):
+            for lo, hi, sign in ((neg_to[k + 1] if k + 1 < n_pieces else 0, neg_to[k], -1.0),
+                                 (pos_at[k], pos_at[k + 1] if k + 1 < n_pieces else beta.size, 1.0)):
+                if hi <= lo:
+                    continue
+                b, o = beta[lo:hi], out[lo:hi]
+                np.multiply(b, sign, out=o)                            # |β|
+                o *= self._c1[k]
+                o += self._c0[k]                                       # E = c0 + c1 |β|
+                o *= b
+        return out
 
     def scalar(self, beta: float) -> tuple[float, float]:
         a = abs(beta)

@@ -89,6 +89,70 @@ def test_smoothed_law_is_consistent_and_exact_where_linear():
     np.testing.assert_allclose(law(np.array([0.1]))[1], 4.8e10 * 0.1, rtol=1e-9)  # away from breaks
 
 
+def _moment_table_reference(law, half_width=0.01, step=2e-4, beta_max=2 * np.pi):
+    """SmoothedMoment's tables (grid, m, slope, u) by the module doc's formulas over whole arrays."""
+    fine = np.arange(-half_width - step, beta_max + half_width + 2 * step, step / 20)
+    m = np.asarray(law(fine), dtype=float) * fine
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (m[1:] + m[:-1]) * np.diff(fine))])
+    grid = np.arange(0.0, beta_max + step, step)
+    mh = (np.interp(grid + half_width, fine, cum) - np.interp(grid - half_width, fine, cum)) / (2 * half_width)
+    mh[0] = 0.0
+    mh = np.maximum.accumulate(mh)
+    return grid, mh, np.diff(mh) / step, np.concatenate([[0.0], np.cumsum(0.5 * (mh[1:] + mh[:-1]) * step)])
+
+
+_LAWS = [modulus_law(n, youngs_modulus=4.8e10, martensite_modulus=3.15e10) for n in ("constant", "eq45", "eq46")] \
+    + [modulus_law(lambda b: 4.6e10 - 1e9 * np.tanh(b), youngs_modulus=1.0, martensite_modulus=1.0)]
+
+
+@pytest.mark.parametrize("law", _LAWS, ids=lambda law: law.name)
+@pytest.mark.parametrize("grid", [{}, {"half_width": 0.2}, {"half_width": 0.05, "step": 1e-3, "beta_max": 3.0}])
+def test_moment_table_built_by_blocks_equals_the_whole_array_formulas(law, grid):
+    table = SmoothedMoment(law, **grid)
+    for name, want in zip(("grid", "m", "slope", "u"), _moment_table_reference(law, **grid)):
+        assert np.array_equal(getattr(table, name), want), name
+    assert table.matches(law, **{"half_width": 0.01, **grid})
+    assert not table.matches(law, **{**{"half_width": 0.01, **grid}, "step": 1e-4})
+
+
+def test_moment_factor_on_a_sorted_grid_equals_the_general_one():
+    law = modulus_law("eq45", youngs_modulus=4.8e10, martensite_modulus=3.15e10)
+    rng = np.random.default_rng(0)
+    breaks = np.asarray(law.breaks)
+    beta = np.sort(np.concatenate([rng.uniform(-1.0, 1.0, 5000), breaks, -breaks, np.nextafter(breaks, 2),
+                                   np.nextafter(-breaks, -2), [-0.0, 0.0, 7.0, -7.0]]))
+    assert np.array_equal(law.moment_factor_sorted(beta), law.moment_factor(beta))
+    for part in (beta[beta < 0], beta[beta >= 0], beta[:0], beta[(beta > 0.15) & (beta < 0.35)]):
+        assert np.array_equal(law.moment_factor_sorted(part), law.moment_factor(part))
+
+
+def test_rods_share_a_moment_table_only_of_their_law():
+    rod = DiscreteRod(ROBOT, modulus="eq46")
+    shared = DiscreteRod(ROBOT, modulus="eq46", elements_per_section=2, moment_table=rod.moment)
+    assert shared.moment is rod.moment
+    with pytest.raises(ValueError, match="moment_table"):
+        DiscreteRod(ROBOT, modulus="eq45", moment_table=rod.moment)
+    with pytest.raises(ValueError, match="moment_table"):
+        DiscreteRod(ROBOT, modulus="eq46", law_smoothing=0.02, moment_table=rod.moment)
+
+
+def test_observers_of_one_run_share_one_moment_table_and_filter_as_with_their_own():
+    from estimators import AnalyticModel
+    from estimators.projection import PAPER_PRIOR
+    from scenarios.experiments.pipeline import build_observers
+
+    model = AnalyticModel(ROBOT, modulus="eq46")
+    obs = build_observers(model, estimators=("IFS", "SAFE", "SAFE-Fz0"), lc_modes=("constant",),
+                          q_source="orientation", prior=PAPER_PRIOR)
+    safe, fz0 = (obs[k] for k in obs if k.estimator.startswith("SAFE"))
+    assert fz0.rod.moment is safe.rod.moment and safe.rod.moment.matches(model.modulus, half_width=0.01)
+    data = _synthetic_log(safe.rod, 1, n=8)
+    log = MeasurementLog.from_measurements([_measurement(t, p, r, tens) for t, p, r, tens, _ in data])
+    own = type(fz0)(model)
+    assert own.rod.moment is not safe.rod.moment
+    assert np.array_equal(fz0.batch(log).wrench, own.batch(log).wrench)
+
+
 @pytest.mark.slow
 def test_statics_against_the_settled_twin():
     """Two independent discretisations converge to one continuum answer.

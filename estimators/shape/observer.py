@@ -87,6 +87,8 @@ class SAFE:
         gate: χ² (6 dof) of the innovation above which the update is iterated (IEKF:
             relinearised at the updated wrench), at most ``max_iterations`` times.
         tension_tolerance: N, gauge readings down to −tolerance are clipped to 0.
+        moment_table: the rod's smoothed moment law (:class:`~.law.SmoothedMoment`) shared
+            with another SAFE of the same modulus law (``self.rod.moment``); None: built.
     """
 
     name = "SAFE"
@@ -97,7 +99,7 @@ class SAFE:
                  initial_std: float = 0.5, position_noise: float = 0.2e-3, orientation_noise: float = 5e-3,
                  tension_noise: float = 0.01, presliding: float = 0.45e-3, model_noise: float = 0.1e-3,
                  newton_limit: float = 2e-3, gate: float = 30.0, max_iterations: int = 5,
-                 tension_tolerance: float = 0.1) -> None:
+                 tension_tolerance: float = 0.1, moment_table=None) -> None:
         if hasattr(model_or_robot, "params") and hasattr(model_or_robot, "modulus"):
             robot, modulus = model_or_robot.params, model_or_robot.modulus
             mu = model_or_robot.friction_coefficient
@@ -108,7 +110,8 @@ class SAFE:
                              f"{type(model_or_robot).__name__}")
         if not isinstance(prior, Prior):
             raise ValueError(f"prior must be an estimators.Prior, got {type(prior).__name__}")
-        self.rod = DiscreteRod(robot, elements_per_section=elements_per_section, modulus=modulus)
+        self.rod = DiscreteRod(robot, elements_per_section=elements_per_section, modulus=modulus,
+                               moment_table=moment_table)
         self.prior = prior
         self.basis, self.fixed = _prior_basis(prior)
         if self.basis.shape[1] == 0:

@@ -58,10 +58,13 @@ class DiscreteRod:
         modulus: backbone bending law E(β) (name, callable or ModulusLaw), evaluated per
             element at the equivalent segment angle N·r_i (same local curvature).
         law_smoothing: h, rad, half-width of the moment law's smoothing (:mod:`.law`).
+        moment_table: the :class:`~.law.SmoothedMoment` of this law and smoothing, shared with
+            another rod (read only; ValueError if it is another law's or smoothing's); None:
+            built here.
     """
 
     def __init__(self, robot, *, elements_per_section: int = 3, modulus="constant",
-                 law_smoothing: float = 0.01) -> None:
+                 law_smoothing: float = 0.01, moment_table: SmoothedMoment | None = None) -> None:
         k = integer("elements_per_section", elements_per_section, 1, 64)
         self.robot, self.k = robot, k
         self.n_sections = robot.n_sections
@@ -70,8 +73,13 @@ class DiscreteRod:
         self.le = robot.length / n_el
         self.law = modulus_law(modulus, youngs_modulus=robot.backbone_youngs_modulus,
                                martensite_modulus=robot.backbone_martensite_modulus)
-        self.moment = SmoothedMoment(self.law, half_width=number("law_smoothing", law_smoothing, 0.0, 0.5,
-                                                                  lo_open=True))
+        law_smoothing = number("law_smoothing", law_smoothing, 0.0, 0.5, lo_open=True)
+        if moment_table is None:
+            moment_table = SmoothedMoment(self.law, half_width=law_smoothing)
+        elif not (isinstance(moment_table, SmoothedMoment) and moment_table.matches(self.law, half_width=law_smoothing)):
+            raise ValueError(f"moment_table must be the SmoothedMoment of the law {self.law!r} with half_width "
+                             f"{law_smoothing!r}, got {moment_table!r}")
+        self.moment = moment_table
         ea = robot.backbone_youngs_modulus
         self.k_axial = ea * robot.backbone_area / self.le                          # E A / le
         self.k_twist = robot.backbone_shear_modulus * robot.backbone_polar_moment / self.le  # G J / le

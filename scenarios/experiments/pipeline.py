@@ -92,18 +92,20 @@ def build_observers(model: AnalyticModel, *, estimators, lc_modes, q_source: str
 
     An observer without an Lc mode (SAFE, SAFE-Fz0: mode "shape") runs once, whatever
     ``lc_modes`` lists, with its own prior (SAFE: no moments, Fx, Fy, Fz free; SAFE-Fz0:
-    Fz = 0 too); ``prior`` is the CC observers' eq 31 prior.
+    Fz = 0 too); ``prior`` is the CC observers' eq 31 prior. The shape-aware observers share
+    one smoothed moment law of the model's modulus law (built by the first of them).
 
     Args:
         efogm: extra keyword arguments of EFOGM (gain, velocity_cutoff_hz, friction).
         safe: extra keyword arguments of SAFE and SAFE-Fz0 (position_noise, ...).
     """
-    out = {}
+    out, table = {}, {}
     for name in estimators:
         cls = OBSERVERS[name]
         if set(cls.lc_modes).isdisjoint(LC_MODES):
             for mode in cls.lc_modes:
-                out[ObserverKey(name, mode)] = cls(model, **(safe or {}))
+                obs = out[ObserverKey(name, mode)] = cls(model, **(safe or {}), **table)
+                table = {"moment_table": obs.rod.moment}
             continue
         for mode in lc_modes:
             if mode not in cls.lc_modes:
