@@ -66,9 +66,10 @@ def test_cholesky_and_solve_equal_lapack():
     assert np.abs(kern.cho_solve(up, rhs) - ref).max() <= 1e-12 * np.abs(ref).max()
 
 
-@pytest.mark.parametrize("n, m", [(1, 1), (5, 3), (24, 4), (72, 7), (33, 6)])
+@pytest.mark.parametrize("n, m", [(1, 1), (4, 2), (5, 3), (7, 1), (8, 5), (24, 4), (72, 7), (73, 7), (75, 3), (33, 6)])
 def test_vectorised_cholesky_and_solve_round_as_the_entry_by_entry_recursions(n, m):
-    """Same operations per entry in the same order: bit for bit (any 4-column remainder)."""
+    """Same operations per entry in the same order: bit for bit (any remainder of the blocks of
+    four rows and four right-hand sides)."""
     a = _spd(n, n + m)
     rhs = np.random.default_rng(n * m).normal(size=(n, m))
     up, ok = kern.cholesky(a)

@@ -41,24 +41,38 @@ def cholesky(a):
 def cholesky_into(a, up, col):
     """:func:`cholesky` into up (n, n), zero on entry (rows from the first non-positive pivot
     on stay unwritten); col: workspace (n,). → positive definite. No allocation, no reference
-    counting (every row view would cost an atomic incref/decref pair)."""
+    counting (every row view would cost an atomic incref/decref pair). Four rows m of U per
+    pass over s (the same subtractions per entry in ascending m: one load and store of s_i
+    for four products)."""
     n = a.shape[0]
     for j in range(n):
         s = col[j:]                              # s_i = a_ij − Σ_m L_im L_jm, i >= j
-        for i in range(n - j):
+        w = n - j
+        for i in range(w):
             s[i] = a[j + i, j]
-        for m in range(j):
+        m = 0
+        while m + 4 <= j:
+            l0, l1, l2, l3 = up[m, j], up[m + 1, j], up[m + 2, j], up[m + 3, j]
+            r0, r1, r2, r3 = up[m, j:], up[m + 1, j:], up[m + 2, j:], up[m + 3, j:]
+            for i in range(w):
+                v = s[i] - r0[i] * l0
+                v -= r1[i] * l1
+                v -= r2[i] * l2
+                s[i] = v - r3[i] * l3
+            m += 4
+        while m < j:
             ljm = up[m, j]
             row = up[m, j:]
-            for i in range(n - j):
+            for i in range(w):
                 s[i] -= row[i] * ljm
+            m += 1
         d = s[0]
         if not d > 0.0:
             return False
         d = math.sqrt(d)
         out = up[j, j:]
         out[0] = d
-        for i in range(1, n - j):
+        for i in range(1, w):
             out[i] = s[i] / d
     return True
 
@@ -94,15 +108,35 @@ def cho_solve(up, rhs):
 def cho_solve_rows(up, xt):
     """Uᵀ U x = b for every row b of xt (m, n), in place. No allocation, no reference counting."""
     m, n = xt.shape
-    for j in range(n):                           # Uᵀ y = b: y_i = (b_i − Σ_{j<i} U_ji y_j) / U_ii
-        d = up[j, j]
-        row = up[j, j + 1:]
-        for c in range(m):
-            v = xt[c, j] / d
-            xt[c, j] = v
-            rest = xt[c, j + 1:]
+    for c in range(m):                           # Uᵀ y = b: y_i = (b_i − Σ_{j<i} U_ji y_j) / U_ii,
+        x = xt[c]                                # four j per pass over the rest of x
+        j = 0
+        while j + 4 <= n:
+            v0 = x[j] / up[j, j]
+            x[j + 1] -= up[j, j + 1] * v0
+            x[j + 2] -= up[j, j + 2] * v0
+            x[j + 3] -= up[j, j + 3] * v0
+            v1 = x[j + 1] / up[j + 1, j + 1]
+            x[j + 2] -= up[j + 1, j + 2] * v1
+            x[j + 3] -= up[j + 1, j + 3] * v1
+            v2 = x[j + 2] / up[j + 2, j + 2]
+            x[j + 3] -= up[j + 2, j + 3] * v2
+            v3 = x[j + 3] / up[j + 3, j + 3]
+            x[j], x[j + 1], x[j + 2], x[j + 3] = v0, v1, v2, v3
+            rest, r0, r1, r2, r3 = x[j + 4:], up[j, j + 4:], up[j + 1, j + 4:], up[j + 2, j + 4:], up[j + 3, j + 4:]
+            for i in range(n - j - 4):
+                y = rest[i] - r0[i] * v0
+                y -= r1[i] * v1
+                y -= r2[i] * v2
+                rest[i] = y - r3[i] * v3
+            j += 4
+        while j < n:
+            v = x[j] / up[j, j]
+            x[j] = v
+            rest, row = x[j + 1:], up[j, j + 1:]
             for i in range(n - j - 1):
                 rest[i] -= row[i] * v
+            j += 1
     for i in range(n - 1, -1, -1):               # U x = y: x_i = (y_i − Σ_{j>i} U_ij x_j) / U_ii
         d = up[i, i]
         row = up[i, i + 1:]
