@@ -201,3 +201,26 @@ def test_cc_jacobian_equals_kinematics(q):
     from estimators.shape._filter_kernel import cc_jacobian
 
     assert np.array_equal(cc_jacobian(*q), kinematics.jacobian(np.array(q)))
+
+
+def test_written_out_products_round_as_the_blas_ones():
+    """dot3 (fused multiply-adds in ascending k) against numba's ``@`` (BLAS ddot / dgemm)
+    on 3-vectors and 3×3 matrices of mixed scales: the same numbers bit for bit."""
+    import numba
+
+    from estimators.shape._fma import dot3
+
+    @numba.njit
+    def both(a, b, u, v):
+        prod, mine = a @ b, np.empty((3, 3))
+        for i in range(3):
+            for j in range(3):
+                mine[i, j] = dot3(a[i, 0], a[i, 1], a[i, 2], b[0, j], b[1, j], b[2, j])
+        return prod, mine, u @ v, dot3(u[0], u[1], u[2], v[0], v[1], v[2])
+
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        scale = 10.0 ** rng.integers(-8, 9, size=(4, 3))
+        a, b = rng.normal(size=(3, 3)) * scale[0], rng.normal(size=(3, 3)) * scale[1]
+        prod, mine, d_blas, d_mine = both(a, b, rng.normal(size=3) * scale[2], rng.normal(size=3) * scale[3])
+        assert np.array_equal(prod, mine) and d_blas == d_mine

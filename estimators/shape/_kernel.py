@@ -16,6 +16,8 @@ import math
 import numba
 import numpy as np
 
+from ._fma import dot3
+
 
 @numba.njit(cache=True)
 def _cross(a0, a1, a2, b0, b1, b2):
@@ -29,29 +31,10 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
     lengths (3,), length_jac (3, nq), wrap (3,))."""
     n_el = n_sec * k
     nq = 4 * n_el
-    pos = np.zeros((n_el, 3))
-    rot = np.zeros((n_el, 3, 3))
-    axes = np.zeros((n_el, 4, 3))
-    r = np.eye(3)
-    p = np.zeros(3)
-    for i in range(n_el):
-        e, a, b, c = q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]
-        stp = (0.5 * le if i == 0 else le) + e
-        for d in range(3):
-            p[d] += r[d, 2] * stp
-        ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
-        m = np.array([[cb * cc, -cb * sc, sb],
-                      [sa * sb * cc + ca * sc, -sa * sb * sc + ca * cc, -sa * cb],
-                      [-ca * sb * cc + sa * sc, ca * sb * sc + sa * cc, ca * cb]])
-        for d in range(3):
-            axes[i, 0, d] = r[d, 2]
-            axes[i, 1, d] = r[d, 0]
-            axes[i, 2, d] = ca * r[d, 1] + sa * r[d, 2]
-        r = r @ m
-        for d in range(3):
-            axes[i, 3, d] = r[d, 2]
-            pos[i, d] = p[d]
-        rot[i] = r
+    pos = np.empty((n_el, 3))
+    rot = np.empty((n_el, 3, 3))
+    axes = np.empty((n_el, 4, 3))
+    _chain_into(q, le, pos, rot, axes)
     # points: holes (cable-major), then the tip; upstream joints of each
     n_pt = 3 * n_sec + 1
     pts = np.zeros((n_pt, 3))
@@ -71,43 +54,21 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
     jac = np.zeros((n_pt, 3, nq))
     _point_jacobians(jac, axes, pts, pos, last)
     # chords (eq 5)
-    chat = np.zeros((3, n_sec, 3))
-    clen = np.zeros((3, n_sec))
-    dch = np.zeros((3, n_sec, 3, nq))
+    chat = np.empty((3, n_sec, 3))
+    clen = np.empty((3, n_sec))
+    dch = np.empty((3, n_sec, 3, nq))
     lengths = np.zeros(3)
     ljac = np.zeros((3, nq))
     wrap = np.zeros(3)
-    entry = np.array([0.0, 0.0, 1.0])
-    for j in range(3):
-        prev = offsets[j]
-        dprev = entry
-        for mm in range(n_sec):
-            pt = pts[j * n_sec + mm]
-            v0, v1, v2 = pt[0] - prev[0], pt[1] - prev[1], pt[2] - prev[2]
-            ln = math.sqrt(v0 ** 2 + v1 ** 2 + v2 ** 2)
-            clen[j, mm] = ln
-            chat[j, mm, 0], chat[j, mm, 1], chat[j, mm, 2] = v0 / ln, v1 / ln, v2 / ln
-            lengths[j] += ln
-            if mm > 0:
-                out, here, before = dch[j, mm].ravel(), jac[j * n_sec + mm].ravel(), jac[j * n_sec + mm - 1].ravel()
-                for al in range(3 * nq):                  # ∇c = ∇h_m − ∇h_{m−1}
-                    out[al] = here[al] - before[al]
-            else:
-                dch[j, mm] = jac[j * n_sec + mm]
-            for al in range(nq):
-                ljac[j, al] += chat[j, mm, 0] * dch[j, mm, 0, al] + chat[j, mm, 1] * dch[j, mm, 1, al] \
-                    + chat[j, mm, 2] * dch[j, mm, 2, al]
-            x0, x1, x2 = _cross(chat[j, mm, 0], chat[j, mm, 1], chat[j, mm, 2], dprev[0], dprev[1], dprev[2])
-            wrap[j] += math.atan2(math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), chat[j, mm] @ dprev)
-            dprev = chat[j, mm]
-            prev = pts[j * n_sec + mm]
+    _chords_into(pts, jac, offsets, chat, clen, dch, lengths, ljac, wrap)
     # elastic springs, smoothed moment law (law.py)
     grad = np.zeros(nq)
     m_r = np.zeros(n_el)
     curv = np.zeros(n_el)
     f = wrench[:3]
     tip = pts[3 * n_sec]
-    energy = tensions @ lengths - f @ tip
+    energy = dot3(tensions[0], tensions[1], tensions[2], lengths[0], lengths[1], lengths[2]) \
+        - dot3(f[0], f[1], f[2], tip[0], tip[1], tip[2])
     n_last = len(s_tab) - 1
     for i in range(n_el):
         e, a, b, c = q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]
@@ -139,6 +100,80 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
         _hessian_into(hess, np.zeros((n_pt, 3)), np.empty(nq), q, tensions, f, chat, clen, dch, jac, pose, last,
                       m_r, curv, ka, kt)
     return energy, grad, hess, tip.copy(), rot[n_el - 1].copy(), pose, lengths, ljac, wrap
+
+
+@numba.njit(cache=True, _nrt=False)
+def _chain_into(q, le, pos, rot, axes):
+    """The joint chain at q (nq,) into pos (n_el, 3), rot (n_el, 3, 3) (the frame after each
+    joint: R_i = R_{i−1} Rx(a) Ry(b) Rz(c)) and axes (n_el, 4, 3) (slide, x, y, z axis per
+    joint, world). No allocation, no reference counting; R_{i−1} M as BLAS rounds it (_fma)."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    p0, p1, p2 = 0.0, 0.0, 0.0
+    for i in range(pos.shape[0]):
+        e, a, b, c = q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]
+        stp = (0.5 * le if i == 0 else le) + e
+        p0 += r02 * stp
+        p1 += r12 * stp
+        p2 += r22 * stp
+        ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
+        m00, m01, m02 = cb * cc, -cb * sc, sb
+        m10, m11, m12 = sa * sb * cc + ca * sc, -sa * sb * sc + ca * cc, -sa * cb
+        m20, m21, m22 = -ca * sb * cc + sa * sc, ca * sb * sc + sa * cc, ca * cb
+        ax = axes[i]
+        ax[0, 0], ax[0, 1], ax[0, 2] = r02, r12, r22
+        ax[1, 0], ax[1, 1], ax[1, 2] = r00, r10, r20
+        ax[2, 0], ax[2, 1], ax[2, 2] = ca * r01 + sa * r02, ca * r11 + sa * r12, ca * r21 + sa * r22
+        r00, r01, r02 = dot3(r00, r01, r02, m00, m10, m20), dot3(r00, r01, r02, m01, m11, m21), \
+            dot3(r00, r01, r02, m02, m12, m22)
+        r10, r11, r12 = dot3(r10, r11, r12, m00, m10, m20), dot3(r10, r11, r12, m01, m11, m21), \
+            dot3(r10, r11, r12, m02, m12, m22)
+        r20, r21, r22 = dot3(r20, r21, r22, m00, m10, m20), dot3(r20, r21, r22, m01, m11, m21), \
+            dot3(r20, r21, r22, m02, m12, m22)
+        ax[3, 0], ax[3, 1], ax[3, 2] = r02, r12, r22
+        pos[i, 0], pos[i, 1], pos[i, 2] = p0, p1, p2
+        ri = rot[i]
+        ri[0, 0], ri[0, 1], ri[0, 2] = r00, r01, r02
+        ri[1, 0], ri[1, 1], ri[1, 2] = r10, r11, r12
+        ri[2, 0], ri[2, 1], ri[2, 2] = r20, r21, r22
+
+
+@numba.njit(cache=True, _nrt=False)
+def _chords_into(pts, jac, offsets, chat, clen, dch, lengths, ljac, wrap):
+    """Eq 5's chords of the three cables from the holes' points pts (3 n_sec + 1, 3) and
+    Jacobians jac (n_pt, 3, nq): unit chords chat (3, n_sec, 3), lengths clen (3, n_sec),
+    ∇c dch (3, n_sec, 3, nq), and, accumulated into zeros, ℓ (3,), ∂ℓ (3, nq) and the
+    wrap angles η (3,) (entry along +z). No allocation, no reference counting."""
+    n_sec, nq = chat.shape[1], jac.shape[2]
+    for j in range(3):
+        prev = offsets[j]
+        d0, d1, d2 = 0.0, 0.0, 1.0                         # the entry direction, then ĉ_{m−1}
+        for mm in range(n_sec):
+            pt = pts[j * n_sec + mm]
+            v0, v1, v2 = pt[0] - prev[0], pt[1] - prev[1], pt[2] - prev[2]
+            ln = math.sqrt(v0 ** 2 + v1 ** 2 + v2 ** 2)
+            clen[j, mm] = ln
+            h0, h1, h2 = v0 / ln, v1 / ln, v2 / ln
+            chat[j, mm, 0], chat[j, mm, 1], chat[j, mm, 2] = h0, h1, h2
+            lengths[j] += ln
+            out, here = dch[j, mm], jac[j * n_sec + mm]
+            if mm > 0:
+                before = jac[j * n_sec + mm - 1]
+                for d in range(3):                            # ∇c = ∇h_m − ∇h_{m−1}
+                    o, hd, bd = out[d], here[d], before[d]
+                    for al in range(nq):
+                        o[al] = hd[al] - bd[al]
+            else:
+                for d in range(3):
+                    o, hd = out[d], here[d]
+                    for al in range(nq):
+                        o[al] = hd[al]
+            lj, u0, u1, u2 = ljac[j], out[0], out[1], out[2]
+            for al in range(nq):
+                lj[al] += h0 * u0[al] + h1 * u1[al] + h2 * u2[al]
+            x0, x1, x2 = _cross(h0, h1, h2, d0, d1, d2)
+            wrap[j] += math.atan2(math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), dot3(h0, h1, h2, d0, d1, d2))
+            d0, d1, d2 = h0, h1, h2
+            prev = pt
 
 
 @numba.njit(cache=True, _nrt=False)

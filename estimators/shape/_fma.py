@@ -1,0 +1,37 @@
+"""Fused multiply-add (numba intrinsic) and the 3×3 products that round as the BLAS kernels.
+
+numba's ``@`` on a 3×3 matrix or two 3-vectors calls BLAS (dgemm / ddot), ~0.1 µs of call
+and allocation each; the SAFE rod makes ~40 such products per state. OpenBLAS forms each
+entry as fused multiply-adds in ascending k, c = fma(a2, b2, fma(a1, b1, a0 b0)); written
+out in that order here the products give the same numbers bit for bit (checked against
+``@`` in tests/test_shape_observer_kernel.py) without the calls. A plain a0 b0 + a1 b1 + a2 b2
+(numba does not contract it) would round differently.
+"""
+
+from __future__ import annotations
+
+import numba
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+_D = ir.DoubleType()
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    """a b + c rounded once (llvm.fma.f64): float64."""
+    if not all(isinstance(x, types.Float) for x in (a, b, c)):
+        return None
+
+    def codegen(context, builder, sig, args):
+        fn = builder.module.declare_intrinsic("llvm.fma", [_D], ir.FunctionType(_D, [_D, _D, _D]))
+        return builder.call(fn, [context.cast(builder, v, t, types.float64) for v, t in zip(args, sig.args)])
+
+    return types.float64(types.float64, types.float64, types.float64), codegen
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
+def dot3(a0, a1, a2, b0, b1, b2):
+    """a · b of two 3-vectors as BLAS ddot rounds it."""
+    return fma(a2, b2, fma(a1, b1, a0 * b0))
