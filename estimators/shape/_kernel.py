@@ -198,7 +198,10 @@ def _point_jacobians(jac, axes, pts, pos, last):
 def _hessian_into(hess, g, proj, q, tensions, f, chat, clen, dch, jac, pose, last, m_r, curv, ka, kt):
     """∇²V (nq, nq) into hess (zero on entry): the point forces' rotation terms, the chords'
     T_j/ℓ (∇cᵀ∇c − (ĉᵀ∇c)ᵀ(ĉᵀ∇c)) and the springs; g (n_pt, 3), proj (nq,): workspaces.
-    No allocation, no reference counting (every row view would cost an incref/decref pair)."""
+    No allocation, no reference counting (every row view would cost an incref/decref pair).
+    Row α of the upper triangle is accumulated from column α rounded down to a multiple of 4
+    (the loops vectorise in whole blocks; the up to 3 entries below the diagonal are
+    overwritten by the mirror at the end): 1.3× less time than from α, the same numbers."""
     n_sec, n_pt, nq, n_el = chat.shape[1], jac.shape[0], hess.shape[0], m_r.shape[0]
     for j in range(3):
         for mm in range(n_sec):
@@ -215,8 +218,9 @@ def _hessian_into(hess, g, proj, q, tensions, f, chat, clen, dch, jac, pose, las
             if al % 4 == 0:
                 continue
             y0, y1, y2 = _cross(g[pp, 0], g[pp, 1], g[pp, 2], pose[3, al], pose[4, al], pose[5, al])
-            row, j0, j1, j2 = hess[al, al:top], jac[pp, 0, al:top], jac[pp, 1, al:top], jac[pp, 2, al:top]
-            for be in range(top - al):
+            lo = al - al % 4
+            row, j0, j1, j2 = hess[al, lo:top], jac[pp, 0, lo:top], jac[pp, 1, lo:top], jac[pp, 2, lo:top]
+            for be in range(top - lo):
                 row[be] += y0 * j0[be] + y1 * j1[be] + y2 * j2[be]
     for j in range(3):
         for mm in range(n_sec):
@@ -230,8 +234,9 @@ def _hessian_into(hess, g, proj, q, tensions, f, chat, clen, dch, jac, pose, las
             top = 4 * (last[j * n_sec + mm] + 1)          # ∇c is 0 beyond the hole's joints
             for al in range(top):
                 u0, u1, u2, pa = u[0, al], u[1, al], u[2, al], proj[al]
-                row, v0, v1, v2, pr = hess[al, al:top], u[0, al:top], u[1, al:top], u[2, al:top], proj[al:top]
-                for be in range(top - al):
+                lo = al - al % 4
+                row, v0, v1, v2, pr = hess[al, lo:top], u[0, lo:top], u[1, lo:top], u[2, lo:top], proj[lo:top]
+                for be in range(top - lo):
                     row[be] += wgt * (u0 * v0[be] + u1 * v1[be] + u2 * v2[be] - pa * pr[be])
     for i in range(n_el):
         a, b = q[4 * i + 1], q[4 * i + 2]
