@@ -43,17 +43,19 @@ def cholesky_into(a, up, col):
     on stay unwritten); col: workspace (n,). → positive definite. No allocation, no reference
     counting (every row view would cost an atomic incref/decref pair). Four rows m of U per
     pass over s (the same subtractions per entry in ascending m: one load and store of s_i
-    for four products)."""
+    for four products), s from row j rounded down to a multiple of 4 (the up to 3 entries
+    above row j are work only)."""
     n = a.shape[0]
     for j in range(n):
-        s = col[j:]                              # s_i = a_ij − Σ_m L_im L_jm, i >= j
-        w = n - j
+        lo = j - j % 4                           # from a multiple of 4: whole vector blocks
+        s = col[lo:]                             # s_i = a_ij − Σ_m L_im L_jm, i >= j (at s[j − lo])
+        w = n - lo
         for i in range(w):
-            s[i] = a[j + i, j]
+            s[i] = a[lo + i, j]
         m = 0
         while m + 4 <= j:
             l0, l1, l2, l3 = up[m, j], up[m + 1, j], up[m + 2, j], up[m + 3, j]
-            r0, r1, r2, r3 = up[m, j:], up[m + 1, j:], up[m + 2, j:], up[m + 3, j:]
+            r0, r1, r2, r3 = up[m, lo:], up[m + 1, lo:], up[m + 2, lo:], up[m + 3, lo:]
             for i in range(w):
                 v = s[i] - r0[i] * l0
                 v -= r1[i] * l1
@@ -62,18 +64,18 @@ def cholesky_into(a, up, col):
             m += 4
         while m < j:
             ljm = up[m, j]
-            row = up[m, j:]
+            row = up[m, lo:]
             for i in range(w):
                 s[i] -= row[i] * ljm
             m += 1
-        d = s[0]
+        d = s[j - lo]
         if not d > 0.0:
             return False
         d = math.sqrt(d)
         out = up[j, j:]
         out[0] = d
-        for i in range(1, w):
-            out[i] = s[i] / d
+        for i in range(1, n - j):
+            out[i] = s[j - lo + i] / d
     return True
 
 
@@ -108,35 +110,40 @@ def cho_solve(up, rhs):
 def cho_solve_rows(up, xt):
     """Uᵀ U x = b for every row b of xt (m, n), in place. No allocation, no reference counting."""
     m, n = xt.shape
-    for c in range(m):                           # Uᵀ y = b: y_i = (b_i − Σ_{j<i} U_ji y_j) / U_ii,
-        x = xt[c]                                # four j per pass over the rest of x
-        j = 0
-        while j + 4 <= n:
-            v0 = x[j] / up[j, j]
+    j = 0                                        # Uᵀ y = b: y_i = (b_i − Σ_{j<i} U_ji y_j) / U_ii,
+    while j + 4 <= n:                            # four j per pass over the rest of each x
+        d0, d1, d2, d3 = up[j, j], up[j + 1, j + 1], up[j + 2, j + 2], up[j + 3, j + 3]
+        r0, r1, r2, r3 = up[j, j + 4:], up[j + 1, j + 4:], up[j + 2, j + 4:], up[j + 3, j + 4:]
+        for c in range(m):
+            x = xt[c]
+            v0 = x[j] / d0
             x[j + 1] -= up[j, j + 1] * v0
             x[j + 2] -= up[j, j + 2] * v0
             x[j + 3] -= up[j, j + 3] * v0
-            v1 = x[j + 1] / up[j + 1, j + 1]
+            v1 = x[j + 1] / d1
             x[j + 2] -= up[j + 1, j + 2] * v1
             x[j + 3] -= up[j + 1, j + 3] * v1
-            v2 = x[j + 2] / up[j + 2, j + 2]
+            v2 = x[j + 2] / d2
             x[j + 3] -= up[j + 2, j + 3] * v2
-            v3 = x[j + 3] / up[j + 3, j + 3]
+            v3 = x[j + 3] / d3
             x[j], x[j + 1], x[j + 2], x[j + 3] = v0, v1, v2, v3
-            rest, r0, r1, r2, r3 = x[j + 4:], up[j, j + 4:], up[j + 1, j + 4:], up[j + 2, j + 4:], up[j + 3, j + 4:]
+            rest = x[j + 4:]
             for i in range(n - j - 4):
                 y = rest[i] - r0[i] * v0
                 y -= r1[i] * v1
                 y -= r2[i] * v2
                 rest[i] = y - r3[i] * v3
-            j += 4
-        while j < n:
-            v = x[j] / up[j, j]
+        j += 4
+    while j < n:
+        d, row = up[j, j], up[j, j + 1:]
+        for c in range(m):
+            x = xt[c]
+            v = x[j] / d
             x[j] = v
-            rest, row = x[j + 1:], up[j, j + 1:]
+            rest = x[j + 1:]
             for i in range(n - j - 1):
                 rest[i] -= row[i] * v
-            j += 1
+        j += 1
     for i in range(n - 1, -1, -1):               # U x = y: x_i = (y_i − Σ_{j>i} U_ij x_j) / U_ii
         d = up[i, i]
         row = up[i, i + 1:]
@@ -152,13 +159,29 @@ def cho_solve_rows(up, xt):
                 s3 -= u * x3[j]
             xt[c, i], xt[c + 1, i], xt[c + 2, i], xt[c + 3, i] = s0 / d, s1 / d, s2 / d, s3 / d
             c += 4
-        while c < m:
-            x0 = xt[c, i + 1:]
-            s = xt[c, i]
+        if m - c == 3:                           # the rest in one pass too
+            x0, x1, x2 = xt[c, i + 1:], xt[c + 1, i + 1:], xt[c + 2, i + 1:]
+            s0, s1, s2 = xt[c, i], xt[c + 1, i], xt[c + 2, i]
             for j in range(n - i - 1):
-                s -= row[j] * x0[j]
-            xt[c, i] = s / d
-            c += 1
+                u = row[j]
+                s0 -= u * x0[j]
+                s1 -= u * x1[j]
+                s2 -= u * x2[j]
+            xt[c, i], xt[c + 1, i], xt[c + 2, i] = s0 / d, s1 / d, s2 / d
+        elif m - c == 2:
+            x0, x1 = xt[c, i + 1:], xt[c + 1, i + 1:]
+            s0, s1 = xt[c, i], xt[c + 1, i]
+            for j in range(n - i - 1):
+                u = row[j]
+                s0 -= u * x0[j]
+                s1 -= u * x1[j]
+            xt[c, i], xt[c + 1, i] = s0 / d, s1 / d
+        elif m - c == 1:
+            x0 = xt[c, i + 1:]
+            s0 = xt[c, i]
+            for j in range(n - i - 1):
+                s0 -= row[j] * x0[j]
+            xt[c, i] = s0 / d
 
 
 @numba.njit(cache=True)
