@@ -224,3 +224,38 @@ def test_written_out_products_round_as_the_blas_ones():
         a, b = rng.normal(size=(3, 3)) * scale[0], rng.normal(size=(3, 3)) * scale[1]
         prod, mine, d_blas, d_mine = both(a, b, rng.normal(size=3) * scale[2], rng.normal(size=3) * scale[3])
         assert np.array_equal(prod, mine) and d_blas == d_mine
+
+
+@pytest.mark.filterwarnings("ignore:.@. is faster on contiguous arrays")
+@pytest.mark.parametrize("kx", [1, 2, 3, 6])
+def test_written_out_matrix_products_round_as_blas_for_the_filter_shapes(kx):
+    """matmul / dot (_fma) against ``@`` on the filter's small products (P, C, K, R, B with
+    kx free wrench directions), plain and transposed operands: bit for bit."""
+    import numba
+
+    from estimators.shape._fma import dot, matmul
+
+    @numba.njit
+    def pair(a, b, transpose_a, transpose_b):
+        x = a.T if transpose_a else a
+        y = b.T if transpose_b else b
+        return x @ y, matmul(x, y)
+
+    @numba.njit
+    def dots(u, v):
+        return u @ v, dot(u, v)
+
+    rng = np.random.default_rng(kx)
+    shapes = [((3, 3), (3, 3)), ((kx, kx), (kx, 6)), ((6, kx), (kx, 6)), ((kx, 6), (6, kx)), ((kx, 6), (6, 6)),
+              ((6, kx), (kx, kx))]
+    for _ in range(300):
+        for sa, sb in shapes:
+            for ta in (False, True):
+                for tb in (False, True):
+                    a = rng.normal(size=sa[::-1] if ta else sa) * 10.0 ** rng.integers(-6, 7)
+                    b = rng.normal(size=sb[::-1] if tb else sb) * 10.0 ** rng.integers(-6, 7)
+                    want, got = pair(a, b, ta, tb)
+                    assert np.array_equal(want, got), (sa, sb, ta, tb)
+        u, v = rng.normal(size=(2, 6))
+        want, got = dots(u, v)
+        assert want == got

@@ -16,6 +16,7 @@ import numba
 import numpy as np
 
 from .._kernels import jacobian_cs
+from ._fma import matmul
 from ._observer_kernel import NEWTON_TOO_FAR, finish, linearise, solve_static
 
 OK = 0
@@ -77,7 +78,7 @@ def filter_run(times, tip_pos, tip_rot, gauge, predict_first, t_prev, q, x, cov,
         out_wrench[i] = w
         out_tau[i] = cc_jacobian(beta, gamma, lc).T @ w
         out_q[i, 0], out_q[i, 1], out_q[i, 2] = beta, gamma, lc
-        out_cov[i] = basis @ cov @ basis.T
+        out_cov[i] = matmul(matmul(basis, cov), basis.T)
     return OK, times.shape[0], q, x, cov, friction_state
 
 

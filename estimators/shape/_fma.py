@@ -11,6 +11,7 @@ out in that order here the products give the same numbers bit for bit (checked a
 from __future__ import annotations
 
 import numba
+import numpy as np
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
@@ -35,3 +36,32 @@ def fma(typingctx, a, b, c):
 def dot3(a0, a1, a2, b0, b1, b2):
     """a · b of two 3-vectors as BLAS ddot rounds it."""
     return fma(a2, b2, fma(a1, b1, a0 * b0))
+
+
+@numba.njit(cache=True)
+def matmul(a, b):
+    """a (n, k) @ b (k, m) as OpenBLAS's small-matrix dgemm rounds it (any layout of a, b;
+    checked against ``@`` for the filter's shapes, k <= 6): c_ij = fma(a_ik, b_kj, …).
+    A single row or column (n or m = 1) is ``@`` itself (OpenBLAS hands it to dgemv, which
+    rounds otherwise)."""
+    n, k = a.shape
+    m = b.shape[1]
+    if n == 1 or m == 1:
+        return a @ b
+    out = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            s = a[i, 0] * b[0, j]
+            for l in range(1, k):
+                s = fma(a[i, l], b[l, j], s)
+            out[i, j] = s
+    return out
+
+
+@numba.njit(cache=True, _nrt=False)
+def dot(a, b):
+    """a · b (n,) as BLAS ddot rounds it for n <= 6 (ascending fused multiply-adds)."""
+    s = a[0] * b[0]
+    for l in range(1, a.shape[0]):
+        s = fma(a[l], b[l], s)
+    return s

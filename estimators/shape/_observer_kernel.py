@@ -18,6 +18,7 @@ import math
 import numba
 import numpy as np
 
+from ._fma import dot, matmul
 from ._kernel import rod_state
 
 NEWTON_TOO_FAR = 1   # status of linearise: the Newton step bends a joint by more than the limit
@@ -269,7 +270,7 @@ def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas
     proj = jac_b @ sol                                     # [pred | C | G]
     c_mat = proj[:, 1:1 + kx].copy()
     g_mat = proj[:, 1 + kx:]
-    rel = rot.T @ meas_rot
+    rel = matmul(rot.T, meas_rot)
     log_r = so3_log(rel)
     nu = np.empty(6)
     for d in range(3):
@@ -293,11 +294,11 @@ def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas
     q_lin = q + sol[:, 0]
     dq_dx = sol[:, 1:1 + kx].copy()
     # K = P Cᵀ S⁻¹, S = C P Cᵀ + R;  x ← x0 + K (ν − C (x0 − x))
-    pc = p0 @ c_mat.T
-    s_mat = c_mat @ pc + r_mat
+    pc = matmul(p0, c_mat.T)
+    s_mat = matmul(c_mat, pc) + r_mat
     gain = np.linalg.solve(s_mat, pc.T).T.copy()
     dx = x0 + gain @ (nu - c_mat @ (x0 - x)) - x
-    chi2 = nu @ np.linalg.solve(s_mat, nu)
+    chi2 = dot(nu, np.linalg.solve(s_mat, nu))
     return (0, energy, grad, hess, tip, rot, pose, lengths, ljac, wrap, jac_b, q_lin, dq_dx, c_mat, r_mat,
             nu, phi_max, gain, dx, chi2)
 
@@ -305,8 +306,8 @@ def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas
 @numba.njit(cache=True)
 def joseph(p0, gain, c_mat, r_mat):
     """P ← (I − K C) P (I − K C)ᵀ + K R Kᵀ, symmetrised."""
-    a = np.eye(p0.shape[0]) - gain @ c_mat
-    cov = a @ p0 @ a.T + gain @ r_mat @ gain.T
+    a = np.eye(p0.shape[0]) - matmul(gain, c_mat)
+    cov = matmul(matmul(a, p0), a.T) + matmul(matmul(gain, r_mat), gain.T)
     return 0.5 * (cov + cov.T)
 
 
