@@ -259,3 +259,25 @@ def test_written_out_matrix_products_round_as_blas_for_the_filter_shapes(kx):
         u, v = rng.normal(size=(2, 6))
         want, got = dots(u, v)
         assert want == got
+
+
+@pytest.mark.parametrize("shape", [(3, 3), (6, 3), (72, 3), (6, 2), (72, 2), (6, 4)])
+def test_written_out_matrix_vector_products_round_as_blas(shape):
+    """matvec (_fma) against ``@`` (BLAS dgemv) for C-contiguous and transposed matrices."""
+    import numba
+
+    from estimators.shape._fma import matvec
+
+    @numba.njit
+    def pair(a, v):
+        return a @ v, matvec(a, v)
+
+    rng = np.random.default_rng(shape[0] * shape[1])
+    for _ in range(2000):
+        a = rng.normal(size=shape) * 10.0 ** rng.integers(-6, 7)
+        v = rng.normal(size=shape[1]) * 10.0 ** rng.integers(-6, 7)
+        want, got = pair(a, v)
+        assert np.array_equal(want, got)
+        f = np.asfortranarray(a)
+        want, got = pair(f, v)
+        assert np.array_equal(want, got)

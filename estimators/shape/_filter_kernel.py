@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 from .._kernels import jacobian_cs
-from ._fma import matmul
+from ._fma import matmul, matvec
 from ._observer_kernel import NEWTON_TOO_FAR, finish, linearise, solve_static
 
 OK = 0
@@ -64,7 +64,7 @@ def filter_run(times, tip_pos, tip_rot, gauge, predict_first, t_prev, q, x, cov,
             rot, ljac, jac_b, q_lin, dq_dx, c_mat, r_mat = out[5], out[8], out[10], out[11], out[12], out[13], out[14]
             phi_max, gain, dx, chi2 = out[16], out[17], out[18], out[19]
             xi = xi + dx
-            qi = q_lin + dq_dx @ dx
+            qi = q_lin + matvec(dq_dx, dx)
             if it == 0 and chi2 <= gate or np.abs(dx).max() < 1e-5:
                 break
         cov, friction_state, dpose = finish(p0, gain, c_mat, r_mat, ljac, jac_b, qi, q_prev, q_state,
@@ -72,7 +72,7 @@ def filter_run(times, tip_pos, tip_rot, gauge, predict_first, t_prev, q, x, cov,
         x, q, t_prev = xi, qi, t
         # the estimate: CC-equivalent q of the estimated shape (β, γ of the end disc), τ (eq 28)
         w = fixed + basis @ x
-        z = rot[:, 2] + rot @ np.array([dpose[4], -dpose[3], 0.0])    # ω × e_z, ω = dpose[3:]
+        z = rot[:, 2] + matvec(rot, np.array([dpose[4], -dpose[3], 0.0]))    # ω × e_z, ω = dpose[3:]
         beta, gamma = math.atan2(math.hypot(z[0], z[1]), z[2]), math.atan2(z[1], z[0])
         lc = length + _pairwise_sum(q[0::4])
         out_wrench[i] = w

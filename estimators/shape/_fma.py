@@ -65,3 +65,18 @@ def dot(a, b):
     for l in range(1, a.shape[0]):
         s = fma(a[l], b[l], s)
     return s
+
+
+@numba.njit(cache=True)
+def matvec(a, v):
+    """a (n, k) @ v (k,) as OpenBLAS's dgemv rounds it for a C-contiguous a with k = 2 or 3
+    (y_i = fma(a_i0, v_0, a_i1 v_1), then fma(a_i2, v_2, ·); checked against ``@``); ``@``
+    itself for any other a."""
+    n, k = a.shape
+    if not a.flags.c_contiguous or k < 2 or k > 3:
+        return a @ v
+    out = np.empty(n)
+    for i in range(n):
+        y = fma(a[i, 0], v[0], a[i, 1] * v[1])
+        out[i] = fma(a[i, 2], v[2], y) if k == 3 else y
+    return out

@@ -16,7 +16,7 @@ import math
 import numba
 import numpy as np
 
-from ._fma import dot3
+from ._fma import dot3, matvec
 
 
 @numba.njit(cache=True)
@@ -44,7 +44,7 @@ def rod_state(q, n_sec, k, le, offsets, ka, kt, kcb, ip_le, step, m_tab, s_tab, 
         c0, c1, c2 = pos[jj, 0] + rot[jj, 0, 2] * (0.5 * le), pos[jj, 1] + rot[jj, 1, 2] * (0.5 * le), \
             pos[jj, 2] + rot[jj, 2, 2] * (0.5 * le)
         for j in range(3):
-            arm = rot[jj] @ offsets[j]
+            arm = matvec(rot[jj], offsets[j])
             pt = pts[j * n_sec + mm]
             pt[0], pt[1], pt[2] = c0 + arm[0], c1 + arm[1], c2 + arm[2]
             last[j * n_sec + mm] = jj

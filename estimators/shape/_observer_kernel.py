@@ -18,7 +18,7 @@ import math
 import numba
 import numpy as np
 
-from ._fma import dot, matmul
+from ._fma import dot, matmul, matvec
 from ._kernel import rod_state
 
 NEWTON_TOO_FAR = 1   # status of linearise: the Newton step bends a joint by more than the limit
@@ -297,7 +297,7 @@ def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas
     pc = matmul(p0, c_mat.T)
     s_mat = matmul(c_mat, pc) + r_mat
     gain = np.linalg.solve(s_mat, pc.T).T.copy()
-    dx = x0 + gain @ (nu - c_mat @ (x0 - x)) - x
+    dx = x0 + gain @ (nu - matvec(c_mat, x0 - x)) - x
     chi2 = dot(nu, np.linalg.solve(s_mat, nu))
     return (0, energy, grad, hess, tip, rot, pose, lengths, ljac, wrap, jac_b, q_lin, dq_dx, c_mat, r_mat,
             nu, phi_max, gain, dx, chi2)
