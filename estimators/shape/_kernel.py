@@ -201,7 +201,9 @@ def _hessian_into(hess, g, proj, q, tensions, f, chat, clen, dch, jac, pose, las
     No allocation, no reference counting (every row view would cost an incref/decref pair).
     Row α of the upper triangle is accumulated from column α rounded down to a multiple of 4
     (the loops vectorise in whole blocks; the up to 3 entries below the diagonal are
-    overwritten by the mirror at the end): 1.3× less time than from α, the same numbers."""
+    overwritten by the mirror at the end): 1.3× less time than from α, the same numbers.
+    A point without force (the holes of a slack cable, T_j = 0) and a chord without tension
+    are skipped: their terms are ±0, and an entry accumulated from +0 is never −0."""
     n_sec, n_pt, nq, n_el = chat.shape[1], jac.shape[0], hess.shape[0], m_r.shape[0]
     for j in range(3):
         for mm in range(n_sec):
@@ -213,6 +215,8 @@ def _hessian_into(hess, g, proj, q, tensions, f, chat, clen, dch, jac, pose, las
     for d in range(3):
         g[3 * n_sec, d] = -f[d]
     for pp in range(n_pt):
+        if g[pp, 0] == 0.0 and g[pp, 1] == 0.0 and g[pp, 2] == 0.0:
+            continue                                  # a slack cable's hole: adds ±0 only
         top = 4 * (last[pp] + 1)
         for al in range(top):
             if al % 4 == 0:
