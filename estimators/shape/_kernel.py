@@ -233,9 +233,9 @@ def _hessian_into(hess, g, proj, q, tensions, f, chat, clen, dch, jac, pose, las
                 continue
             u = dch[j, mm]
             ch0, ch1, ch2 = chat[j, mm, 0], chat[j, mm, 1], chat[j, mm, 2]
-            for al in range(nq):
-                proj[al] = ch0 * u[0, al] + ch1 * u[1, al] + ch2 * u[2, al]
             top = 4 * (last[j * n_sec + mm] + 1)          # ∇c is 0 beyond the hole's joints
+            for al in range(top):
+                proj[al] = ch0 * u[0, al] + ch1 * u[1, al] + ch2 * u[2, al]
             for al in range(top):
                 u0, u1, u2, pa = u[0, al], u[1, al], u[2, al], proj[al]
                 lo = al - al % 4
