@@ -9,6 +9,8 @@ own model.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.stats import chi2
@@ -113,6 +115,18 @@ def test_moment_table_built_by_blocks_equals_the_whole_array_formulas(law, grid)
         assert np.array_equal(getattr(table, name), want), name
     assert table.matches(law, **{"half_width": 0.01, **grid})
     assert not table.matches(law, **{**{"half_width": 0.01, **grid}, "step": 1e-4})
+
+
+@pytest.mark.parametrize("start, stop, delta", [(-0.0102, 2 * np.pi + 0.0104, 1e-5), (-0.201, 3.202, 5e-5),
+                                                 (-0.0032, 0.5, 3e-6), (0.0, 1.0, 0.1)])
+def test_fine_grid_blocks_equal_numpy_arange(start, stop, delta):
+    from estimators.shape.law import _fine_block
+
+    want = np.arange(start, stop, delta)
+    assert math.ceil((stop - start) / delta) == want.size
+    cuts = sorted({0, 1, 2, 3, min(1000, want.size), want.size // 2, want.size})
+    got = np.concatenate([_fine_block(start, delta, lo, hi) for lo, hi in zip(cuts, cuts[1:]) if hi > lo])
+    assert np.array_equal(got, want)
 
 
 def test_moment_factor_on_a_sorted_grid_equals_the_general_one():

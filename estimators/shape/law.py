@@ -18,6 +18,8 @@ U_h' = m_h and m_h' hold to rounding.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["SmoothedMoment"]
@@ -36,14 +38,10 @@ class SmoothedMoment:
 
     def __init__(self, law, *, half_width: float = 0.01, step: float = 2e-4, beta_max: float = 2 * np.pi) -> None:
         self.law, self.half_width, self.beta_max = law, half_width, beta_max
-        fine = np.arange(-half_width - step, beta_max + half_width + 2 * step, step / 20)
-        cum = _trapezoid_cumulative(law, fine)                        # ∫ m from fine[0]
         grid = np.arange(0.0, beta_max + step, step)
-
-        def integral(b):
-            return np.interp(b, fine, cum)
-
-        mh = (integral(grid + half_width) - integral(grid - half_width)) / (2 * half_width)
+        above, below = _smoothing_integrals(law, -half_width - step, beta_max + half_width + 2 * step, step / 20,
+                                            grid + half_width, grid - half_width)
+        mh = (above - below) / (2 * half_width)
         mh[0] = 0.0                                                   # odd
         mh = np.maximum.accumulate(mh)                                # m_h ↑: running maximum
         self.grid, self.m = grid, mh
@@ -65,28 +63,49 @@ class SmoothedMoment:
         return self.u[k] + self.m[k] * x + 0.5 * s * x * x, m, s
 
 
-_BLOCK = 8192   # fine points per block: the work arrays stay small (cache-resident, no fresh pages)
+_BLOCK = 8192   # fine points per block: the work arrays stay small (no 5 MB arrays, whose first
+#                 touch in huge pages cost up to 0.1 s per build inside a job)
 
 
-def _trapezoid_cumulative(law, fine: np.ndarray) -> np.ndarray:
-    """cum_i = Σ_{l<=i} ½ (m_l + m_{l−1}) (b_l − b_{l−1}), cum_0 = 0, m = E(|b|) b on the
-    ascending fine grid b (N,): the running trapezoid sum, block by block in the same
-    sequence of additions as one cumsum over the whole grid (each block's sum continues
-    from the last value of the block before)."""
-    n = fine.shape[0]
-    cum = np.empty(n)
-    cum[0] = 0.0
+def _fine_block(start: float, delta: float, lo: int, hi: int) -> np.ndarray:
+    """np.arange(start, stop, delta)[lo:hi] without the whole grid: numpy fills x_0 = start,
+    x_1 = start + delta and x_i = start + i ((start + delta) − start) beyond."""
+    out = np.arange(lo, hi, dtype=float)
+    out *= (start + delta) - start
+    out += start
+    if lo <= 1 < hi:
+        out[1 - lo] = start + delta
+    if lo == 0 < hi:
+        out[0] = start
+    return out
+
+
+def _smoothing_integrals(law, start: float, stop: float, delta: float, *queries: np.ndarray) -> list[np.ndarray]:
+    """I(x) = np.interp(x, b, cum) at each ascending query array (Q,), b = np.arange(start,
+    stop, delta) the fine grid, cum_i = Σ_{l<=i} ½ (m_l + m_{l−1}) (b_l − b_{l−1}) (cum_0 = 0,
+    m = E(|b|) b) its running trapezoid sum: block by block, in the same sequence of
+    additions as one cumsum over the whole grid (each block's sum continues from the last
+    value of the block before), each query interpolated in the block holding its bracket
+    b_j <= x < b_{j+1} (np.interp's formula reads only that pair)."""
+    n = math.ceil((stop - start) / delta)                             # np.arange's length
+    out = [np.empty(q.shape[0]) for q in queries]
     work = np.empty(_BLOCK + 1)
     gap = np.empty(_BLOCK)
+    carry = 0.0
     for lo in range(0, n - 1, _BLOCK):
         hi = min(lo + _BLOCK, n - 1)                                  # intervals lo..hi−1
-        b = fine[lo:hi + 1]
+        b = _fine_block(start, delta, lo, hi + 1)
         m = law.moment_factor_sorted(b)
         w, d = work[:hi - lo + 1], gap[:hi - lo]
         np.add(m[1:], m[:-1], out=w[1:])
         w[1:] *= 0.5
         np.subtract(b[1:], b[:-1], out=d)
         w[1:] *= d                                                    # ½ (m_l + m_{l−1}) Δb_l
-        w[0] = cum[lo]
-        np.cumsum(w, out=cum[lo:hi + 1])
-    return cum
+        w[0] = carry
+        cum = np.cumsum(w)
+        carry = cum[-1]
+        for q, res in zip(queries, out):
+            first = 0 if lo == 0 else np.searchsorted(q, b[0])
+            last = q.shape[0] if hi == n - 1 else np.searchsorted(q, b[-1])
+            res[first:last] = np.interp(q[first:last], b, cum)
+    return out
