@@ -4,8 +4,10 @@ One call per sample builds the chain, the point Jacobians, the chord lengths and
 angles, V, ∇V − J_ωᵀM and ∇²V; the numpy path spends ~1.5 ms of call overhead on these
 small arrays. The Hessian's rows are accumulated over contiguous views from index 0 (a loop
 from a non-zero start does not vectorise in numba), in the same order of operations per
-entry. The point Jacobians and the Hessian are filled by allocation-free cores compiled without
-numba's reference counting (``_nrt=False``), the workspaces allocated by :func:`rod_state`.
+entry. The joint chain, the point Jacobians, the chords and the Hessian are filled by
+allocation-free cores compiled without numba's reference counting (``_nrt=False``), the
+workspaces allocated by :func:`rod_state`; its 3×3 and 3-vector products are written out in
+BLAS's rounding (:mod:`._fma`).
 Checked against the numpy path and finite differences in tests/test_shape_estimator.py.
 """
 

@@ -7,8 +7,9 @@ the covariance, the friction state and the shape's pose change. The numpy wrappe
 (cho_factor/cho_solve, np.where, np.diag, np.concatenate) cost more than the arithmetic on
 these small arrays. The Cholesky factorisation and the triangular solves run in allocation-free
 cores compiled without numba's reference counting (``_nrt=False``: no atomic incref/decref for
-every row view); the wrappers allocate. Checked against the numpy formulas in
-tests/test_shape_observer_kernel.py.
+every row view); the wrappers allocate. The filter's small products (P, C, K, R: k <= 6) are
+written out in OpenBLAS's rounding (:mod:`._fma`), without a BLAS call each. Checked against
+the numpy formulas in tests/test_shape_observer_kernel.py.
 """
 
 from __future__ import annotations

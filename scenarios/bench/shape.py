@@ -8,6 +8,8 @@ median of all single updates over the runs, and each observer's worst single upd
 and SAFE-Fz0 also their ``batch`` over the log (one compiled call) against the step-by-step
 Python path around the compiled linearisation (``SAFE._update_reference``), interleaved,
 CPU time (``time.process_time``), medians of ``repeat``; both give the same numbers (checked).
+And the construction: SAFE's smoothed moment table of the law (CPU ms, median), a SAFE
+building its own and one given a shared table (as the observers of one run share it).
 """
 
 from __future__ import annotations
@@ -38,6 +40,20 @@ def _batch_against_reference(make, log, repeat: int) -> dict:
     t_fast, t_ref = statistics.median(fast), statistics.median(ref)
     return {"batch_s": t_fast, "batch_us_per_sample": 1e6 * t_fast / len(log),
             "reference_loop_s": t_ref, "batch_speedup_over_reference": t_ref / t_fast}
+
+
+def _construction(make_table, make_safe, table, repeat: int) -> dict:
+    """Median CPU ms of a moment-table build and of SAFE's constructor with and without a table."""
+    def median_ms(fn):
+        times = []
+        for _ in range(repeat):
+            t0 = time.process_time()
+            fn()
+            times.append(time.process_time() - t0)
+        return 1e3 * statistics.median(times)
+
+    return {"moment_table_build_ms": median_ms(make_table), "SAFE_init_ms": median_ms(make_safe),
+            "SAFE_init_shared_table_ms": median_ms(lambda: make_safe(moment_table=table))}
 
 
 def main(argv=None) -> int:
@@ -84,6 +100,11 @@ def main(argv=None) -> int:
     out["SAFE_over_EIFS"] = out["SAFE_ms_per_update"] / out["EIFS_ms_per_update"]
     for name in ("SAFE", "SAFE-Fz0"):
         out[f"{name}_batch"] = _batch_against_reference(makers[name], log, args.repeat)
+    from estimators.shape.law import SmoothedMoment
+
+    first = SAFE(robot, modulus=LAW)
+    out["construction"] = _construction(lambda: SmoothedMoment(first.rod.law),
+                                        lambda **kw: SAFE(robot, modulus=LAW, **kw), first.rod.moment, args.repeat)
     print(json.dumps(out, indent=1))
     return 0
 
