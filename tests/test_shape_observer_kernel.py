@@ -66,9 +66,10 @@ def test_cholesky_and_solve_equal_lapack():
     assert np.abs(kern.cho_solve(up, rhs) - ref).max() <= 1e-12 * np.abs(ref).max()
 
 
-@pytest.mark.parametrize("n, m", [(1, 1), (5, 3), (24, 4), (72, 7), (33, 6)])
+@pytest.mark.parametrize("n, m", [(1, 1), (4, 2), (5, 3), (7, 1), (8, 5), (24, 4), (72, 7), (73, 7), (75, 3), (33, 6)])
 def test_vectorised_cholesky_and_solve_round_as_the_entry_by_entry_recursions(n, m):
-    """Same operations per entry in the same order: bit for bit (any 4-column remainder)."""
+    """Same operations per entry in the same order: bit for bit (any remainder of the blocks of
+    four rows and four right-hand sides)."""
     a = _spd(n, n + m)
     rhs = np.random.default_rng(n * m).normal(size=(n, m))
     up, ok = kern.cholesky(a)
@@ -200,3 +201,83 @@ def test_cc_jacobian_equals_kinematics(q):
     from estimators.shape._filter_kernel import cc_jacobian
 
     assert np.array_equal(cc_jacobian(*q), kinematics.jacobian(np.array(q)))
+
+
+def test_written_out_products_round_as_the_blas_ones():
+    """dot3 (fused multiply-adds in ascending k) against numba's ``@`` (BLAS ddot / dgemm)
+    on 3-vectors and 3×3 matrices of mixed scales: the same numbers bit for bit."""
+    import numba
+
+    from estimators.shape._fma import dot3
+
+    @numba.njit
+    def both(a, b, u, v):
+        prod, mine = a @ b, np.empty((3, 3))
+        for i in range(3):
+            for j in range(3):
+                mine[i, j] = dot3(a[i, 0], a[i, 1], a[i, 2], b[0, j], b[1, j], b[2, j])
+        return prod, mine, u @ v, dot3(u[0], u[1], u[2], v[0], v[1], v[2])
+
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        scale = 10.0 ** rng.integers(-8, 9, size=(4, 3))
+        a, b = rng.normal(size=(3, 3)) * scale[0], rng.normal(size=(3, 3)) * scale[1]
+        prod, mine, d_blas, d_mine = both(a, b, rng.normal(size=3) * scale[2], rng.normal(size=3) * scale[3])
+        assert np.array_equal(prod, mine) and d_blas == d_mine
+
+
+@pytest.mark.filterwarnings("ignore:.@. is faster on contiguous arrays")
+@pytest.mark.parametrize("kx", [1, 2, 3, 6])
+def test_written_out_matrix_products_round_as_blas_for_the_filter_shapes(kx):
+    """matmul / dot (_fma) against ``@`` on the filter's small products (P, C, K, R, B with
+    kx free wrench directions), plain and transposed operands: bit for bit."""
+    import numba
+
+    from estimators.shape._fma import dot, matmul
+
+    @numba.njit
+    def pair(a, b, transpose_a, transpose_b):
+        x = a.T if transpose_a else a
+        y = b.T if transpose_b else b
+        return x @ y, matmul(x, y)
+
+    @numba.njit
+    def dots(u, v):
+        return u @ v, dot(u, v)
+
+    rng = np.random.default_rng(kx)
+    shapes = [((3, 3), (3, 3)), ((kx, kx), (kx, 6)), ((6, kx), (kx, 6)), ((kx, 6), (6, kx)), ((kx, 6), (6, 6)),
+              ((6, kx), (kx, kx))]
+    for _ in range(300):
+        for sa, sb in shapes:
+            for ta in (False, True):
+                for tb in (False, True):
+                    a = rng.normal(size=sa[::-1] if ta else sa) * 10.0 ** rng.integers(-6, 7)
+                    b = rng.normal(size=sb[::-1] if tb else sb) * 10.0 ** rng.integers(-6, 7)
+                    want, got = pair(a, b, ta, tb)
+                    assert np.array_equal(want, got), (sa, sb, ta, tb)
+        u, v = rng.normal(size=(2, 6))
+        want, got = dots(u, v)
+        assert want == got
+
+
+@pytest.mark.parametrize("shape", [(3, 3), (6, 3), (72, 3), (6, 2), (72, 2), (6, 4)])
+def test_written_out_matrix_vector_products_round_as_blas(shape):
+    """matvec (_fma) against ``@`` (BLAS dgemv) for C-contiguous and transposed matrices."""
+    import numba
+
+    from estimators.shape._fma import matvec
+
+    @numba.njit
+    def pair(a, v):
+        return a @ v, matvec(a, v)
+
+    rng = np.random.default_rng(shape[0] * shape[1])
+    for _ in range(2000):
+        a = rng.normal(size=shape) * 10.0 ** rng.integers(-6, 7)
+        v = rng.normal(size=shape[1]) * 10.0 ** rng.integers(-6, 7)
+        want, got = pair(a, v)
+        assert np.array_equal(want, got)
+        f = np.asfortranarray(a)
+        want, got = pair(f, v)
+        assert np.array_equal(want, got)

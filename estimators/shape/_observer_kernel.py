@@ -7,8 +7,9 @@ the covariance, the friction state and the shape's pose change. The numpy wrappe
 (cho_factor/cho_solve, np.where, np.diag, np.concatenate) cost more than the arithmetic on
 these small arrays. The Cholesky factorisation and the triangular solves run in allocation-free
 cores compiled without numba's reference counting (``_nrt=False``: no atomic incref/decref for
-every row view); the wrappers allocate. Checked against the numpy formulas in
-tests/test_shape_observer_kernel.py.
+every row view); the wrappers allocate. The filter's small products (P, C, K, R: k <= 6) are
+written out in OpenBLAS's rounding (:mod:`._fma`), without a BLAS call each. Checked against
+the numpy formulas in tests/test_shape_observer_kernel.py.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import math
 import numba
 import numpy as np
 
+from ._fma import dot, matmul, matvec
 from ._kernel import rod_state
 
 NEWTON_TOO_FAR = 1   # status of linearise: the Newton step bends a joint by more than the limit
@@ -41,25 +43,41 @@ def cholesky(a):
 def cholesky_into(a, up, col):
     """:func:`cholesky` into up (n, n), zero on entry (rows from the first non-positive pivot
     on stay unwritten); col: workspace (n,). → positive definite. No allocation, no reference
-    counting (every row view would cost an atomic incref/decref pair)."""
+    counting (every row view would cost an atomic incref/decref pair). Four rows m of U per
+    pass over s (the same subtractions per entry in ascending m: one load and store of s_i
+    for four products), s from row j rounded down to a multiple of 4 (the up to 3 entries
+    above row j are work only)."""
     n = a.shape[0]
     for j in range(n):
-        s = col[j:]                              # s_i = a_ij − Σ_m L_im L_jm, i >= j
-        for i in range(n - j):
-            s[i] = a[j + i, j]
-        for m in range(j):
+        lo = j - j % 4                           # from a multiple of 4: whole vector blocks
+        s = col[lo:]                             # s_i = a_ij − Σ_m L_im L_jm, i >= j (at s[j − lo])
+        w = n - lo
+        for i in range(w):
+            s[i] = a[lo + i, j]
+        m = 0
+        while m + 4 <= j:
+            l0, l1, l2, l3 = up[m, j], up[m + 1, j], up[m + 2, j], up[m + 3, j]
+            r0, r1, r2, r3 = up[m, lo:], up[m + 1, lo:], up[m + 2, lo:], up[m + 3, lo:]
+            for i in range(w):
+                v = s[i] - r0[i] * l0
+                v -= r1[i] * l1
+                v -= r2[i] * l2
+                s[i] = v - r3[i] * l3
+            m += 4
+        while m < j:
             ljm = up[m, j]
-            row = up[m, j:]
-            for i in range(n - j):
+            row = up[m, lo:]
+            for i in range(w):
                 s[i] -= row[i] * ljm
-        d = s[0]
+            m += 1
+        d = s[j - lo]
         if not d > 0.0:
             return False
         d = math.sqrt(d)
         out = up[j, j:]
         out[0] = d
         for i in range(1, n - j):
-            out[i] = s[i] / d
+            out[i] = s[j - lo + i] / d
     return True
 
 
@@ -94,15 +112,40 @@ def cho_solve(up, rhs):
 def cho_solve_rows(up, xt):
     """Uᵀ U x = b for every row b of xt (m, n), in place. No allocation, no reference counting."""
     m, n = xt.shape
-    for j in range(n):                           # Uᵀ y = b: y_i = (b_i − Σ_{j<i} U_ji y_j) / U_ii
-        d = up[j, j]
-        row = up[j, j + 1:]
+    j = 0                                        # Uᵀ y = b: y_i = (b_i − Σ_{j<i} U_ji y_j) / U_ii,
+    while j + 4 <= n:                            # four j per pass over the rest of each x
+        d0, d1, d2, d3 = up[j, j], up[j + 1, j + 1], up[j + 2, j + 2], up[j + 3, j + 3]
+        r0, r1, r2, r3 = up[j, j + 4:], up[j + 1, j + 4:], up[j + 2, j + 4:], up[j + 3, j + 4:]
         for c in range(m):
-            v = xt[c, j] / d
-            xt[c, j] = v
-            rest = xt[c, j + 1:]
+            x = xt[c]
+            v0 = x[j] / d0
+            x[j + 1] -= up[j, j + 1] * v0
+            x[j + 2] -= up[j, j + 2] * v0
+            x[j + 3] -= up[j, j + 3] * v0
+            v1 = x[j + 1] / d1
+            x[j + 2] -= up[j + 1, j + 2] * v1
+            x[j + 3] -= up[j + 1, j + 3] * v1
+            v2 = x[j + 2] / d2
+            x[j + 3] -= up[j + 2, j + 3] * v2
+            v3 = x[j + 3] / d3
+            x[j], x[j + 1], x[j + 2], x[j + 3] = v0, v1, v2, v3
+            rest = x[j + 4:]
+            for i in range(n - j - 4):
+                y = rest[i] - r0[i] * v0
+                y -= r1[i] * v1
+                y -= r2[i] * v2
+                rest[i] = y - r3[i] * v3
+        j += 4
+    while j < n:
+        d, row = up[j, j], up[j, j + 1:]
+        for c in range(m):
+            x = xt[c]
+            v = x[j] / d
+            x[j] = v
+            rest = x[j + 1:]
             for i in range(n - j - 1):
                 rest[i] -= row[i] * v
+        j += 1
     for i in range(n - 1, -1, -1):               # U x = y: x_i = (y_i − Σ_{j>i} U_ij x_j) / U_ii
         d = up[i, i]
         row = up[i, i + 1:]
@@ -118,13 +161,29 @@ def cho_solve_rows(up, xt):
                 s3 -= u * x3[j]
             xt[c, i], xt[c + 1, i], xt[c + 2, i], xt[c + 3, i] = s0 / d, s1 / d, s2 / d, s3 / d
             c += 4
-        while c < m:
-            x0 = xt[c, i + 1:]
-            s = xt[c, i]
+        if m - c == 3:                           # the rest in one pass too
+            x0, x1, x2 = xt[c, i + 1:], xt[c + 1, i + 1:], xt[c + 2, i + 1:]
+            s0, s1, s2 = xt[c, i], xt[c + 1, i], xt[c + 2, i]
             for j in range(n - i - 1):
-                s -= row[j] * x0[j]
-            xt[c, i] = s / d
-            c += 1
+                u = row[j]
+                s0 -= u * x0[j]
+                s1 -= u * x1[j]
+                s2 -= u * x2[j]
+            xt[c, i], xt[c + 1, i], xt[c + 2, i] = s0 / d, s1 / d, s2 / d
+        elif m - c == 2:
+            x0, x1 = xt[c, i + 1:], xt[c + 1, i + 1:]
+            s0, s1 = xt[c, i], xt[c + 1, i]
+            for j in range(n - i - 1):
+                u = row[j]
+                s0 -= u * x0[j]
+                s1 -= u * x1[j]
+            xt[c, i], xt[c + 1, i] = s0 / d, s1 / d
+        elif m - c == 1:
+            x0 = xt[c, i + 1:]
+            s0 = xt[c, i]
+            for j in range(n - i - 1):
+                s0 -= row[j] * x0[j]
+            xt[c, i] = s0 / d
 
 
 @numba.njit(cache=True)
@@ -212,7 +271,7 @@ def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas
     proj = jac_b @ sol                                     # [pred | C | G]
     c_mat = proj[:, 1:1 + kx].copy()
     g_mat = proj[:, 1 + kx:]
-    rel = rot.T @ meas_rot
+    rel = matmul(rot.T, meas_rot)
     log_r = so3_log(rel)
     nu = np.empty(6)
     for d in range(3):
@@ -236,11 +295,11 @@ def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas
     q_lin = q + sol[:, 0]
     dq_dx = sol[:, 1:1 + kx].copy()
     # K = P Cᵀ S⁻¹, S = C P Cᵀ + R;  x ← x0 + K (ν − C (x0 − x))
-    pc = p0 @ c_mat.T
-    s_mat = c_mat @ pc + r_mat
+    pc = matmul(p0, c_mat.T)
+    s_mat = matmul(c_mat, pc) + r_mat
     gain = np.linalg.solve(s_mat, pc.T).T.copy()
-    dx = x0 + gain @ (nu - c_mat @ (x0 - x)) - x
-    chi2 = nu @ np.linalg.solve(s_mat, nu)
+    dx = x0 + gain @ (nu - matvec(c_mat, x0 - x)) - x
+    chi2 = dot(nu, np.linalg.solve(s_mat, nu))
     return (0, energy, grad, hess, tip, rot, pose, lengths, ljac, wrap, jac_b, q_lin, dq_dx, c_mat, r_mat,
             nu, phi_max, gain, dx, chi2)
 
@@ -248,8 +307,8 @@ def linearise(q, tensions, gauge, wrench, friction_state, basis, x, x0, p0, meas
 @numba.njit(cache=True)
 def joseph(p0, gain, c_mat, r_mat):
     """P ← (I − K C) P (I − K C)ᵀ + K R Kᵀ, symmetrised."""
-    a = np.eye(p0.shape[0]) - gain @ c_mat
-    cov = a @ p0 @ a.T + gain @ r_mat @ gain.T
+    a = np.eye(p0.shape[0]) - matmul(gain, c_mat)
+    cov = matmul(matmul(a, p0), a.T) + matmul(matmul(gain, r_mat), gain.T)
     return 0.5 * (cov + cov.T)
 
 
