@@ -3,8 +3,10 @@
 numba's ``@`` on a 3×3 matrix or two 3-vectors calls BLAS (dgemm / ddot), ~0.1 µs of call
 and allocation each; the SAFE rod makes ~40 such products per state. OpenBLAS forms each
 entry as fused multiply-adds in ascending k, c = fma(a2, b2, fma(a1, b1, a0 b0)); written
-out in that order here the products give the same numbers bit for bit (checked against
-``@`` in tests/test_shape_observer_kernel.py) without the calls. A plain a0 b0 + a1 b1 + a2 b2
+out in that order here the products give the same numbers bit for bit on this project's
+x86-64 OpenBLAS (its FMA kernels; verified by the x-push comparison), without the calls. Another
+BLAS kernel may order or fuse differently: tests/test_shape_observer_kernel.py checks agreement
+with ``@`` to the rounding bound of a k-term dot product, which holds for any order. A plain a0 b0 + a1 b1 + a2 b2
 (numba does not contract it) would round differently.
 """
 
