@@ -16,6 +16,8 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from ._interp import interp_columns
+
 __all__ = ["SimulatedLc", "DEFAULT_STEP", "shared_batches"]
 
 DEFAULT_STEP = 1e-4  # s, RK4 step (the x-push analytic simulation's)
@@ -115,8 +117,8 @@ class SimulatedLc:
         if hit is not None and hit[0] is self.model and all(map(_same, hit[1], key)):
             return hit[2].copy(), hit[3].copy(), None if hit[4] is None else hit[4].copy()
 
-        def of(x):
-            return lambda times: np.stack([np.interp(times, t, x[:, k]) for k in range(x.shape[1])], axis=1)
+        def of(x):  # np.interp of each column at the stage times, in one compiled pass
+            return lambda times: interp_columns(times, t, x)
 
         traj = self.model.simulate(t, q0, qd0, of(f), of(w), method="RK4", step=self.step, vectorized=True,
                                    start_state=start)
