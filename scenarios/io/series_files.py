@@ -29,14 +29,23 @@ _TIDY_SCHEMA = pa.schema([*((k, pa.dictionary(pa.int32(), pa.string())) for k in
 
 
 def write_group_csv(fh, result, keys: list[str]) -> None:
-    """One group's wide CSV, ROWS_PER_WRITE rows at a time (values as ``repr``: full precision)."""
+    """One group's wide CSV, ROWS_PER_WRITE rows at a time (values as ``repr``: full precision).
+
+    float64 blocks are formatted by :func:`scenarios.io.float_text.format_rows` (the text of
+    ``repr``, compiled); any other block, or one holding a subnormal, by ``repr`` itself."""
+    from scenarios.io.float_text import format_rows  # numba: imported when a CSV is written
+
     t = result.time_of(keys[0])
     w = csv.writer(fh, lineterminator="\n")
     w.writerow([names.TIME_COLUMN, *(names.column(k) for k in keys)])
     for start in range(0, t.size, ROWS_PER_WRITE):
         stop = min(t.size, start + ROWS_PER_WRITE)
         cols = [t[start:stop]] + [read_rows(result.series, k, start, stop) for k in keys]
-        w.writerows(zip(*(map(repr, c.tolist()) for c in cols)))
+        text = format_rows(np.column_stack(cols)) if all(c.dtype == np.float64 for c in cols) else None
+        if text is None:
+            w.writerows(zip(*(map(repr, c.tolist()) for c in cols)))
+        else:
+            fh.write(text)
 
 
 def _tidy_row_group(result, pieces: list[tuple[str, int, int]]) -> pa.Table:
