@@ -159,3 +159,25 @@ def test_dynamic_push_profiles(profile):
     else:   # impulse ∫F dt = 2 F_max τ/π
         assert np.trapezoid(f, t) == pytest.approx(2 * config.force_max_N * 0.1 / np.pi, rel=1e-3)
         assert np.all(f[s > 0.1] == 0.0)
+
+
+def test_simulate_model_equals_its_reference_forcing_bit_for_bit(robot7):
+    """simulate_model's wrench (S, 6), built column by column, against the concatenated
+    [|F|(t) · direction, 0] it replaces: the same trajectory to the last bit (a 3D direction)."""
+    from estimators import AnalyticModel
+
+    config = push_pipeline.PushConfig(preroll_s=0.05, ramp_s=0.2, hold_s=0.05, direction=(0.3, -0.5, 0.8),
+                                      estimators=("IFS",))
+    d = push_pipeline._unit(config.direction)
+    t = np.arange(0.0, 0.3, 1.0 / config.mocap_rate)
+    q = push_pipeline.simulate_model(config, robot7, "constant", d, t)
+    model = AnalyticModel(robot7, modulus="constant", hanging_masses=push_pipeline._weights(config),
+                          include_disc_mass=config.model_disc_mass, friction=config.friction, routing=config.routing)
+
+    def wrench(times):
+        return np.concatenate([push_pipeline.push_profile(config, times)[:, None] * d, np.zeros((len(times), 3))],
+                              axis=1)
+
+    ref = model.simulate(t, model.solve_static(np.zeros(3)), np.zeros(3), np.zeros(3), wrench, method="RK4",
+                         step=1e-4, vectorized=True).q
+    assert q.tobytes() == ref.tobytes()

@@ -316,8 +316,11 @@ def simulate_model(config: PushConfig, robot, law, direction: np.ndarray, t_rel:
                           friction=config.friction, routing=config.routing)
     q0 = model.solve_static(np.zeros(3))
 
-    def wrench(t):  # times (S,) → (S, 6)
-        return np.concatenate([push_profile(config, t)[:, None] * direction, np.zeros((len(t), 3))], axis=1)
+    def wrench(t):  # times (S,) → (S, 6): [|F|(t) · direction, 0], one column at a time
+        push, out = push_profile(config, t), np.zeros((len(t), 6))
+        for a in range(3):
+            np.multiply(push, direction[a], out=out[:, a])
+        return out
 
     traj = model.simulate(t_rel, q0, np.zeros(3), np.zeros(3), wrench, method="RK4", step=1e-4, vectorized=True)
     return traj.q
