@@ -173,3 +173,31 @@ def test_frame_keeper_thins_evenly_within_its_limit(offered):
         assert keeper[0] == 0 and set(np.diff(keeper)) == {keeper.stride} and len(keeper) > 8 // 2
     with pytest.raises(ValueError, match="frame limit"):
         FrameKeeper(limit=1)
+
+
+@pytest.mark.parametrize("budget", [0, 100, 1 << 30])
+def test_spool_reads_the_same_whether_values_wait_in_memory_or_on_disk(monkeypatch, budget):
+    """Appended blocks kept in memory (a budget above the total), all written out at once (0) or
+    part way (100 bytes): the same slices, sizes and order; the copies read do not alias it."""
+    from scenarios.io import spool as spool_module
+    monkeypatch.setattr(spool_module, "BUFFER_BYTES", budget)
+    rng = np.random.default_rng(3)
+    data = {f"force/{ax}/true": rng.normal(size=50) for ax in "xyz"}
+    spool = SeriesSpool()
+    for a in range(0, 50, 13):
+        for key, v in data.items():
+            block = v[a:a + 13].copy()
+            spool.append(key, block)
+            block[:] = np.nan                             # the caller's buffer reused: the spool kept a copy
+    assert list(spool) == list(data)
+    for key, v in data.items():
+        assert spool.size(key) == 50
+        assert np.array_equal(spool.read(key, 7, 31), v[7:31]) and np.array_equal(spool[key], v)
+        spool.read(key, 0, 5)[:] = 0.0
+        assert np.array_equal(spool.read(key, 0, 50), v)
+    if budget == 1 << 30:
+        assert not any(spool._dir.iterdir())               # nothing went to disk
+    spool.append("force/x/true", np.ones(2))             # after reads: appends again
+    assert np.array_equal(spool["force/x/true"], np.r_[data["force/x/true"], 1.0, 1.0])
+    spool.close()
+    assert len(spool) == 0

@@ -7,6 +7,10 @@ dict a :class:`~scenarios.io.results.ScenarioResult` usually holds. Columns are 
 directory, removed with the spool). ``spool[key]`` reads a whole column back; ``read(key,
 start, stop)`` a slice of it, which is how the writers stream it to CSV / Parquet. Key order
 is the order of first ``put`` / ``append``. Pickled, a spool becomes a plain dict.
+
+Appended values wait in memory until all waiting ones exceed :data:`BUFFER_BYTES` (then all
+go to their files): a short run's series never touch the disk, a long run's memory stays
+bounded by that budget.
 """
 
 from __future__ import annotations
@@ -19,9 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SeriesSpool", "read_rows"]
+__all__ = ["SeriesSpool", "read_rows", "BUFFER_BYTES"]
 
 _ITEM = np.dtype(np.float64).itemsize
+BUFFER_BYTES = 8 << 20  # appended values held in memory before they are written out
 
 
 class SeriesSpool(Mapping):
@@ -31,7 +36,9 @@ class SeriesSpool(Mapping):
         self._dir = Path(tempfile.mkdtemp(prefix="ctwin-series-"))
         self._cleanup = weakref.finalize(self, shutil.rmtree, str(self._dir), True)
         self._held: dict[str, np.ndarray] = {}
-        self._files: dict[str, tuple[Path, int]] = {}  # key -> (file, samples written)
+        self._files: dict[str, tuple[Path, int]] = {}  # key -> (file, samples appended)
+        self._waiting: dict[str, list[np.ndarray]] = {}  # key -> appended blocks not yet in the file
+        self._waiting_bytes = 0
         self._order: dict[str, None] = {}
 
     def put(self, key: str, values) -> None:
@@ -49,10 +56,22 @@ class SeriesSpool(Mapping):
         if v.ndim != 1:
             raise ValueError(f"series {key!r}: values must have shape (M,), got {v.shape}")
         path, n = self._files.get(key, (self._dir / f"{len(self._files)}.f64", 0))
-        with open(path, "ab") as fh:
-            v.tofile(fh)
+        self._waiting.setdefault(key, []).append(v.copy())
+        self._waiting_bytes += v.nbytes
         self._files[key] = (path, n + v.size)
         self._order[key] = None
+        if self._waiting_bytes > BUFFER_BYTES:
+            for k in list(self._waiting):
+                self._write_out(k)
+
+    def _write_out(self, key: str) -> None:
+        """Append the waiting blocks of series ``key`` to its file."""
+        blocks = self._waiting.pop(key, [])
+        if blocks:
+            with open(self._files[key][0], "ab") as fh:
+                for b in blocks:
+                    b.tofile(fh)
+                    self._waiting_bytes -= b.nbytes
 
     def size(self, key: str) -> int:
         """Number of samples of series ``key``."""
@@ -68,6 +87,13 @@ class SeriesSpool(Mapping):
         stop = n if stop is None else min(stop, n)
         if stop <= start:
             return np.zeros(0)
+        blocks = self._waiting.get(key)
+        if blocks is not None and blocks[0].size == n:   # all of it in memory, as one block
+            return blocks[0][start:stop].copy()
+        if blocks is not None and not path.exists():    # all in memory: join the blocks once
+            self._waiting[key] = [np.concatenate(blocks)]
+            return self._waiting[key][0][start:stop].copy()
+        self._write_out(key)
         return np.fromfile(path, dtype=np.float64, count=stop - start, offset=start * _ITEM)
 
     def __getitem__(self, key: str) -> np.ndarray:
@@ -89,6 +115,8 @@ class SeriesSpool(Mapping):
         self._cleanup()
         self._held.clear()
         self._files.clear()
+        self._waiting.clear()
+        self._waiting_bytes = 0
         self._order.clear()
 
 
