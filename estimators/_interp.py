@@ -2,9 +2,9 @@
 
 :func:`interp_columns` (times (S,), xp (N,), fp (N, K)) → (S, K) equals
 ``np.stack([np.interp(times, xp, fp[:, k]) for k in range(K)], axis=1)`` bit for bit:
-numpy's arithmetic (slope (fp[j+1] − fp[j]) / (xp[j+1] − xp[j]), value slope·(x − xp[j]) + fp[j],
-the other end if that is NaN, fp[j] at x = xp[j], the end values outside [xp[0], xp[-1]], NaN
-for a NaN time), with the interval found by a pointer that moves forward for increasing
+numpy's arithmetic (slope (fp[j+1] − fp[j]) / (xp[j+1] − xp[j]) once per interval, value
+slope·(x − xp[j]) + fp[j], the other end if that is NaN, fp[j] at x = xp[j], the end values
+outside [xp[0], xp[-1]], NaN for a NaN time), with the interval found by a pointer that moves forward for increasing
 times (a binary search only when a time goes back). The simulated Lc's forcing at the RK4's
 stage times (:mod:`estimators.lc_simulated`) was 9 such interpolations of ~10⁵ times each,
 plus their stacking.
@@ -27,7 +27,7 @@ def interp_columns(times, xp, fp) -> np.ndarray:
         raise ValueError(f"interp_columns: times (S,), xp (N,) and fp (N, K) expected, got {t.shape}, {x.shape}, "
                          f"{f.shape}")
     out = np.empty((t.size, f.shape[1]))
-    _interp_into(t, x, f, out)
+    _interp_into(t, x, f, np.empty((max(x.size - 1, 0), f.shape[1])), out)
     return out
 
 
@@ -57,8 +57,13 @@ def _search(x, xp, j):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _interp_into(t, xp, fp, out):
+def _interp_into(t, xp, fp, slopes, out):
+    """out (S, K) at the times t (S,); slopes (N − 1, K): workspace for each interval's slope
+    (numpy's own expression, computed once per interval as np.interp does for N <= S)."""
     n, k = xp.size, fp.shape[1]
+    for j in range(n - 1):
+        for c in range(k):
+            slopes[j, c] = (fp[j + 1, c] - fp[j, c]) / (xp[j + 1] - xp[j])
     j = 0
     for i in range(t.size):
         x = t[i]
@@ -84,7 +89,7 @@ def _interp_into(t, xp, fp, out):
                 out[i, c] = fp[j, c]
         else:
             for c in range(k):
-                slope = (fp[j + 1, c] - fp[j, c]) / (xp[j + 1] - xp[j])
+                slope = slopes[j, c]
                 v = slope * (x - xp[j]) + fp[j, c]
                 if v != v:                  # NaN from one end: try the other (numpy's order)
                     v = slope * (x - xp[j + 1]) + fp[j + 1, c]
