@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _observer_kernels as _ok
-from .lc_simulated import SimulatedLc
+from .lc_simulated import SimulatedLc, static_equilibrium
 from .measurement import Measurement, MeasurementLog
 from .modulus import PiecewiseLinearModulus
 
@@ -94,7 +94,7 @@ class LcSelector:
             f = np.clip(tensions, 0.0, None)
             key = f.tobytes()
             if key != self._last_nominal[0]:  # a log starting from the same tensions: the same static solve
-                self._last_nominal = (key, float(self.model.solve_static(f)[2]))
+                self._last_nominal = (key, float(static_equilibrium(self.model, f)[2]))
             self._constant_lc = self._last_nominal[1]
         return self._constant_lc
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from ._interp import interp_columns
 
-__all__ = ["SimulatedLc", "DEFAULT_STEP", "shared_batches"]
+__all__ = ["SimulatedLc", "DEFAULT_STEP", "shared_batches", "static_equilibrium"]
 
 DEFAULT_STEP = 1e-4  # s, RK4 step (the x-push analytic simulation's)
 
@@ -30,12 +30,29 @@ _SHARED: list[dict] = []
 def shared_batches():
     """Inside the block, :meth:`SimulatedLc.batch` computes the simulation once per model, step
     and inputs: observers that share a model run the same one on the same log (IFS, EIFS,
-    EFOGM in mode "simulated"). The inputs must not change inside the block."""
+    EFOGM in mode "simulated"); so does :func:`static_equilibrium` its static solve. The
+    inputs must not change inside the block."""
     _SHARED.append({})
     try:
         yield
     finally:
         _SHARED.pop()
+
+
+def static_equilibrium(model, tensions: np.ndarray, wrench: np.ndarray | None = None) -> np.ndarray:
+    """``model.solve_static(tensions, wrench)``, q (3,); inside :func:`shared_batches` solved once
+    per model and inputs (the same bytes) and copied to every caller."""
+    def solve():
+        return model.solve_static(tensions) if wrench is None else model.solve_static(tensions, wrench)
+
+    shared = _SHARED[-1] if _SHARED else None
+    if shared is None:
+        return solve()
+    key = ("static", id(model), tensions.tobytes(), None if wrench is None else wrench.tobytes())
+    hit = shared.get(key)
+    if hit is None or hit[0] is not model:
+        hit = shared[key] = (model, solve())
+    return hit[1].copy()
 
 
 def _interp(t0: float, t1: float, a: np.ndarray, b: np.ndarray):
@@ -71,7 +88,7 @@ class SimulatedLc:
         if f.shape != (3,) or w.shape != (6,):
             raise ValueError(f"tensions (3,) and wrench (6,) expected, got {f.shape} and {w.shape}")
         if self._t is None:
-            self._q, self._qd = self.model.solve_static(f, w), np.zeros(3)
+            self._q, self._qd = static_equilibrium(self.model, f, w), np.zeros(3)
         else:
             if not time > self._t:
                 raise ValueError(f"time = {time!r} must be after the previous sample's {self._t!r}")

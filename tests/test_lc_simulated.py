@@ -90,3 +90,30 @@ def test_shared_batches_compute_once_per_model_and_inputs(ramp, monkeypatch):
     assert lc_simulated._SHARED == []
     LcSelector(model, lc_mode="simulated").q_batch(log)    # outside the block: simulated again
     assert len(calls) == 3
+
+
+def test_shared_batches_solve_each_static_start_once(ramp, monkeypatch):
+    """The simulated and constant modes' static solve of the first sample: once per model and
+    inputs inside shared_batches (the same q as alone), again for other tensions or another
+    model, and per call outside the block."""
+    from estimators import lc_simulated
+
+    _, log, model = ramp
+    alone = {m: LcSelector(model, lc_mode=m).q_batch(log) for m in ("simulated", "constant")}
+    calls = []
+    solve = type(model).solve_static
+    monkeypatch.setattr(type(model), "solve_static",
+                        lambda self, *a, **k: calls.append((self, len(a) + len(k))) or solve(self, *a, **k))
+    other = AnalyticModel(model.params, modulus="constant", friction=False)
+    heavier = MeasurementLog(time=log.time, tip_position=log.tip_position, tip_rotation=log.tip_rotation,
+                             tensions=log.tensions + 0.5, true_wrench=log.true_wrench)
+    with lc_simulated.shared_batches():
+        for mode in ("simulated", "constant"):
+            for _ in range(3):
+                np.testing.assert_array_equal(LcSelector(model, lc_mode=mode).q_batch(log), alone[mode])
+        LcSelector(model, lc_mode="constant").q_batch(heavier)
+        LcSelector(other, lc_mode="constant").q_batch(log)
+    assert [n for _, n in calls] == [2, 1, 1, 1] and calls[3][0] is other
+    for _ in range(2):
+        LcSelector(model, lc_mode="constant").q_batch(log)
+    assert len(calls) == 6

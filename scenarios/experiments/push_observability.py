@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from estimators.lc_simulated import shared_batches
 from estimators.observability import (SENSORS, direction_name, noisy_log, observability, propagated_covariances,
                                       stationary_log)
 
@@ -100,19 +101,20 @@ def observability_summary(config, run, observers: dict, peak_error: dict, peak_c
     linearised = {key: observers[key] for key in peak_error if key not in peak_covariance}
     predicted = propagated_covariances(linearised, still, start, **noise)
     out: dict = {}
-    for key, err in peak_error.items():
-        measured = _measured_spread(err, run.t[mask])
-        if key in peak_covariance:   # SAFE, SAFE-Fz0: the filter's own covariance at the peak
-            entry = _entry({"total": peak_covariance[key]}, rot[:, 2], None, measured)
-        else:
-            samples = None   # simulated Lc: no Monte-Carlo (its online RK4 would be ~half the report's time)
-            try:
-                if key.lc_mode != "simulated":
-                    samples = observers[key].batch(noisy).wrench[start:, :3]
-            except ValueError:   # a gauge's noise below the observers' tension tolerance
-                pass
-            entry = _entry(predicted[key], rot[:, 2], samples, measured)
-        out.setdefault(key.estimator, {})[key.lc_mode] = entry
+    with shared_batches():   # the constant Lc's static solve once for the observers sharing a model
+        for key, err in peak_error.items():
+            measured = _measured_spread(err, run.t[mask])
+            if key in peak_covariance:   # SAFE, SAFE-Fz0: the filter's own covariance at the peak
+                entry = _entry({"total": peak_covariance[key]}, rot[:, 2], None, measured)
+            else:
+                samples = None   # simulated Lc: no Monte-Carlo (its online RK4 would be ~half the report's time)
+                try:
+                    if key.lc_mode != "simulated":
+                        samples = observers[key].batch(noisy).wrench[start:, :3]
+                except ValueError:   # a gauge's noise below the observers' tension tolerance
+                    pass
+                entry = _entry(predicted[key], rot[:, 2], samples, measured)
+            out.setdefault(key.estimator, {})[key.lc_mode] = entry
     return out
 
 
