@@ -201,3 +201,22 @@ def test_spool_reads_the_same_whether_values_wait_in_memory_or_on_disk(monkeypat
     assert np.array_equal(spool["force/x/true"], np.r_[data["force/x/true"], 1.0, 1.0])
     spool.close()
     assert len(spool) == 0
+
+
+def test_error_columns_give_the_sums_of_the_masked_error_bit_for_bit():
+    """ErrorStats over error_columns (one evaluation, several masks) against the masked error's
+    own columns summed one by one (the former add): the same sums, squares, maxima and |ΔF|."""
+    rng = np.random.default_rng(4)
+    err = rng.normal(size=(3001, 3)) * [1.0, 1e-3, 30.0]
+    cols = push_stream.error_columns(err)
+    assert cols[3].tobytes() == np.linalg.norm(err, axis=1).tobytes()
+    for mask in (np.ones(3001, bool), rng.random(3001) < 0.3, np.arange(3001) > 2900):
+        e = err[mask]
+        ref = [np.abs(e[:, a]) for a in range(3)] + [np.linalg.norm(e, axis=1)]
+        stats = push_stream.ErrorStats()
+        stats.add_columns(cols, mask)
+        stats.add(err, mask)
+        assert stats.n == 2 * e.shape[0]
+        assert stats.abs_sum.tobytes() == (2 * np.array([c.sum() for c in ref])).tobytes()
+        assert stats.sq_sum.tobytes() == (2 * np.array([(c ** 2).sum() for c in ref])).tobytes()
+        assert stats.max.tobytes() == np.array([c.max() for c in ref]).tobytes()

@@ -25,7 +25,7 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.results import ScenarioResult
 from scenarios.io.spool import SeriesSpool
 
-__all__ = ["SEGMENT", "ErrorStats", "CovarianceStats", "Streamed", "estimate_and_score", "lab_series",
+__all__ = ["SEGMENT", "ErrorStats", "error_columns", "CovarianceStats", "Streamed", "estimate_and_score", "lab_series",
            "summary", "to_result", "stream_scores"]
 
 SEGMENT = 4096  # samples per segment (34 s at the default 120 Hz)
@@ -41,12 +41,15 @@ class ErrorStats:
 
     def add(self, error: np.ndarray, mask: np.ndarray) -> None:
         """error (M, 3) N, mask (M,) bool: the samples that count."""
-        e = error[mask]
-        if e.shape[0] == 0:
+        self.add_columns(error_columns(error), mask)
+
+    def add_columns(self, columns: np.ndarray, mask: np.ndarray) -> None:
+        """:meth:`add` of the error's :func:`error_columns` (4, M) (one evaluation for several masks)."""
+        cols = np.ascontiguousarray(columns[:, mask])
+        if cols.shape[1] == 0:
             return
-        # |e_x|, |e_y|, |e_z|, |ΔF|, each summed as one column (numpy's pairwise sum, as np.mean)
-        cols = [np.abs(e[:, a]) for a in range(3)] + [np.linalg.norm(e, axis=1)]
-        self.n += e.shape[0]
+        # each of |e_x|, |e_y|, |e_z|, |ΔF| summed as one contiguous column (numpy's pairwise sum, as np.mean)
+        self.n += cols.shape[1]
         self.abs_sum += [c.sum() for c in cols]
         self.sq_sum += [(c ** 2).sum() for c in cols]
         self.max = np.maximum(self.max, [c.max() for c in cols])
@@ -59,6 +62,14 @@ class ErrorStats:
         return {"mae": {k: float(v) for k, v in zip(keys, self.abs_sum / self.n)},
                 "rms": {k: float(v) for k, v in zip(keys, np.sqrt(self.sq_sum / self.n))},
                 "max": {k: float(v) for k, v in zip(keys, self.max)}}
+
+
+def error_columns(error: np.ndarray) -> np.ndarray:
+    """(4, M) |e_x|, |e_y|, |e_z|, |ΔF| N of the error (M, 3) N, each row contiguous."""
+    cols = np.empty((4, error.shape[0]))
+    np.abs(error.T, out=cols[:3])
+    cols[3] = np.linalg.norm(error, axis=1)
+    return cols
 
 
 class CovarianceStats:
@@ -170,13 +181,14 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
             with stage(f"estimate: {label}"):
                 out = obs.batch(seg, reset=start == 0)
             err = out.wrench[:, :3] - err_f
+            cols = error_columns(err)
             for m, mask in masks.items():
-                errors[key][m].add(err, mask[start:stop])
+                errors[key][m].add_columns(cols, mask[start:stop])
             if report is not None:
                 report.add(key, start, err, out)
             for a, ax in enumerate(AXES):
                 spool.append(names.force(ax, label), out.wrench[:, a])  # error = this − force/<ax>/true
-            spool.append(names.error_norm(key.estimator, key.lc_mode), np.linalg.norm(err, axis=1))
+            spool.append(names.error_norm(key.estimator, key.lc_mode), cols[3])   # |ΔF|
             cov = getattr(out, "covariance", None)
             if cov is not None:  # an observer reporting its covariance (SAFE)
                 consistency.setdefault(key, CovarianceStats()).add(cov, err, run.window[start:stop])
@@ -201,9 +213,9 @@ def stream_scores(run, log, observers: dict, segment: int = SEGMENT) -> dict:
     for start, stop in _segments(n, segment):
         seg = log.segment(start, stop)
         for key, obs in observers.items():
-            err = obs.batch(seg, reset=start == 0).wrench[:, :3] - true_f[start:stop]
+            cols = error_columns(obs.batch(seg, reset=start == 0).wrench[:, :3] - true_f[start:stop])
             for m, mask in masks.items():
-                errors[key][m].add(err, mask[start:stop])
+                errors[key][m].add_columns(cols, mask[start:stop])
     return _scores(errors)
 
 
