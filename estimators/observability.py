@@ -27,6 +27,7 @@ it out.
 from __future__ import annotations
 
 import copy
+import copyreg
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -239,9 +240,64 @@ def propagated_covariances(observers: dict, log: MeasurementLog, start: int, *, 
 
 
 def _copy(observer):
-    """A deep copy of ``observer`` (its state after the samples it has seen) sharing its model."""
+    """A deep copy of ``observer`` (its state after the samples it has seen) sharing its model:
+    ``copy.deepcopy(observer, {id(model): model})``, built by :func:`_deep_copy`."""
     model = getattr(observer, "model", None)
-    return copy.deepcopy(observer, {} if model is None else {id(model): model})
+    return _deep_copy(observer, {} if model is None else {id(model): model})
+
+
+_ATOMIC = frozenset({int, float, bool, str, bytes, complex, type(None)})
+_COPY_HOOKS = ("__deepcopy__", "__reduce_ex__", "__reduce__", "__getstate__", "__setstate__", "__getnewargs__",
+               "__getnewargs_ex__")
+_PLAIN: dict[type, bool] = {}   # class -> copy.deepcopy rebuilds its instances as cls.__new__(cls) + their __dict__
+_MISSING = object()
+
+
+def _plain(cls: type) -> bool:
+    """True if ``copy.deepcopy`` copies instances of ``cls`` through ``object.__reduce_ex__``: a
+    new instance and a deep copy of the __dict__ (no slots, no builtin base, no copy or pickle hooks)."""
+    if cls not in _PLAIN:
+        _PLAIN[cls] = (cls not in copyreg.dispatch_table
+                       and all(b is object or (b.__module__ != "builtins" and "__slots__" not in vars(b))
+                               for b in cls.__mro__)
+                       and all(getattr(cls, h, None) is getattr(object, h, None) for h in _COPY_HOOKS))
+    return _PLAIN[cls]
+
+
+def _deep_copy(obj, memo: dict):
+    """``copy.deepcopy(obj, memo)``, the same graph (what is shared stays shared, every numeric
+    array copied in its own memory order) with less Python per object for what an observer
+    holds: plain instances, dicts, lists, tuples, numeric arrays, atoms; anything else is
+    left to ``copy.deepcopy`` with the same memo."""
+    cls = type(obj)
+    if cls in _ATOMIC:
+        return obj
+    key = id(obj)
+    done = memo.get(key, _MISSING)
+    if done is not _MISSING:
+        return done
+    if cls is np.ndarray and not obj.dtype.hasobject:
+        y = memo[key] = obj.copy(order="K")          # ndarray.__deepcopy__ of a numeric array
+    elif cls is dict:
+        y = memo[key] = {}
+        for k, v in obj.items():
+            y[k if type(k) in _ATOMIC else _deep_copy(k, memo)] = v if type(v) in _ATOMIC else _deep_copy(v, memo)
+    elif cls is list:
+        y = memo[key] = []
+        y.extend(_deep_copy(v, memo) for v in obj)
+    elif cls is tuple:
+        items = [_deep_copy(v, memo) for v in obj]
+        done = memo.get(key, _MISSING)               # reached again through its own items
+        if done is not _MISSING:
+            return done
+        y = memo[key] = obj if all(a is b for a, b in zip(items, obj)) else tuple(items)
+    elif _plain(cls):
+        y = memo[key] = cls.__new__(cls)
+        if obj.__dict__:
+            y.__dict__.update(_deep_copy(obj.__dict__, memo))
+    else:
+        y = copy.deepcopy(obj, memo)
+    return y
 
 
 def direction_name(direction, disc_axis) -> str:

@@ -194,3 +194,71 @@ def test_propagated_covariances_equal_a_full_batch_per_perturbed_log():
             assert np.array_equal(fast[key][name], ref[name]), (key, name)
     assert all(np.array_equal(propagated_covariance(obs, log, 12, **NOISE)["total"], fast[key]["total"])
                for key, obs in list(observers.items())[:2])
+
+
+class _Slotted:
+    __slots__ = ("a",)
+
+    def __init__(self, a):
+        self.a = a
+
+
+class _Plain:
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+
+def _same_graph(a, b, seen=None):
+    """a and b equal structure and values, b sharing nothing mutable with a but the model."""
+    import copy
+    if isinstance(a, np.ndarray):
+        assert type(b) is np.ndarray and a.dtype == b.dtype and a.shape == b.shape
+        assert a.tobytes() == b.tobytes() and (a.size == 0 or not np.shares_memory(a, b))
+    elif isinstance(a, dict):
+        assert list(a) == list(b) and (a is not b or not a)
+        for k in a:
+            _same_graph(a[k], b[k])
+    elif isinstance(a, (list, tuple)):
+        assert type(a) is type(b) and len(a) == len(b)
+        for u, v in zip(a, b):
+            _same_graph(u, v)
+    elif hasattr(a, "__dict__") and not isinstance(a, AnalyticModel):
+        assert type(a) is type(b) and a is not b
+        _same_graph(vars(a), vars(b))
+    else:
+        assert a == b or a is b or copy.deepcopy(a) == b
+
+
+def test_observer_copy_is_deepcopy_sharing_the_model():
+    """estimators.observability._copy against copy.deepcopy(observer, {id(model): model}): the
+    same graph (shared parts shared once, arrays in their memory order, slots and copy hooks
+    through deepcopy) and, for every observer after some samples, the same continuation."""
+    import copy
+    from estimators.observability import _copy, _deep_copy
+    shared = np.arange(6.0).reshape(2, 3)
+    box = [1, 2]
+    graph = _Plain(a=shared, b=shared[:, 1], c=(box, box, 3.0), d={"x": np.asfortranarray(shared), 2: "s"},
+                   e=_Slotted(np.ones(2)), f=(1, "a"), g=np.array([None, 1], dtype=object), h=box)
+    graph.self = graph
+    out = _deep_copy(graph, {})
+    ref = copy.deepcopy(graph)
+    assert out.self is out and out.a is not shared and out.c[0] is out.c[1] is out.h and out.f is graph.f
+    assert out.d["x"].flags.f_contiguous and type(out.e) is _Slotted and out.e.a is not graph.e.a
+    assert out.b.strides == ref.b.strides and out.d["x"].strides == ref.d["x"].strides
+    for name in ("a", "b", "d"):
+        _same_graph(getattr(graph, name), getattr(out, name))
+        _same_graph(getattr(ref, name), getattr(out, name))
+    p, r, f, w, q = paper_peak()
+    model = AnalyticModel(ROBOT)
+    log = stationary_log(p, r, f, rate=120.0, duration=0.3, wrench=w, q=q)
+    from estimators.shape import SAFE
+    observers = [cls(model, lc_mode=mode, q_source="orientation") for cls in (IFS, EIFS, EFOGM)
+                 for mode in ("constant", "simulated", "measured")] + [SAFE(model)]
+    for obs in observers:
+        obs.batch(log.segment(0, 12), reset=True)
+        own = getattr(obs, "model", None)   # SAFE keeps its own rod: copied whole
+        fast, slow = _copy(obs), copy.deepcopy(obs, {} if own is None else {id(own): own})
+        assert fast is not obs and (own is None or fast.model is own)
+        _same_graph(obs, fast)
+        rest = log.segment(12, len(log))
+        assert fast.batch(rest, reset=False).wrench.tobytes() == slow.batch(rest, reset=False).wrench.tobytes()
