@@ -217,7 +217,13 @@ class AnalyticModel:
 
     def total_tensions(self, tensions):
         """F_tot = tensions + m_j g, (..., 3) N: what pulls the cables at rest."""
-        return np.asarray(tensions, dtype=float) + self._weights
+        t = np.asarray(tensions, dtype=float)
+        if t.ndim != 2 or t.shape[0] < 64 or t.shape[1] != 3:
+            return t + self._weights
+        out = np.empty(t.shape)   # a long (S, 3) series (the RK4's stage times): column by column, the same sums
+        for j in range(3):
+            np.add(t[:, j], self._weights[j], out=out[:, j])
+        return out
 
     def static_tensions(self, q, wrench=None):
         """Eq 30: actuator tensions (..., 3) N holding q under wrench Fe (..., 6), at rest.
