@@ -76,6 +76,7 @@ def test_group_csv_equals_the_repr_writer_in_blocks_and_fallbacks(monkeypatch):
     """Blocks of rows (the block size does not show), a block with a subnormal and a
     non-float64 column (both written by repr) give the same bytes."""
     monkeypatch.setattr(series_files, "ROWS_PER_WRITE", 7)
+    monkeypatch.setattr(series_files, "COMPILED_CELLS", 25)   # full blocks (7 x 4) compiled, the last (5 x 4) by repr
     rng = np.random.default_rng(2)
     n = 40
     series = {"force/x/true": rng.normal(size=n), "force/x/IFS/constant": rng.normal(size=n) * 1e-7,

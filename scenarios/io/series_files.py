@@ -20,9 +20,10 @@ import pyarrow.parquet as pq
 from scenarios.io import names
 from scenarios.io.spool import read_rows
 
-__all__ = ["write_group_csv", "write_tidy", "atomic_stream", "ROWS_PER_WRITE", "ROW_GROUP"]
+__all__ = ["write_group_csv", "write_tidy", "atomic_stream", "ROWS_PER_WRITE", "ROW_GROUP", "COMPILED_CELLS"]
 
 ROWS_PER_WRITE = 1 << 11  # CSV rows formatted at a time (~60 columns: ~4 MB of Python floats)
+COMPILED_CELLS = 1 << 14  # values in a block from which the compiled formatter writes it
 ROW_GROUP = 1 << 17  # long-form rows per Parquet row group (~4 MB of buffers)
 _TIDY_SCHEMA = pa.schema([*((k, pa.dictionary(pa.int32(), pa.string())) for k in ("group", "quantity", "unit", "source")),
                           ("time_s", pa.float64()), ("value", pa.float64())])
@@ -31,17 +32,20 @@ _TIDY_SCHEMA = pa.schema([*((k, pa.dictionary(pa.int32(), pa.string())) for k in
 def write_group_csv(fh, result, keys: list[str]) -> None:
     """One group's wide CSV, ROWS_PER_WRITE rows at a time (values as ``repr``: full precision).
 
-    float64 blocks are formatted by :func:`scenarios.io.float_text.format_rows` (the text of
-    ``repr``, compiled); any other block, or one holding a subnormal, by ``repr`` itself."""
-    from scenarios.io.float_text import format_rows  # numba: imported when a CSV is written
-
+    float64 blocks of at least COMPILED_CELLS values are formatted by
+    :func:`scenarios.io.float_text.format_rows` (the text of ``repr``, compiled; a process that
+    writes only small files never starts the JIT); any other block, or one holding a
+    subnormal, by ``repr`` itself."""
     t = result.time_of(keys[0])
     w = csv.writer(fh, lineterminator="\n")
     w.writerow([names.TIME_COLUMN, *(names.column(k) for k in keys)])
     for start in range(0, t.size, ROWS_PER_WRITE):
         stop = min(t.size, start + ROWS_PER_WRITE)
         cols = [t[start:stop]] + [read_rows(result.series, k, start, stop) for k in keys]
-        text = format_rows(np.column_stack(cols)) if all(c.dtype == np.float64 for c in cols) else None
+        text = None
+        if (stop - start) * len(cols) >= COMPILED_CELLS and all(c.dtype == np.float64 for c in cols):
+            from scenarios.io.float_text import format_rows  # numba: imported for a large block only
+            text = format_rows(np.column_stack(cols))
         if text is None:
             w.writerows(zip(*(map(repr, c.tolist()) for c in cols)))
         else:
