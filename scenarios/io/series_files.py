@@ -23,7 +23,7 @@ from scenarios.io.spool import read_rows
 __all__ = ["write_group_csv", "write_tidy", "atomic_stream", "ROWS_PER_WRITE", "ROW_GROUP", "COMPILED_CELLS"]
 
 ROWS_PER_WRITE = 1 << 11  # CSV rows formatted at a time (~60 columns: ~4 MB of Python floats)
-COMPILED_CELLS = 1 << 14  # values in a block from which the compiled formatter writes it
+COMPILED_CELLS = 1 << 12  # values in a block from which the compiled formatter writes it
 ROW_GROUP = 1 << 17  # long-form rows per Parquet row group (~4 MB of buffers)
 _TIDY_SCHEMA = pa.schema([*((k, pa.dictionary(pa.int32(), pa.string())) for k in ("group", "quantity", "unit", "source")),
                           ("time_s", pa.float64()), ("value", pa.float64())])
@@ -32,7 +32,7 @@ _TIDY_SCHEMA = pa.schema([*((k, pa.dictionary(pa.int32(), pa.string())) for k in
 def write_group_csv(fh, result, keys: list[str]) -> None:
     """One group's wide CSV, ROWS_PER_WRITE rows at a time (values as ``repr``: full precision).
 
-    float64 blocks of at least COMPILED_CELLS values are formatted by
+    float64 blocks of at least COMPILED_CELLS (4096) values are formatted by
     :func:`scenarios.io.float_text.format_rows` (the text of ``repr``, compiled; a process that
     writes only small files never starts the JIT); any other block, or one holding a
     subnormal, by ``repr`` itself."""
