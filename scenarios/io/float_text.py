@@ -77,6 +77,9 @@ _U1, _U2, _U4, _U10 = np.uint64(1), np.uint64(2), np.uint64(4), np.uint64(10)
 _S32, _S52, _S63 = np.uint64(32), np.uint64(52), np.uint64(63)
 _FRAC = np.uint64((1 << 52) - 1)
 _C_MIN_U = np.uint64(_C_MIN)
+_U100 = np.uint64(100)
+_PAIRS = np.frombuffer("".join(f"{i:02d}" for i in range(100)).encode("ascii"), dtype=np.uint8).copy()  # "00".."99"
+_POW10 = np.array([10 ** i for i in range(18)], dtype=np.uint64)
 
 
 @njit(cache=True, _nrt=False)
@@ -138,10 +141,18 @@ def _shortest(c, q, k_even, k_pow2, h_even, h_pow2, g_hi, g_lo, k_lo):
 
 @njit(cache=True, _nrt=False)
 def _put_digits(buf, pos, f, nd):
-    """The nd decimal digits of f into buf[pos:pos + nd]."""
-    for j in range(nd - 1, -1, -1):
-        buf[pos + j] = 48 + np.uint8(f % _U10)
-        f //= _U10
+    """The nd decimal digits of f into buf[pos:pos + nd], two at a time."""
+    j = pos + nd
+    while f >= _U100:
+        r = np.int64(f % _U100)
+        f //= _U100
+        j -= 2
+        buf[j], buf[j + 1] = _PAIRS[2 * r], _PAIRS[2 * r + 1]
+    if f >= _U10:
+        r = np.int64(f)
+        buf[j - 2], buf[j - 1] = _PAIRS[2 * r], _PAIRS[2 * r + 1]
+    else:
+        buf[j - 1] = 48 + np.uint8(f)
     return pos + nd
 
 
@@ -172,10 +183,9 @@ def _put(buf, pos, bits, k_even, k_pow2, h_even, h_pow2, g_hi, g_lo, k_lo):
     while f % _U10 == np.uint64(0):
         f //= _U10
         e += 1
-    nd, p = 1, np.uint64(10)
-    while nd < 20 and f >= p:
-        nd += 1
-        p *= _U10
+    nd = 17                                          # f < 10^17 (v·10^−k < 10·2^53)
+    while nd > 1 and f < _POW10[nd - 1]:
+        nd -= 1
     decpt = nd + e                                   # v = 0.d₁d₂…d_nd · 10^decpt
     if decpt <= -4 or decpt > 16:                    # d₁[.d₂…]e±XX
         end = _put_digits(buf, pos + 1, f, nd)       # leaves room for the point
