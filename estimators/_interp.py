@@ -4,8 +4,8 @@
 ``np.stack([np.interp(times, xp, fp[:, k]) for k in range(K)], axis=1)`` bit for bit:
 numpy's arithmetic (slope (fp[j+1] − fp[j]) / (xp[j+1] − xp[j]) once per interval, value
 slope·(x − xp[j]) + fp[j], the other end if that is NaN, fp[j] at x = xp[j], the end values
-outside [xp[0], xp[-1]], NaN for a NaN time), with the interval found by a pointer that moves forward for increasing
-times (a binary search only when a time goes back). The simulated Lc's forcing at the RK4's
+outside [xp[0], xp[-1]], NaN for a NaN time), with the interval found by a pointer that moves
+forward for increasing times (a binary search only when a time goes back). The simulated Lc's forcing at the RK4's
 stage times (:mod:`estimators.lc_simulated`) was 9 such interpolations of ~10⁵ times each,
 plus their stacking.
 """

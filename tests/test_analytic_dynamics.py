@@ -236,7 +236,9 @@ def test_total_tensions_of_a_long_series_equal_the_broadcast_sum():
     rng = np.random.default_rng(5)
     r = rng.normal(size=(500, 3))
     r[3] = -0.0
-    for t in (np.broadcast_to(np.zeros(3), (700, 3)), r, np.asfortranarray(r), r[::2], r[:10], r[0], r.reshape(50, 10, 3)):
+    inputs = (np.broadcast_to(np.zeros(3), (700, 3)), r, np.asfortranarray(r), r[::2], r[:10], r[0],
+              r.reshape(50, 10, 3))
+    for t in inputs:
         out = model.total_tensions(t)
         ref = np.asarray(t, dtype=float) + model.total_tensions(np.zeros(3))
         assert out.shape == ref.shape and out.tobytes() == ref.tobytes() and out.flags.c_contiguous

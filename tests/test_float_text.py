@@ -45,7 +45,7 @@ def test_edges_of_the_shortest_digits_and_of_the_notation():
     the longest texts, ±0, ±inf, NaN."""
     short = np.array([float(f"{m}e{e}") for m in (1, 2, 3, 5, 7, 9, 11, 125, 999, 12345) for e in range(-25, 25)])
     specials = [0.0, -0.0, np.inf, -np.inf, np.nan, 1e16, 9999999999999998.0, 1e15, 1e-4, 9.999999999999999e-05,
-                1e-5, 2.0 ** 53, 2.0 ** 53 + 2, 2.0 ** 63, 1 / 3, 2 / 3, 0.1, 0.2, 0.3, 5e-324 * 0 + 1.7976931348623157e308,
+                1e-5, 2.0 ** 53, 2.0 ** 53 + 2, 2.0 ** 63, 1 / 3, 2 / 3, 0.1, 0.2, 0.3, 1.7976931348623157e308,
                 -2.2250738585072014e-308, 2.2250738585072014e-308, 123456789012345680.0]
     v = np.concatenate([[2.0 ** e for e in range(-1022, 1024)], [10.0 ** e for e in range(-307, 309)],
                         np.arange(-3000.0, 3000.0), short, np.nextafter(short, np.inf), np.nextafter(short, -np.inf),
