@@ -207,10 +207,10 @@ def test_error_columns_give_the_sums_of_the_masked_error_bit_for_bit():
     """ErrorStats over error_columns (one evaluation, several masks) against the masked error's
     own columns summed one by one (the former add): the same sums, squares, maxima and |ΔF|."""
     rng = np.random.default_rng(4)
-    err = rng.normal(size=(3001, 3)) * [1.0, 1e-3, 30.0]
+    err = rng.normal(size=(20001, 3)) * [1.0, 1e-3, 30.0]
     cols = push_stream.error_columns(err)
     assert cols[3].tobytes() == np.linalg.norm(err, axis=1).tobytes()
-    for mask in (np.ones(3001, bool), rng.random(3001) < 0.3, np.arange(3001) > 2900):
+    for mask in (np.ones(20001, bool), rng.random(20001) < 0.3, np.arange(20001) > 19900, np.arange(20001) < 3001):
         e = err[mask]
         ref = [np.abs(e[:, a]) for a in range(3)] + [np.linalg.norm(e, axis=1)]
         stats = push_stream.ErrorStats()

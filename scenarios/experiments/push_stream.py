@@ -48,11 +48,11 @@ class ErrorStats:
         cols = np.ascontiguousarray(columns[:, mask])
         if cols.shape[1] == 0:
             return
-        # each of |e_x|, |e_y|, |e_z|, |ΔF| summed as one contiguous column (numpy's pairwise sum, as np.mean)
+        # each of |e_x|, |e_y|, |e_z|, |ΔF| summed along its contiguous row (numpy's pairwise sum, as np.mean)
         self.n += cols.shape[1]
-        self.abs_sum += [c.sum() for c in cols]
-        self.sq_sum += [(c ** 2).sum() for c in cols]
-        self.max = np.maximum(self.max, [c.max() for c in cols])
+        self.abs_sum += cols.sum(axis=1)
+        self.sq_sum += (cols * cols).sum(axis=1)
+        self.max = np.maximum(self.max, cols.max(axis=1))
 
     def statistics(self) -> dict[str, dict[str, float]] | None:
         """{"mae" | "rms" | "max": {"x", "y", "z", "norm"}} N, or None if nothing was added."""
@@ -176,6 +176,8 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
     for start, stop in _segments(n, segment):
         seg, err_f = log.segment(start, stop), true_f[start:stop]
         in_seg = np.flatnonzero((frame_at >= start) & (frame_at < stop))
+        seg_frames = [(run.frames[i].forces, run.frames[i].tip_position) for i in in_seg.tolist()]
+        rows = frame_at[in_seg] - start
         for key, obs in observers.items():
             label = key.label
             with stage(f"estimate: {label}"):
@@ -196,11 +198,10 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
                     spool.append(names.force_sigma(ax, label), np.sqrt(np.maximum(cov[:, a, a], 0.0)))
             if key.estimator == lc_series_from:
                 spool.append(names.q("Lc", key.lc_mode), out.q[:, 2])
-            if key.lc_mode != "measured" and in_seg.size:  # ~100 N of mocap-Lc noise: it would swamp the 3D view
-                arrows = out.wrench[frame_at[in_seg] - start, :3]   # (F, 3) N, one copy for the segment's frames
-                for i, arrow in zip(in_seg.tolist(), arrows):
-                    fr = run.frames[i]
-                    fr.forces[label] = (fr.tip_position, arrow)
+            if key.lc_mode != "measured" and seg_frames:  # ~100 N of mocap-Lc noise: it would swamp the 3D view
+                arrows = out.wrench[rows, :3]   # (F, 3) N, one copy for the segment's frames
+                for (forces, tip), arrow in zip(seg_frames, arrows):
+                    forces[label] = (tip, arrow)
     return Streamed(scores=_scores(errors), covariance={key: r for key, c in consistency.items()
                                                        if (r := c.result()) is not None}, series=spool)
 
