@@ -220,7 +220,11 @@ class AnalyticModel:
         t = np.asarray(tensions, dtype=float)
         if t.ndim != 2 or t.shape[0] < 64 or t.shape[1] != 3:
             return t + self._weights
-        out = np.empty(t.shape)   # a long (S, 3) series (the RK4's stage times): column by column, the same sums
+        # a long (S, 3) series (the RK4's stage times): the same sums without a 3-wide broadcast loop
+        w = self._weights
+        if t.flags.c_contiguous and w[0] == w[1] == w[2] and not np.signbit(w).any():
+            return t + w[0]        # equal weights (none: the estimators' model)
+        out = np.empty(t.shape)   # column by column
         for j in range(3):
             np.add(t[:, j], self._weights[j], out=out[:, j])
         return out

@@ -232,13 +232,14 @@ def test_total_tensions_of_a_long_series_equal_the_broadcast_sum():
     included; short, 1-D and 3-D inputs take the broadcast itself."""
     from estimators import AnalyticModel
     from models import load_robot
-    model = AnalyticModel(load_robot("paper-7disc"), hanging_masses=[0.5, 0.0, 0.2])
     rng = np.random.default_rng(5)
     r = rng.normal(size=(500, 3))
     r[3] = -0.0
     inputs = (np.broadcast_to(np.zeros(3), (700, 3)), r, np.asfortranarray(r), r[::2], r[:10], r[0],
               r.reshape(50, 10, 3))
-    for t in inputs:
-        out = model.total_tensions(t)
-        ref = np.asarray(t, dtype=float) + model.total_tensions(np.zeros(3))
-        assert out.shape == ref.shape and out.tobytes() == ref.tobytes() and out.flags.c_contiguous
+    for masses in ([0.5, 0.0, 0.2], [0.0, 0.0, 0.0], [0.3, 0.3, 0.3]):   # unequal, none (scalar path), equal
+        model = AnalyticModel(load_robot("paper-7disc"), hanging_masses=masses)
+        for t in inputs:
+            out = model.total_tensions(t)
+            ref = np.asarray(t, dtype=float) + model.total_tensions(np.zeros(3))
+            assert out.shape == ref.shape and out.tobytes() == ref.tobytes() and out.flags.c_contiguous
