@@ -43,7 +43,8 @@ def write_group_csv(fh, result, keys: list[str]) -> None:
         stop = min(t.size, start + ROWS_PER_WRITE)
         cols = [t[start:stop]] + [read_rows(result.series, k, start, stop) for k in keys]
         text = None
-        if (stop - start) * len(cols) >= COMPILED_CELLS and all(c.dtype == np.float64 for c in cols):
+        if ((stop - start) * len(cols) >= COMPILED_CELLS and all(c.dtype == np.float64 for c in cols)
+                and all(c.shape == (stop - start,) for c in cols)):
             from scenarios.io.float_text import format_rows  # numba: imported for a large block only
             text = format_rows(np.column_stack(cols))
         if text is None:
