@@ -26,8 +26,13 @@ def interp_columns(times, xp, fp) -> np.ndarray:
     if t.ndim != 1 or x.ndim != 1 or f.ndim != 2 or f.shape[0] != x.size or x.size == 0:
         raise ValueError(f"interp_columns: times (S,), xp (N,) and fp (N, K) expected, got {t.shape}, {x.shape}, "
                          f"{f.shape}")
-    out = np.empty((t.size, f.shape[1]))
-    _interp_into(t, x, f, np.empty((max(x.size - 1, 0), f.shape[1])), out)
+    # a column of +0.0 throughout interpolates to +0.0 at every time but NaN (slope 0,
+    # 0·(x − xp[j]) + 0): left as zeros
+    zero = np.all(f == 0.0, axis=0) & ~np.signbit(f).any(axis=0) & ~np.isnan(t).any()
+    live = np.flatnonzero(~zero)
+    out = np.zeros((t.size, f.shape[1]))
+    if live.size:
+        _interp_into(t, x, f, live, np.empty((max(x.size - 1, 0), f.shape[1])), out)
     return out
 
 
@@ -57,38 +62,39 @@ def _search(x, xp, j):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _interp_into(t, xp, fp, slopes, out):
-    """out (S, K) at the times t (S,); slopes (N − 1, K): workspace for each interval's slope
-    (numpy's own expression, computed once per interval as np.interp does for N <= S)."""
-    n, k = xp.size, fp.shape[1]
+def _interp_into(t, xp, fp, live, slopes, out):
+    """out[:, live] (S, K) at the times t (S,) (the other columns untouched); slopes (N − 1, K):
+    workspace for each interval's slope (numpy's own expression, computed once per interval as
+    np.interp does for N <= S)."""
+    n = xp.size
     for j in range(n - 1):
-        for c in range(k):
+        for c in live:
             slopes[j, c] = (fp[j + 1, c] - fp[j, c]) / (xp[j + 1] - xp[j])
     j = 0
     for i in range(t.size):
         x = t[i]
         if x != x:                          # NaN time: NaN
-            for c in range(k):
+            for c in live:
                 out[i, c] = x
             continue
         if n == 1:
-            for c in range(k):
+            for c in live:
                 out[i, c] = fp[0, c]
             continue
         j = _search(x, xp, j)
         if j < 0:
-            for c in range(k):
+            for c in live:
                 out[i, c] = fp[0, c]
             j = 0
         elif j >= n - 1:
-            for c in range(k):
+            for c in live:
                 out[i, c] = fp[n - 1, c]
             j = n - 2
         elif xp[j] == x:
-            for c in range(k):
+            for c in live:
                 out[i, c] = fp[j, c]
         else:
-            for c in range(k):
+            for c in live:
                 slope = slopes[j, c]
                 v = slope * (x - xp[j]) + fp[j, c]
                 if v != v:                  # NaN from one end: try the other (numpy's order)

@@ -18,6 +18,9 @@ def test_equals_np_interp_bit_for_bit(seed):
     xp = np.cumsum(rng.uniform(1e-3, 1e-2, 200)) + 3.0
     fp = rng.normal(0.0, 5.0, (200, 6))
     fp[:, 4] = 2.5                                   # a constant column
+    fp[:, 1] = 0.0                                   # +0.0 throughout: left as zeros
+    fp[:, 2] = 0.0
+    fp[7, 2] = -0.0                                  # a −0.0 in it: interpolated
     m = 2 * 84                                       # stage times per interval (1/120 s, 0.1 ms steps)
     stage = (np.repeat(xp[:-1], m) + (np.tile(np.arange(m), xp.size - 1) / m) * np.repeat(np.diff(xp), m))
     for times in (np.r_[stage, xp[-1]], xp.copy(), np.r_[xp[0] - 1.0, xp[0], xp[-1], xp[-1] + 1.0],
