@@ -25,7 +25,7 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.results import ScenarioResult
 from scenarios.io.spool import SeriesSpool
 
-__all__ = ["SEGMENT", "ErrorStats", "CovarianceStats", "Streamed", "estimate_and_score", "lab_series",
+__all__ = ["SEGMENT", "ErrorStats", "error_columns", "CovarianceStats", "Streamed", "estimate_and_score", "lab_series",
            "summary", "to_result", "stream_scores"]
 
 SEGMENT = 4096  # samples per segment (34 s at the default 120 Hz)
@@ -41,15 +41,18 @@ class ErrorStats:
 
     def add(self, error: np.ndarray, mask: np.ndarray) -> None:
         """error (M, 3) N, mask (M,) bool: the samples that count."""
-        e = error[mask]
-        if e.shape[0] == 0:
+        self.add_columns(error_columns(error), mask)
+
+    def add_columns(self, columns: np.ndarray, mask: np.ndarray) -> None:
+        """:meth:`add` of the error's :func:`error_columns` (4, M) (one evaluation for several masks)."""
+        cols = np.ascontiguousarray(columns[:, mask])
+        if cols.shape[1] == 0:
             return
-        # |e_x|, |e_y|, |e_z|, |ΔF|, each summed as one column (numpy's pairwise sum, as np.mean)
-        cols = [np.abs(e[:, a]) for a in range(3)] + [np.linalg.norm(e, axis=1)]
-        self.n += e.shape[0]
-        self.abs_sum += [c.sum() for c in cols]
-        self.sq_sum += [(c ** 2).sum() for c in cols]
-        self.max = np.maximum(self.max, [c.max() for c in cols])
+        # each of |e_x|, |e_y|, |e_z|, |ΔF| summed along its contiguous row (numpy's pairwise sum, as np.mean)
+        self.n += cols.shape[1]
+        self.abs_sum += cols.sum(axis=1)
+        self.sq_sum += (cols * cols).sum(axis=1)
+        self.max = np.maximum(self.max, cols.max(axis=1))
 
     def statistics(self) -> dict[str, dict[str, float]] | None:
         """{"mae" | "rms" | "max": {"x", "y", "z", "norm"}} N, or None if nothing was added."""
@@ -59,6 +62,14 @@ class ErrorStats:
         return {"mae": {k: float(v) for k, v in zip(keys, self.abs_sum / self.n)},
                 "rms": {k: float(v) for k, v in zip(keys, np.sqrt(self.sq_sum / self.n))},
                 "max": {k: float(v) for k, v in zip(keys, self.max)}}
+
+
+def error_columns(error: np.ndarray) -> np.ndarray:
+    """(4, M) |e_x|, |e_y|, |e_z|, |ΔF| N of the error (M, 3) N, each row contiguous."""
+    cols = np.empty((4, error.shape[0]))
+    np.abs(error.T, out=cols[:3])
+    cols[3] = np.linalg.norm(error, axis=1)
+    return cols
 
 
 class CovarianceStats:
@@ -165,18 +176,21 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
     for start, stop in _segments(n, segment):
         seg, err_f = log.segment(start, stop), true_f[start:stop]
         in_seg = np.flatnonzero((frame_at >= start) & (frame_at < stop))
+        seg_frames = [(run.frames[i].forces, run.frames[i].tip_position) for i in in_seg.tolist()]
+        rows = frame_at[in_seg] - start
         for key, obs in observers.items():
             label = key.label
             with stage(f"estimate: {label}"):
                 out = obs.batch(seg, reset=start == 0)
             err = out.wrench[:, :3] - err_f
+            cols = error_columns(err)
             for m, mask in masks.items():
-                errors[key][m].add(err, mask[start:stop])
+                errors[key][m].add_columns(cols, mask[start:stop])
             if report is not None:
                 report.add(key, start, err, out)
             for a, ax in enumerate(AXES):
                 spool.append(names.force(ax, label), out.wrench[:, a])  # error = this − force/<ax>/true
-            spool.append(names.error_norm(key.estimator, key.lc_mode), np.linalg.norm(err, axis=1))
+            spool.append(names.error_norm(key.estimator, key.lc_mode), cols[3])   # |ΔF|
             cov = getattr(out, "covariance", None)
             if cov is not None:  # an observer reporting its covariance (SAFE)
                 consistency.setdefault(key, CovarianceStats()).add(cov, err, run.window[start:stop])
@@ -184,11 +198,10 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
                     spool.append(names.force_sigma(ax, label), np.sqrt(np.maximum(cov[:, a, a], 0.0)))
             if key.estimator == lc_series_from:
                 spool.append(names.q("Lc", key.lc_mode), out.q[:, 2])
-            if key.lc_mode != "measured" and in_seg.size:  # ~100 N of mocap-Lc noise: it would swamp the 3D view
-                arrows = out.wrench[frame_at[in_seg] - start, :3]   # (F, 3) N, one copy for the segment's frames
-                for i, arrow in zip(in_seg.tolist(), arrows):
-                    fr = run.frames[i]
-                    fr.forces[label] = (fr.tip_position, arrow)
+            if key.lc_mode != "measured" and seg_frames:  # ~100 N of mocap-Lc noise: it would swamp the 3D view
+                arrows = out.wrench[rows, :3]   # (F, 3) N, one copy for the segment's frames
+                for (forces, tip), arrow in zip(seg_frames, arrows):
+                    forces[label] = (tip, arrow)
     return Streamed(scores=_scores(errors), covariance={key: r for key, c in consistency.items()
                                                        if (r := c.result()) is not None}, series=spool)
 
@@ -201,9 +214,9 @@ def stream_scores(run, log, observers: dict, segment: int = SEGMENT) -> dict:
     for start, stop in _segments(n, segment):
         seg = log.segment(start, stop)
         for key, obs in observers.items():
-            err = obs.batch(seg, reset=start == 0).wrench[:, :3] - true_f[start:stop]
+            cols = error_columns(obs.batch(seg, reset=start == 0).wrench[:, :3] - true_f[start:stop])
             for m, mask in masks.items():
-                errors[key][m].add(err, mask[start:stop])
+                errors[key][m].add_columns(cols, mask[start:stop])
     return _scores(errors)
 
 
