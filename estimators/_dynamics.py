@@ -13,6 +13,9 @@ fixed-step classical Runge–Kutta (RK4) loop whose cost is set by the step alon
 (:func:`_rk4_into`) and the right-hand side it calls allocate nothing and are compiled without
 numba's reference counting (``_nrt=False``): the incref/decref pairs of the array arguments
 (``par``, ``ws``, the forcing) at every call were ~25 % of a step. Same arithmetic, same numbers.
+Within one RK4 run the cos/sin of γ − φ_j are memoised on their argument in the workspace
+(:func:`estimators._kernels.cable_trig_memo`, reset at the start of every run): near γ = 0
+the argument stays the same float while γ changes below its rounding.
 """
 
 from __future__ import annotations
@@ -21,8 +24,8 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from ._kernels import (DAMP, L0, MU, W1, WS_SIZE, body, cable_trig, coefficients, drive_mass, friction as
-                       friction_one, jacobian, modulus_piece, stiffness)
+from ._kernels import (DAMP, L0, MU, W1, WS_SIZE, body, cable_trig, cable_trig_memo, coefficients, drive_mass,
+                       friction as friction_one, modulus_piece, stiffness, trig_memo_reset, wrench_force)
 
 __all__ = ["friction", "forward_one", "forward_batch", "forward", "forcing", "stacked", "single", "integrate", "integrate_rk4"]
 
@@ -63,10 +66,15 @@ def _half_quadratic(d, q0, q1, q2):
 def accel(par, b, g, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
     """q̈ (3-tuple) at q = (b, g, lc), q̇ = (bd, gd, ld); f_tot (3,) N, wrench (6,) used if
     has_wrench; ws: workspace (:data:`estimators._kernels.WS_SIZE`). No allocation."""
+    return accel_trig(par, b, cable_trig(g), lc, bd, gd, ld, f_tot, wrench, has_wrench, ws)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def accel_trig(par, b, trig, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
+    """:func:`accel` with trig = :func:`estimators._kernels.cable_trig` of γ given."""
     tiny = abs(b) < _BETA_EFF
     be = _BETA_EFF if tiny else b
     mb, dmb, dml = body(par, be, lc, ws)
-    trig = cable_trig(g)
     # Ṁ q̇ − Cᵀ q̇ of the body part, Cᵀ q̇ = ½ q̇ᵀ ∂M/∂q_k q̇ (k = β, Lc)
     c0 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 0, 3, 4) - 0.5 * _half_quadratic(dmb, bd, gd, ld)
     c1 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 3, 1, 5)
@@ -87,12 +95,7 @@ def accel(par, b, g, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
     r1 = dmat[3] * f_tot[0] + dmat[4] * f_tot[1] + dmat[5] * f_tot[2] - c1 - kq[1]
     r2 = dmat[6] * f_tot[0] + dmat[7] * f_tot[1] + dmat[8] * f_tot[2] - c2 - kq[2]
     if has_wrench:  # + J_epᵀ Fe
-        jac = jacobian(be, trig, lc)
-        a0 = a1 = a2 = 0.0
-        for k in range(6):
-            a0 += wrench[k] * jac[3 * k]
-            a1 += wrench[k] * jac[3 * k + 1]
-            a2 += wrench[k] * jac[3 * k + 2]
+        a0, a1, a2 = wrench_force(be, trig, lc, wrench)
         r0, r1, r2 = r0 + a0, r1 + a1, r2 + a2
     if par[DAMP] != 0.0:  # − ∂R/∂q̇, R = ½ c_β (β̇² + β² γ̇²): bending-rate dissipation (docs/model.md)
         r0 -= par[DAMP] * bd
@@ -128,14 +131,18 @@ def forward_batch(par, q, qd, f_tot, wrench, has_wrench):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _state_rate(par, y, f_tot, wrench, has_wrench, ws):
-    """ẏ (6-tuple) of y = [β, γ, Lc − L0, β̇, γ̇, L̇c] (indexable, 6)."""
-    qdd = accel(par, y[0], y[1], y[2] + par[L0], y[3], y[4], y[5], f_tot, wrench, has_wrench, ws)
+    """ẏ (6-tuple) of y = [β, γ, Lc − L0, β̇, γ̇, L̇c] (indexable, 6); the trig memo of ws
+    (:func:`estimators._kernels.cable_trig_memo`) reset by the caller."""
+    qdd = accel_trig(par, y[0], cable_trig_memo(y[1], ws), y[2] + par[L0], y[3], y[4], y[5], f_tot, wrench, has_wrench,
+                     ws)
     return y[3], y[4], y[5], qdd[0], qdd[1], qdd[2]
 
 
 @njit(cache=True, error_model="numpy")
 def _rate(par, y, f_tot, wrench, has_wrench):
-    return np.array(_state_rate(par, y, f_tot, wrench, has_wrench, np.empty(WS_SIZE)))
+    ws = np.empty(WS_SIZE)
+    trig_memo_reset(ws)
+    return np.array(_state_rate(par, y, f_tot, wrench, has_wrench, ws))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -217,6 +224,7 @@ def _rk4_into(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine, w
     y = (y0[0], y0[1], y0[2], y0[3], y0[4], y0[5])
     for i in range(6):
         out[0, i] = y0[i]
+    trig_memo_reset(ws)
     idx, nfev = 0, 0
     piece = modulus_piece(par, abs(y[0]))  # of the current y
     for n in range(t_eval.size - 1):

@@ -21,16 +21,21 @@ pieces ``segment_forms``, ``coefficients`` and ``stiffness`` are inlined (~12 % 
 step of :mod:`estimators._dynamics`; the cold compile of the dynamics did not grow
 measurably). The kernels that allocate nothing are compiled without numba's reference counting
 (``_nrt=False``): every array argument (``par``, ``ws``) would otherwise cost an atomic
-incref/decref pair per call. The series index with unsigned integers: numba checks a signed index for
-wrap-around at every load (~30 % of ``segment_forms``).
+incref/decref pair per call. The Taylor chains of the σ-integral forms run side by side as
+vector instructions (:func:`estimators._lanes.horner_lanes`, lane by lane the scalar
+operations). Work skipped where its result is known exactly: the friction's tanh for a zero
+tension (the term is a signed zero either way), the rows of J_epᵀ Fe for zero wrench
+components (a ±0 term leaves the sum as it is), cos/sin of γ − φ_j when that float repeats
+(:func:`cable_trig_memo`, for the RK4 loop).
 """
 
 from __future__ import annotations
 
 import math
 
-from numba import njit, uint64
+from numba import njit
 
+from ._lanes import horner_lanes
 from .kinematics import _S1_COEF
 
 # ---- slot layout of the packed record ------------------------------------------------------
@@ -43,11 +48,11 @@ HEADER = 31
 #: plan_t (n_basis), closed (n_basis × n_forms), odd (n_forms), series (n_terms × n_forms):
 #: f_j = x^{odd_j} Σ_k series[k, j] x^{2k} below the switch
 BANK_HEADER = 6
-#: workspace: segment forms 0..8, point forms 9..14, KKT matrix 16..96, KKT right-hand side 97..105
-WS_SEG, WS_POINT, WS_KKT, WS_RHS, WS_SIZE = 0, 9, 16, 97, 112
+#: workspace: segment forms 0..8, point forms 9..14, KKT matrix 16..96, KKT right-hand side 97..105,
+#: the memo of :func:`cable_trig_memo` 106..111
+WS_SEG, WS_POINT, WS_KKT, WS_RHS, WS_TRIG, WS_SIZE = 0, 9, 16, 97, 106, 112
 
 _PH = (0.0, 2 * math.pi / 3, 4 * math.pi / 3)  # φ_j, as kinematics.CABLE_PHASES
-_U1, _U2, _U3, _U4, _U5, _U6, _U7, _U8 = (uint64(i) for i in range(1, 9))  # unsigned offsets
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -88,13 +93,7 @@ def segment_forms(par, x, ws):
         bank_closed(par, off, x, ws, WS_SEG)
         return ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8]
     odd, ser, nt = _series_start(par, off)
-    x2 = x * x
-    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
-    for k in range(nt - 1, -1, -1):
-        c = uint64(ser + 9 * k)  # unsigned: no negative-index wrap check per load
-        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + _U1], a2 * x2 + par[c + _U2]
-        a3, a4, a5 = a3 * x2 + par[c + _U3], a4 * x2 + par[c + _U4], a5 * x2 + par[c + _U5]
-        a6, a7, a8 = a6 * x2 + par[c + _U6], a7 * x2 + par[c + _U7], a8 * x2 + par[c + _U8]
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = horner_lanes(par, ser, nt, x * x, 9)  # a_j ← a_j x² + c[k, j]
     return (a0 * x if par[odd] else a0, a1 * x if par[odd + 1] else a1, a2 * x if par[odd + 2] else a2,
             a3 * x if par[odd + 3] else a3, a4 * x if par[odd + 4] else a4, a5 * x if par[odd + 5] else a5,
             a6 * x if par[odd + 6] else a6, a7 * x if par[odd + 7] else a7, a8 * x if par[odd + 8] else a8)
@@ -108,12 +107,7 @@ def point_forms(par, x, ws):
         bank_closed(par, off, x, ws, WS_POINT)
         return ws[9], ws[10], ws[11], ws[12], ws[13], ws[14]
     odd, ser, nt = _series_start(par, off)
-    x2 = x * x
-    a0 = a1 = a2 = a3 = a4 = a5 = 0.0
-    for k in range(nt - 1, -1, -1):
-        c = uint64(ser + 6 * k)
-        a0, a1, a2 = a0 * x2 + par[c], a1 * x2 + par[c + _U1], a2 * x2 + par[c + _U2]
-        a3, a4, a5 = a3 * x2 + par[c + _U3], a4 * x2 + par[c + _U4], a5 * x2 + par[c + _U5]
+    a0, a1, a2, a3, a4, a5 = horner_lanes(par, ser, nt, x * x, 6)
     return (a0 * x if par[odd] else a0, a1 * x if par[odd + 1] else a1, a2 * x if par[odd + 2] else a2,
             a3 * x if par[odd + 3] else a3, a4 * x if par[odd + 4] else a4, a5 * x if par[odd + 5] else a5)
 
@@ -140,6 +134,26 @@ def cable_trig(g):
     cg, sg = math.cos(g), math.sin(g)
     a2, a3 = g - _PH[1], g - _PH[2]
     return cg, math.cos(a2), math.cos(a3), sg, math.sin(a2), math.sin(a3), cg, sg
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def cable_trig_memo(g, ws):
+    """:func:`cable_trig` (the same numbers), cos and sin of α_2, α_3 reused from the previous call
+    when α_j is the same float (γ near 0 changes below the rounding of γ − φ_j); memo: ws[WS_TRIG:
+    WS_TRIG + 6] = (α_2, cos, sin, α_3, cos, sin), keys set to NaN by :func:`trig_memo_reset`."""
+    cg, sg = math.cos(g), math.sin(g)
+    a2, a3 = g - _PH[1], g - _PH[2]
+    if a2 != ws[WS_TRIG]:  # NaN keys never match
+        ws[WS_TRIG], ws[WS_TRIG + 1], ws[WS_TRIG + 2] = a2, math.cos(a2), math.sin(a2)
+    if a3 != ws[WS_TRIG + 3]:
+        ws[WS_TRIG + 3], ws[WS_TRIG + 4], ws[WS_TRIG + 5] = a3, math.cos(a3), math.sin(a3)
+    return cg, ws[WS_TRIG + 1], ws[WS_TRIG + 4], sg, ws[WS_TRIG + 2], ws[WS_TRIG + 5], cg, sg
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def trig_memo_reset(ws):
+    """Empty the memo of :func:`cable_trig_memo` in ws (its keys NaN)."""
+    ws[WS_TRIG] = ws[WS_TRIG + 3] = math.nan
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -324,6 +338,13 @@ def _shrink(v, deadband):
     return 0.0
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _tanh_if(f, v):
+    """tanh(v) for a tension f ≠ 0; for f = ±0 the friction term f·scale·tanh(v) is a zero whose
+    sign copysign(1, v) gives exactly as well (tanh keeps the sign of v, ±0 included): no call."""
+    return math.tanh(v) if f != 0.0 else math.copysign(1.0, v)
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def friction(par, b, qd, f_tot, dmat):
     """Q_f = Σ_j F_tot,j (e^{μη} − 1) tanh(ΔL̇_j / v_s) D_j, η = |β| (1 − 1/(2n)), ΔL̇_j = D_jᵀ q̇;
@@ -337,9 +358,9 @@ def friction_deadband(par, b, qd, f_tot, dmat, deadband):
     ΔL̇_j → sign(ΔL̇_j) max(|ΔL̇_j| − deadband, 0) (0: :func:`friction`). → 3-tuple."""
     scale = math.expm1(par[MU] * (abs(b) * (1 - 0.5 / par[NSEC])))
     vs = par[VS]
-    w0 = f_tot[0] * scale * math.tanh(_shrink(dmat[0] * qd[0] + dmat[3] * qd[1] + dmat[6] * qd[2], deadband) / vs)
-    w1 = f_tot[1] * scale * math.tanh(_shrink(dmat[1] * qd[0] + dmat[4] * qd[1] + dmat[7] * qd[2], deadband) / vs)
-    w2 = f_tot[2] * scale * math.tanh(_shrink(dmat[2] * qd[0] + dmat[5] * qd[1] + dmat[8] * qd[2], deadband) / vs)
+    w0 = f_tot[0] * scale * _tanh_if(f_tot[0], _shrink(dmat[0] * qd[0] + dmat[3] * qd[1] + dmat[6] * qd[2], deadband) / vs)
+    w1 = f_tot[1] * scale * _tanh_if(f_tot[1], _shrink(dmat[1] * qd[0] + dmat[4] * qd[1] + dmat[7] * qd[2], deadband) / vs)
+    w2 = f_tot[2] * scale * _tanh_if(f_tot[2], _shrink(dmat[2] * qd[0] + dmat[5] * qd[1] + dmat[8] * qd[2], deadband) / vs)
     return (dmat[0] * w0 + dmat[1] * w1 + dmat[2] * w2, dmat[3] * w0 + dmat[4] * w1 + dmat[5] * w2,
             dmat[6] * w0 + dmat[7] * w1 + dmat[8] * w2)
 
@@ -363,3 +384,38 @@ def jacobian_cs(b, cg, sg, lc):
     vb = 2 * shb ** 2
     return (lc * df1 * cg, -lc * f1 * sg, f1 * cg, lc * df1 * sg, lc * f1 * cg, f1 * sg,
             lc * df2, 0.0, sinc_b, -sg, -sb * cg, 0.0, cg, -sb * sg, 0.0, 0.0, vb, 0.0)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def wrench_force(b, trig, lc, wrench):
+    """J_epᵀ Fe (3-tuple) for a tip wrench Fe (6,) = Σ_k Fe_k J_ep[k, :] summed over k in order,
+    J_ep as :func:`jacobian`; the rows k with Fe_k = 0 are skipped (their terms ±0 leave a sum
+    begun at +0.0 as it is: the same numbers), the series of (β − sin β)/β³ only for Fe_2 ≠ 0."""
+    cg, sg = trig[6], trig[7]
+    sb, shb = math.sin(b), math.sin(0.5 * b)
+    sinc_b = sb / b if b != 0.0 else 1.0
+    sh = shb / (0.5 * b) if b != 0.0 else 1.0
+    f1 = 0.5 * b * sh * sh
+    a0 = a1 = a2 = 0.0
+    w = wrench[0]
+    if w != 0.0:
+        df1 = sinc_b - 0.5 * sh * sh
+        a0, a1, a2 = a0 + w * (lc * df1 * cg), a1 + w * (-lc * f1 * sg), a2 + w * (f1 * cg)
+    w = wrench[1]
+    if w != 0.0:
+        df1 = sinc_b - 0.5 * sh * sh
+        a0, a1, a2 = a0 + w * (lc * df1 * sg), a1 + w * (lc * f1 * cg), a2 + w * (f1 * sg)
+    w = wrench[2]
+    if w != 0.0:
+        df2 = b * _s1(b) - f1
+        a0, a1, a2 = a0 + w * (lc * df2), a1 + w * 0.0, a2 + w * sinc_b
+    w = wrench[3]
+    if w != 0.0:
+        a0, a1, a2 = a0 + w * -sg, a1 + w * (-sb * cg), a2 + w * 0.0
+    w = wrench[4]
+    if w != 0.0:
+        a0, a1, a2 = a0 + w * cg, a1 + w * (-sb * sg), a2 + w * 0.0
+    w = wrench[5]
+    if w != 0.0:
+        a0, a1, a2 = a0 + w * 0.0, a1 + w * (2 * shb ** 2), a2 + w * 0.0
+    return a0, a1, a2
