@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from ._kernels import (DAMP, L0, MU, W1, WS_SIZE, body, cable_trig, cable_trig_memo, coefficients, drive_mass,
+from ._kernels import (DAMP, L0, MU, W1, WS_SIZE, body_inline, cable_trig, cable_trig_memo, coefficients, drive_mass,
                        friction as friction_one, modulus_piece, stiffness, trig_memo_reset, wrench_force)
 
 __all__ = ["friction", "forward_one", "forward_batch", "forward", "forcing", "stacked", "single", "integrate", "integrate_rk4"]
@@ -74,15 +74,17 @@ def accel_trig(par, b, trig, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
     """:func:`accel` with trig = :func:`estimators._kernels.cable_trig` of γ given."""
     tiny = abs(b) < _BETA_EFF
     be = _BETA_EFF if tiny else b
-    mb, dmb, dml = body(par, be, lc, ws)
+    mb, dmb, dml = body_inline(par, be, lc, ws)  # first: its Horner chains overlap the library calls below
+    a, p, e, h, ab, pb, _, _, pl = coefficients(par, be, lc)
+    # D[i, j] = dmat[3 i + j]: column j is D_j = ∂ΔL_j/∂q (as actuation())
+    dmat = (a * trig[0] + p, a * trig[1] + p, a * trig[2] + p, e * trig[3], e * trig[4], e * trig[5], h, h, h)
+    qf = friction_one(par, be, (bd, gd, ld), f_tot, dmat) if par[MU] != 0.0 else (0.0, 0.0, 0.0)  # Q_f
+    fe = wrench_force(be, trig, lc, wrench) if has_wrench else (0.0, 0.0, 0.0)  # J_epᵀ Fe
     # Ṁ q̇ − Cᵀ q̇ of the body part, Cᵀ q̇ = ½ q̇ᵀ ∂M/∂q_k q̇ (k = β, Lc)
     c0 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 0, 3, 4) - 0.5 * _half_quadratic(dmb, bd, gd, ld)
     c1 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 3, 1, 5)
     c2 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 4, 5, 2) - 0.5 * _half_quadratic(dml, bd, gd, ld)
-    a, p, e, h, ab, pb, _, _, pl = coefficients(par, be, lc)
     md = drive_mass(par, trig, a, p, e, h)
-    # D[i, j] = dmat[3 i + j]: column j is D_j = ∂ΔL_j/∂q (as actuation())
-    dmat = (a * trig[0] + p, a * trig[1] + p, a * trig[2] + p, e * trig[3], e * trig[4], e * trig[5], h, h, h)
     for j in range(3):
         wj = par[W1 + j]
         if wj != 0.0:  # w_j q̇ᵀ(∂D_j/∂q)q̇ D_j: the drive's Coriolis term (Routing.velocity_terms)
@@ -95,13 +97,11 @@ def accel_trig(par, b, trig, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
     r1 = dmat[3] * f_tot[0] + dmat[4] * f_tot[1] + dmat[5] * f_tot[2] - c1 - kq[1]
     r2 = dmat[6] * f_tot[0] + dmat[7] * f_tot[1] + dmat[8] * f_tot[2] - c2 - kq[2]
     if has_wrench:  # + J_epᵀ Fe
-        a0, a1, a2 = wrench_force(be, trig, lc, wrench)
-        r0, r1, r2 = r0 + a0, r1 + a1, r2 + a2
+        r0, r1, r2 = r0 + fe[0], r1 + fe[1], r2 + fe[2]
     if par[DAMP] != 0.0:  # − ∂R/∂q̇, R = ½ c_β (β̇² + β² γ̇²): bending-rate dissipation (docs/model.md)
         r0 -= par[DAMP] * bd
         r1 -= par[DAMP] * be * be * gd
     if par[MU] != 0.0:  # − Q_f
-        qf = friction_one(par, be, (bd, gd, ld), f_tot, dmat)
         r0, r1, r2 = r0 - qf[0], r1 - qf[1], r2 - qf[2]
     s = 1.0 / be  # (S M S) z = S rhs, Cramer's rule
     m = (mb[0] + md[0], mb[1] + md[1], mb[2] + md[2], mb[3] + md[3], mb[4] + md[4], mb[5] + md[5])
@@ -373,13 +373,26 @@ def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step, start
 STAGE_CHUNK = 1 << 16  # stage times per run of intervals: forcing buffers 2**16 x 9 float64 = 4.7 MB
 
 
+@njit(cache=True, error_model="numpy")
+def _stage_times(t_eval, substeps, start, stop):
+    """The stage times of the intervals [start, stop) of t_eval, then t_eval[stop]: (S,) with
+    t_k + (j / 2m) (t_{k+1} − t_k), j < 2m, m = substeps[k] (the starts and midpoints of its steps)."""
+    m2 = 2 * substeps[start:stop]
+    out = np.empty(int(m2.sum()) + 1)
+    i = 0
+    for k in range(start, stop):
+        m, t0, dt = m2[k - start], t_eval[k], t_eval[k + 1] - t_eval[k]
+        for j in range(m):
+            out[i] = t0 + (j / m) * dt
+            i += 1
+    out[i] = t_eval[stop]
+    return out
+
+
 def _rk4_run(model, y, t_eval, substeps, start, stop, f_stage_of, w_stage_of) -> int:
     """RK4 over the intervals [start, stop) of t_eval from the state y[start] (6,); fills
     y[start + 1 : stop + 1] in place. Returns the number of right-hand-side evaluations."""
-    m2 = 2 * substeps[start:stop]  # stage times per interval: t_k + (j / 2m) (t_{k+1} − t_k), j < 2m
-    j = np.arange(int(m2.sum())) - np.repeat(np.cumsum(m2) - m2, m2)
-    times = np.concatenate([np.repeat(t_eval[start:stop], m2) + (j / np.repeat(m2, m2))
-                            * np.repeat(np.diff(t_eval[start:stop + 1]), m2), t_eval[stop:stop + 1]])
+    times = _stage_times(t_eval, substeps, start, stop)
     f_stage = np.ascontiguousarray(model.total_tensions(f_stage_of(times)), dtype=float)
     w_stage = np.zeros((times.size, 6)) if w_stage_of is None else \
         np.ascontiguousarray(w_stage_of(times), dtype=float)

@@ -209,6 +209,12 @@ def _add(x, y):
 def body(par, b, lc, ws):
     """γ-independent entries (bb, gg, LL, bg, bL, gL) of M, their ∂β and ∂Lc (three 6-tuples;
     :meth:`~estimators._inertia.InertiaModel.body`: eq 16, 20 and the discs)."""
+    return body_inline(par, b, lc, ws)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def body_inline(par, b, lc, ws):
+    """:func:`body`, pasted into the caller (the RK4's right-hand side: ~2.5 % of its step)."""
     v = segment_forms(par, b, ws)  # A, dA, C0, dC0, ddC0, G, dG, H, dH
     mc, k, mo = par[MC], par[KROT], par[MOFF]
     lc2, kh = lc * lc, 1.5 * mo + k

@@ -8,7 +8,7 @@
 - J_epᵀ Fe with the rows of zero wrench components skipped against the sum over ``jacobian``;
 - the memo of the cable trigonometry against ``cable_trig`` over a sequence with repeats;
 - the compiled RK4 loop (trig memo across the stages) against the memo-free kernel, with γ
-  moving and γ fixed near 0.
+  moving and γ fixed near 0; its compiled stage times against the numpy expression.
 """
 
 import math
@@ -140,3 +140,18 @@ def test_rk4_with_the_trig_memo_equals_the_memo_free_kernel(gamma0, gd0, tension
             idx += 2
         assert np.array_equal(out[n + 1], y), n
     assert (np.abs(out[:, 1]).max() < 1e-12) == (gamma0 == 0.0)
+
+
+def test_stage_times_equal_the_numpy_expression():
+    """The compiled stage times of an RK4 run against t_k + (j / 2m) (t_{k+1} − t_k) in numpy."""
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        t = np.concatenate([[0.0], np.cumsum(rng.uniform(1e-3, 2e-2, 199))])
+        substeps = rng.integers(1, 90, 199).astype(np.int64)
+        start = int(rng.integers(0, 198))
+        stop = int(rng.integers(start + 1, 200))
+        m2 = 2 * substeps[start:stop]
+        j = np.arange(int(m2.sum())) - np.repeat(np.cumsum(m2) - m2, m2)
+        ref = np.concatenate([np.repeat(t[start:stop], m2) + (j / np.repeat(m2, m2))
+                              * np.repeat(np.diff(t[start:stop + 1]), m2), t[stop:stop + 1]])
+        assert np.array_equal(_dynamics._stage_times(t, substeps, start, stop), ref)
