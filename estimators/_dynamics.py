@@ -48,18 +48,19 @@ def forward_one(par, q, qd, f_tot, wrench, has_wrench, ws, out):
     out[0], out[1], out[2] = accel(par, q[0], q[1], q[2], qd[0], qd[1], qd[2], f_tot, wrench, has_wrench, ws)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _coriolis_row(dmb, dml, bd, ld, q0, q1, q2, e0, e1, e2):
-    """Row of Ṁ q̇, Ṁ = ∂βM β̇ + ∂LM L̇c (body part), entries e0..e2 of the symmetric 6-tuples."""
-    return 0.0 + (dmb[e0] * bd + dml[e0] * ld) * q0 + (dmb[e1] * bd + dml[e1] * ld) * q1 \
-        + (dmb[e2] * bd + dml[e2] * ld) * q2
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _half_quadratic(d, q0, q1, q2):
-    """q̇ᵀ E q̇ for symmetric entries d = (bb, gg, LL, bg, bL, gL), summed row by row."""
-    return 0.0 + q0 * d[0] * q0 + q0 * d[3] * q1 + q0 * d[4] * q2 + q1 * d[3] * q0 + q1 * d[1] * q1 \
-        + q1 * d[5] * q2 + q2 * d[4] * q0 + q2 * d[5] * q1 + q2 * d[2] * q2
+@njit(cache=True, error_model="numpy", inline="always")
+def _body_coriolis(dmb, dml, bd, gd, ld):
+    """Ṁ q̇ − Cᵀ q̇ of the body part (3-tuple) from its entries dmb = ∂βM, dml = ∂LcM (bb, gg,
+    LL, bg, bL, gL): row i of Ṁ q̇ = Σ_j (∂βM_ij β̇ + ∂LcM_ij L̇c) q̇_j and Cᵀ q̇ = ½ q̇ᵀ ∂M/∂q_k q̇
+    (k = β, Lc), summed from +0.0 over j (and i, j row by row) in index order, the terms of the
+    body's structural zeros left out (∂M_βγ = ∂M_γL = 0, ∂_Lc M_LL = 0: for a finite state each
+    is ±0, which leaves a sum begun at +0.0 as it is)."""
+    h0 = 0.0 + bd * dmb[0] * bd + bd * dmb[4] * ld + gd * dmb[1] * gd + ld * dmb[4] * bd + ld * dmb[2] * ld
+    h2 = 0.0 + bd * dml[0] * bd + bd * dml[4] * ld + gd * dml[1] * gd + ld * dml[4] * bd
+    c0 = 0.0 + (dmb[0] * bd + dml[0] * ld) * bd + (dmb[4] * bd + dml[4] * ld) * ld - 0.5 * h0
+    c1 = 0.0 + (dmb[1] * bd + dml[1] * ld) * gd
+    c2 = 0.0 + (dmb[4] * bd + dml[4] * ld) * bd + (dmb[2] * bd) * ld - 0.5 * h2
+    return c0, c1, c2
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -80,10 +81,7 @@ def accel_trig(par, b, trig, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
     dmat = (a * trig[0] + p, a * trig[1] + p, a * trig[2] + p, e * trig[3], e * trig[4], e * trig[5], h, h, h)
     qf = friction_one(par, be, (bd, gd, ld), f_tot, dmat) if par[MU] != 0.0 else (0.0, 0.0, 0.0)  # Q_f
     fe = wrench_force(be, trig, lc, wrench) if has_wrench else (0.0, 0.0, 0.0)  # J_epᵀ Fe
-    # Ṁ q̇ − Cᵀ q̇ of the body part, Cᵀ q̇ = ½ q̇ᵀ ∂M/∂q_k q̇ (k = β, Lc)
-    c0 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 0, 3, 4) - 0.5 * _half_quadratic(dmb, bd, gd, ld)
-    c1 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 3, 1, 5)
-    c2 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 4, 5, 2) - 0.5 * _half_quadratic(dml, bd, gd, ld)
+    c0, c1, c2 = _body_coriolis(dmb, dml, bd, gd, ld)
     md = drive_mass(par, trig, a, p, e, h)
     for j in range(3):
         wj = par[W1 + j]

@@ -7,6 +7,7 @@
   tanh evaluated (the signs of zero included);
 - J_epᵀ Fe with the rows of zero wrench components skipped against the sum over ``jacobian``;
 - the memo of the cable trigonometry against ``cable_trig`` over a sequence with repeats;
+- the body's Ṁ q̇ − Cᵀ q̇ without its structural zeros against the full index sums;
 - the compiled RK4 loop (trig memo across the stages) against the memo-free kernel, with γ
   moving and γ fixed near 0; its compiled stage times against the numpy expression.
 """
@@ -155,3 +156,34 @@ def test_stage_times_equal_the_numpy_expression():
         ref = np.concatenate([np.repeat(t[start:stop], m2) + (j / np.repeat(m2, m2))
                               * np.repeat(np.diff(t[start:stop + 1]), m2), t[stop:stop + 1]])
         assert np.array_equal(_dynamics._stage_times(t, substeps, start, stop), ref)
+
+
+def test_body_coriolis_equals_the_full_sums():
+    """Ṁ q̇ − Cᵀ q̇ of the body part against all nine terms of each sum (zeros included), on the
+    body entries of a disc model at random poses and rates (some exactly 0)."""
+    model = _model(discs=True)
+    par, ws = model.record.packed, np.empty(k.WS_SIZE)
+    rng = np.random.default_rng(6)
+
+    def row(dmb, dml, bd, ld, q, e):
+        acc = 0.0
+        for j in range(3):
+            acc += (dmb[e[j]] * bd + dml[e[j]] * ld) * q[j]
+        return acc
+
+    def half_quadratic(d, q):
+        sym = ((0, 3, 4), (3, 1, 5), (4, 5, 2))
+        acc = 0.0
+        for i in range(3):
+            for j in range(3):
+                acc += q[i] * d[sym[i][j]] * q[j]
+        return acc
+    for _ in range(300):
+        b = float(rng.choice([1e-100, rng.uniform(-2.0, 2.0)]))
+        _, dmb, dml = k.body(par, b, P7.length * (1 - 1e-4 * rng.uniform()), ws)
+        q = tuple(float(v) for v in rng.normal(scale=[0.5, 2.0, 1e-3]) * rng.integers(0, 2, 3))
+        bd, gd, ld = q
+        ref = (row(dmb, dml, bd, ld, q, (0, 3, 4)) - 0.5 * half_quadratic(dmb, q), row(dmb, dml, bd, ld, q, (3, 1, 5)),
+               row(dmb, dml, bd, ld, q, (4, 5, 2)) - 0.5 * half_quadratic(dml, q))
+        got = _dynamics._body_coriolis(dmb, dml, bd, gd, ld)
+        assert np.array_equal(got, ref) and np.array_equal(np.signbit(got), np.signbit(ref)), (b, q)
