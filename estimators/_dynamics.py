@@ -81,6 +81,7 @@ def accel_trig(par, b, trig, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
     dmat = (a * trig[0] + p, a * trig[1] + p, a * trig[2] + p, e * trig[3], e * trig[4], e * trig[5], h, h, h)
     qf = friction_one(par, be, (bd, gd, ld), f_tot, dmat) if par[MU] != 0.0 else (0.0, 0.0, 0.0)  # Q_f
     fe = wrench_force(be, trig, lc, wrench) if has_wrench else (0.0, 0.0, 0.0)  # J_epᵀ Fe
+    kq = stiffness(par, be, lc, trig)
     c0, c1, c2 = _body_coriolis(dmb, dml, bd, gd, ld)
     md = drive_mass(par, trig, a, p, e, h)
     for j in range(3):
@@ -89,7 +90,6 @@ def accel_trig(par, b, trig, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
             ca, sa = trig[j], trig[3 + j]
             acc = wj * ((ab * ca + pb) * bd * bd - 2 * a * sa * bd * gd + e * ca * gd * gd + 2 * pl * bd * ld)
             c0, c1, c2 = c0 + acc * dmat[j], c1 + acc * dmat[3 + j], c2 + acc * dmat[6 + j]
-    kq = stiffness(par, be, lc, trig)
     # eq 29: D F_tot − C q̇ − K
     r0 = dmat[0] * f_tot[0] + dmat[1] * f_tot[1] + dmat[2] * f_tot[2] - c0 - kq[0]
     r1 = dmat[3] * f_tot[0] + dmat[4] * f_tot[1] + dmat[5] * f_tot[2] - c1 - kq[1]
