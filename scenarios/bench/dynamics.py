@@ -7,8 +7,12 @@ dynamics alone (fresh interpreters: ``import estimators`` plus one RK4 simulatio
 left; skipped with ``--quick``).
 
 Input: the x-push analytic simulation (``scenarios.bench.estimators.xpush_simulation``:
-paper-7disc, eq46, 500 g on cable 1, 0 → 1.5 N along +X over 20 s, step 1e-4 s). CPU time
-(``time.process_time``), medians over repeats. Prints JSON.
+paper-7disc, eq46, 500 g on cable 1, 0 → 1.5 N along +X over 20 s, step 1e-4 s), and the same
+with lab-like tensions (``rk4_measured_tensions``: every cable's tension with N(0, 0.01 N)
+noise per 120 Hz sample, clipped at 0 and interpolated, as the simulated Lc integrates a lab
+log: cables 2 and 3 mostly non-zero and γ moving, so the right-hand side's shortcuts for zero
+tensions and a fixed γ rarely apply). CPU time (``time.process_time``), medians over
+repeats. Prints JSON.
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ import numpy as np
 from estimators import AnalyticModel, _dynamics
 from models import load_robot
 from scenarios.bench.estimators import xpush_simulation
+from scenarios.experiments.push_pipeline import push_profile
+from scenarios.experiments.x_push import XPushConfig
 
 __all__ = ["rk4_loop", "main"]
 
@@ -53,8 +59,30 @@ def _median_cpu(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
-def rk4_loop(repeats: int, quick: bool) -> dict:
+def _measured_tensions_simulation():
+    """The x-push analytic simulation with lab-like tensions (seeded noise, see the module doc)."""
+    config = XPushConfig()
+    model = AnalyticModel(load_robot("paper-7disc"), modulus="eq46", hanging_masses=(config.hanging_mass_kg, 0, 0),
+                          friction=config.friction, routing=config.routing)
+    n = int(round((config.ramp_s + config.hold_s) * config.mocap_rate))
+    t = np.arange(n + 1) / config.mocap_rate
+    noise = np.random.default_rng(0).normal(scale=0.01, size=(n + 1, 3)).clip(0.0)
+
+    def tensions(s):  # times (S,) → (S, 3) N
+        return np.stack([np.interp(s, t, noise[:, j]) for j in range(3)], axis=1)
+
+    def wrench(s):  # times (S,) → (S, 6) along +X
+        w = np.zeros((np.size(s), 6))
+        w[:, 0] = push_profile(config, np.atleast_1d(s))
+        return w
+
+    return model.simulate(t, model.solve_static(np.zeros(3)), np.zeros(3), tensions, wrench, method="RK4", step=STEP,
+                          vectorized=True)
+
+
+def rk4_loop(repeats: int, quick: bool, simulation=None) -> dict:
     """µs per RK4 step: the compiled loop alone (its captured arguments) and the whole simulate."""
+    simulation = simulation or (lambda: xpush_simulation("RK4", step=STEP))
     calls = []
     original = _dynamics._rk4
 
@@ -64,14 +92,14 @@ def rk4_loop(repeats: int, quick: bool) -> dict:
 
     _dynamics._rk4 = capture
     try:
-        traj = xpush_simulation("RK4", step=STEP)
+        traj = simulation()
     finally:
         _dynamics._rk4 = original
     if quick:
         calls = calls[:1]
     steps = sum(int(np.sum(args[3])) for args in calls)
     loop = _median_cpu(lambda: [original(*args) for args in calls], repeats)
-    whole = _median_cpu(lambda: xpush_simulation("RK4", step=STEP), 1 if quick else repeats)
+    whole = _median_cpu(simulation, 1 if quick else repeats)
     return {"step_s": STEP, "steps": steps, "runs": len(calls), "rk4_loop_us_per_step": loop / steps * 1e6,
             "simulate_us_per_step": whole / (traj.nfev // 4) * 1e6, "simulate_nfev": int(traj.nfev)}
 
@@ -103,7 +131,9 @@ def jit_start() -> dict:
 
 def main(args) -> int:
     repeats = args.repeats
-    report = {"rk4": rk4_loop(repeats, args.quick), "rhs": rhs_batch(repeats, 2000 if args.quick else 20000)}
+    report = {"rk4": rk4_loop(repeats, args.quick),
+              "rk4_measured_tensions": rk4_loop(repeats, args.quick, _measured_tensions_simulation),
+              "rhs": rhs_batch(repeats, 2000 if args.quick else 20000)}
     if not args.quick:
         report["jit_start_dynamics"] = jit_start()
     print(json.dumps(report, indent=2))
