@@ -13,6 +13,9 @@ fixed-step classical Runge–Kutta (RK4) loop whose cost is set by the step alon
 (:func:`_rk4_into`) and the right-hand side it calls allocate nothing and are compiled without
 numba's reference counting (``_nrt=False``): the incref/decref pairs of the array arguments
 (``par``, ``ws``, the forcing) at every call were ~25 % of a step. Same arithmetic, same numbers.
+Within one RK4 run the cos/sin of γ − φ_j are memoised on their argument in the workspace
+(:func:`estimators._kernels.cable_trig_memo`, reset at the start of every run): near γ = 0
+the argument stays the same float while γ changes below its rounding.
 """
 
 from __future__ import annotations
@@ -21,8 +24,8 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from ._kernels import (DAMP, L0, MU, W1, WS_SIZE, body, cable_trig, coefficients, drive_mass, friction as
-                       friction_one, jacobian, modulus_piece, stiffness)
+from ._kernels import (DAMP, L0, MU, W1, WS_SIZE, body_inline, cable_trig, cable_trig_memo, coefficients, drive_mass,
+                       friction as friction_one, modulus_piece, stiffness, trig_memo_reset, wrench_force)
 
 __all__ = ["friction", "forward_one", "forward_batch", "forward", "forcing", "stacked", "single", "integrate", "integrate_rk4"]
 
@@ -45,60 +48,58 @@ def forward_one(par, q, qd, f_tot, wrench, has_wrench, ws, out):
     out[0], out[1], out[2] = accel(par, q[0], q[1], q[2], qd[0], qd[1], qd[2], f_tot, wrench, has_wrench, ws)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _coriolis_row(dmb, dml, bd, ld, q0, q1, q2, e0, e1, e2):
-    """Row of Ṁ q̇, Ṁ = ∂βM β̇ + ∂LM L̇c (body part), entries e0..e2 of the symmetric 6-tuples."""
-    return 0.0 + (dmb[e0] * bd + dml[e0] * ld) * q0 + (dmb[e1] * bd + dml[e1] * ld) * q1 \
-        + (dmb[e2] * bd + dml[e2] * ld) * q2
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _half_quadratic(d, q0, q1, q2):
-    """q̇ᵀ E q̇ for symmetric entries d = (bb, gg, LL, bg, bL, gL), summed row by row."""
-    return 0.0 + q0 * d[0] * q0 + q0 * d[3] * q1 + q0 * d[4] * q2 + q1 * d[3] * q0 + q1 * d[1] * q1 \
-        + q1 * d[5] * q2 + q2 * d[4] * q0 + q2 * d[5] * q1 + q2 * d[2] * q2
+@njit(cache=True, error_model="numpy", inline="always")
+def _body_coriolis(dmb, dml, bd, gd, ld):
+    """Ṁ q̇ − Cᵀ q̇ of the body part (3-tuple) from its entries dmb = ∂βM, dml = ∂LcM (bb, gg,
+    LL, bg, bL, gL): row i of Ṁ q̇ = Σ_j (∂βM_ij β̇ + ∂LcM_ij L̇c) q̇_j and Cᵀ q̇ = ½ q̇ᵀ ∂M/∂q_k q̇
+    (k = β, Lc), summed from +0.0 over j (and i, j row by row) in index order, the terms of the
+    body's structural zeros left out (∂M_βγ = ∂M_γL = 0, ∂_Lc M_LL = 0: for a finite state each
+    is ±0, which leaves a sum begun at +0.0 as it is)."""
+    h0 = 0.0 + bd * dmb[0] * bd + bd * dmb[4] * ld + gd * dmb[1] * gd + ld * dmb[4] * bd + ld * dmb[2] * ld
+    h2 = 0.0 + bd * dml[0] * bd + bd * dml[4] * ld + gd * dml[1] * gd + ld * dml[4] * bd
+    c0 = 0.0 + (dmb[0] * bd + dml[0] * ld) * bd + (dmb[4] * bd + dml[4] * ld) * ld - 0.5 * h0
+    c1 = 0.0 + (dmb[1] * bd + dml[1] * ld) * gd
+    c2 = 0.0 + (dmb[4] * bd + dml[4] * ld) * bd + (dmb[2] * bd) * ld - 0.5 * h2
+    return c0, c1, c2
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def accel(par, b, g, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
     """q̈ (3-tuple) at q = (b, g, lc), q̇ = (bd, gd, ld); f_tot (3,) N, wrench (6,) used if
     has_wrench; ws: workspace (:data:`estimators._kernels.WS_SIZE`). No allocation."""
+    return accel_trig(par, b, cable_trig(g), lc, bd, gd, ld, f_tot, wrench, has_wrench, ws)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def accel_trig(par, b, trig, lc, bd, gd, ld, f_tot, wrench, has_wrench, ws):
+    """:func:`accel` with trig = :func:`estimators._kernels.cable_trig` of γ given."""
     tiny = abs(b) < _BETA_EFF
     be = _BETA_EFF if tiny else b
-    mb, dmb, dml = body(par, be, lc, ws)
-    trig = cable_trig(g)
-    # Ṁ q̇ − Cᵀ q̇ of the body part, Cᵀ q̇ = ½ q̇ᵀ ∂M/∂q_k q̇ (k = β, Lc)
-    c0 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 0, 3, 4) - 0.5 * _half_quadratic(dmb, bd, gd, ld)
-    c1 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 3, 1, 5)
-    c2 = _coriolis_row(dmb, dml, bd, ld, bd, gd, ld, 4, 5, 2) - 0.5 * _half_quadratic(dml, bd, gd, ld)
+    mb, dmb, dml = body_inline(par, be, lc, ws)  # first: its Horner chains overlap the library calls below
     a, p, e, h, ab, pb, _, _, pl = coefficients(par, be, lc)
-    md = drive_mass(par, trig, a, p, e, h)
     # D[i, j] = dmat[3 i + j]: column j is D_j = ∂ΔL_j/∂q (as actuation())
     dmat = (a * trig[0] + p, a * trig[1] + p, a * trig[2] + p, e * trig[3], e * trig[4], e * trig[5], h, h, h)
+    qf = friction_one(par, be, (bd, gd, ld), f_tot, dmat) if par[MU] != 0.0 else (0.0, 0.0, 0.0)  # Q_f
+    fe = wrench_force(be, trig, lc, wrench) if has_wrench else (0.0, 0.0, 0.0)  # J_epᵀ Fe
+    kq = stiffness(par, be, lc, trig)
+    c0, c1, c2 = _body_coriolis(dmb, dml, bd, gd, ld)
+    md = drive_mass(par, trig, a, p, e, h)
     for j in range(3):
         wj = par[W1 + j]
         if wj != 0.0:  # w_j q̇ᵀ(∂D_j/∂q)q̇ D_j: the drive's Coriolis term (Routing.velocity_terms)
             ca, sa = trig[j], trig[3 + j]
             acc = wj * ((ab * ca + pb) * bd * bd - 2 * a * sa * bd * gd + e * ca * gd * gd + 2 * pl * bd * ld)
             c0, c1, c2 = c0 + acc * dmat[j], c1 + acc * dmat[3 + j], c2 + acc * dmat[6 + j]
-    kq = stiffness(par, be, lc, trig)
     # eq 29: D F_tot − C q̇ − K
     r0 = dmat[0] * f_tot[0] + dmat[1] * f_tot[1] + dmat[2] * f_tot[2] - c0 - kq[0]
     r1 = dmat[3] * f_tot[0] + dmat[4] * f_tot[1] + dmat[5] * f_tot[2] - c1 - kq[1]
     r2 = dmat[6] * f_tot[0] + dmat[7] * f_tot[1] + dmat[8] * f_tot[2] - c2 - kq[2]
     if has_wrench:  # + J_epᵀ Fe
-        jac = jacobian(be, trig, lc)
-        a0 = a1 = a2 = 0.0
-        for k in range(6):
-            a0 += wrench[k] * jac[3 * k]
-            a1 += wrench[k] * jac[3 * k + 1]
-            a2 += wrench[k] * jac[3 * k + 2]
-        r0, r1, r2 = r0 + a0, r1 + a1, r2 + a2
+        r0, r1, r2 = r0 + fe[0], r1 + fe[1], r2 + fe[2]
     if par[DAMP] != 0.0:  # − ∂R/∂q̇, R = ½ c_β (β̇² + β² γ̇²): bending-rate dissipation (docs/model.md)
         r0 -= par[DAMP] * bd
         r1 -= par[DAMP] * be * be * gd
     if par[MU] != 0.0:  # − Q_f
-        qf = friction_one(par, be, (bd, gd, ld), f_tot, dmat)
         r0, r1, r2 = r0 - qf[0], r1 - qf[1], r2 - qf[2]
     s = 1.0 / be  # (S M S) z = S rhs, Cramer's rule
     m = (mb[0] + md[0], mb[1] + md[1], mb[2] + md[2], mb[3] + md[3], mb[4] + md[4], mb[5] + md[5])
@@ -128,14 +129,18 @@ def forward_batch(par, q, qd, f_tot, wrench, has_wrench):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _state_rate(par, y, f_tot, wrench, has_wrench, ws):
-    """ẏ (6-tuple) of y = [β, γ, Lc − L0, β̇, γ̇, L̇c] (indexable, 6)."""
-    qdd = accel(par, y[0], y[1], y[2] + par[L0], y[3], y[4], y[5], f_tot, wrench, has_wrench, ws)
+    """ẏ (6-tuple) of y = [β, γ, Lc − L0, β̇, γ̇, L̇c] (indexable, 6); the trig memo of ws
+    (:func:`estimators._kernels.cable_trig_memo`) reset by the caller."""
+    qdd = accel_trig(par, y[0], cable_trig_memo(y[1], ws), y[2] + par[L0], y[3], y[4], y[5], f_tot, wrench, has_wrench,
+                     ws)
     return y[3], y[4], y[5], qdd[0], qdd[1], qdd[2]
 
 
 @njit(cache=True, error_model="numpy")
 def _rate(par, y, f_tot, wrench, has_wrench):
-    return np.array(_state_rate(par, y, f_tot, wrench, has_wrench, np.empty(WS_SIZE)))
+    ws = np.empty(WS_SIZE)
+    trig_memo_reset(ws)
+    return np.array(_state_rate(par, y, f_tot, wrench, has_wrench, ws))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -217,6 +222,7 @@ def _rk4_into(par, y0, t_eval, substeps, f_stage, w_stage, has_wrench, refine, w
     y = (y0[0], y0[1], y0[2], y0[3], y0[4], y0[5])
     for i in range(6):
         out[0, i] = y0[i]
+    trig_memo_reset(ws)
     idx, nfev = 0, 0
     piece = modulus_piece(par, abs(y[0]))  # of the current y
     for n in range(t_eval.size - 1):
@@ -365,13 +371,26 @@ def integrate_rk4(model, t_eval, q0, qd0, f_stage_of, w_stage_of, *, step, start
 STAGE_CHUNK = 1 << 16  # stage times per run of intervals: forcing buffers 2**16 x 9 float64 = 4.7 MB
 
 
+@njit(cache=True, error_model="numpy")
+def _stage_times(t_eval, substeps, start, stop):
+    """The stage times of the intervals [start, stop) of t_eval, then t_eval[stop]: (S,) with
+    t_k + (j / 2m) (t_{k+1} − t_k), j < 2m, m = substeps[k] (the starts and midpoints of its steps)."""
+    m2 = 2 * substeps[start:stop]
+    out = np.empty(int(m2.sum()) + 1)
+    i = 0
+    for k in range(start, stop):
+        m, t0, dt = m2[k - start], t_eval[k], t_eval[k + 1] - t_eval[k]
+        for j in range(m):
+            out[i] = t0 + (j / m) * dt
+            i += 1
+    out[i] = t_eval[stop]
+    return out
+
+
 def _rk4_run(model, y, t_eval, substeps, start, stop, f_stage_of, w_stage_of) -> int:
     """RK4 over the intervals [start, stop) of t_eval from the state y[start] (6,); fills
     y[start + 1 : stop + 1] in place. Returns the number of right-hand-side evaluations."""
-    m2 = 2 * substeps[start:stop]  # stage times per interval: t_k + (j / 2m) (t_{k+1} − t_k), j < 2m
-    j = np.arange(int(m2.sum())) - np.repeat(np.cumsum(m2) - m2, m2)
-    times = np.concatenate([np.repeat(t_eval[start:stop], m2) + (j / np.repeat(m2, m2))
-                            * np.repeat(np.diff(t_eval[start:stop + 1]), m2), t_eval[stop:stop + 1]])
+    times = _stage_times(t_eval, substeps, start, stop)
     f_stage = np.ascontiguousarray(model.total_tensions(f_stage_of(times)), dtype=float)
     w_stage = np.zeros((times.size, 6)) if w_stage_of is None else \
         np.ascontiguousarray(w_stage_of(times), dtype=float)
