@@ -26,6 +26,8 @@ def interp_columns(times, xp, fp) -> np.ndarray:
     if t.ndim != 1 or x.ndim != 1 or f.ndim != 2 or f.shape[0] != x.size or x.size == 0:
         raise ValueError(f"interp_columns: times (S,), xp (N,) and fp (N, K) expected, got {t.shape}, {x.shape}, "
                          f"{f.shape}")
+    if not np.all(np.diff(x) >= 0.0):   # NaN fails too
+        raise ValueError("interp_columns: xp must be non-decreasing and free of NaN (as np.interp assumes)")
     # a column of +0.0 throughout interpolates to +0.0 at every time but NaN (slope 0,
     # 0·(x − xp[j]) + 0): left as zeros
     zero = np.all(f == 0.0, axis=0) & ~np.signbit(f).any(axis=0) & ~np.isnan(t).any()
@@ -73,13 +75,13 @@ def _interp_into(t, xp, fp, live, slopes, out):
     j = 0
     for i in range(t.size):
         x = t[i]
+        if n == 1:                          # one knot: fp[0] at every time, NaN included (numpy's branch)
+            for c in live:
+                out[i, c] = fp[0, c]
+            continue
         if x != x:                          # NaN time: NaN
             for c in live:
                 out[i, c] = x
-            continue
-        if n == 1:
-            for c in live:
-                out[i, c] = fp[0, c]
             continue
         j = _search(x, xp, j)
         if j < 0:

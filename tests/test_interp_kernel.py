@@ -34,8 +34,8 @@ def test_equals_np_interp_bit_for_bit(seed):
 
 def test_one_knot_and_views():
     xp, fp = np.array([1.0]), np.array([[2.0, -3.0]])
-    np.testing.assert_array_equal(interp_columns(np.array([0.0, 1.0, 2.0]), xp, fp),
-                                  _reference(np.array([0.0, 1.0, 2.0]), xp, fp))
+    t1 = np.array([0.0, 1.0, 2.0, np.nan])       # numpy's one-knot branch gives fp[0] at a NaN time too
+    np.testing.assert_array_equal(interp_columns(t1, xp, fp), _reference(t1, xp, fp))
     big = np.arange(40.0).reshape(10, 4)             # a column slice: not contiguous
     xp = np.arange(10.0)
     t = np.linspace(-1.0, 11.0, 57)
@@ -45,3 +45,9 @@ def test_one_knot_and_views():
 def test_bad_shapes_raise():
     with pytest.raises(ValueError, match="interp_columns"):
         interp_columns(np.zeros(3), np.zeros(4), np.zeros((5, 2)))
+
+
+@pytest.mark.parametrize("xp", [[0.0, 2.0, 1.0], [0.0, np.nan, 1.0]])
+def test_decreasing_or_nan_knots_raise(xp):
+    with pytest.raises(ValueError, match="non-decreasing"):
+        interp_columns(np.zeros(3), np.array(xp), np.ones((3, 2)))

@@ -223,13 +223,16 @@ def test_a_divergence_in_a_block_is_named_as_by_the_step(monkeypatch):
     replays = []
     replay = lab_run._replay
     monkeypatch.setattr(lab_run, "_replay", lambda *a: replays.append(a[-1]) or replay(*a))
-    errors = []
+    errors, steps = [], []
     for run in (lambda tw: tw.run_push(2.0, push), lambda tw: lab_run.run_push_reference(tw, 2.0, push)):
+        tw = diverging()
         with pytest.raises(SimulationDiverged) as err:
-            run(diverging())
+            run(tw)
         errors.append(err.value)
+        steps.append(tw.steps_taken)
     assert (errors[0].time, errors[0].warning, errors[0].joint) == (errors[1].time, errors[1].warning,
                                                                     errors[1].joint)
+    assert steps[0] == steps[1]   # the block's steps are counted once: by the replay
     assert str(errors[0]) == str(errors[1]) and replays == [lab_run.DIVERGED]
 
 

@@ -165,10 +165,10 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
             t = lab_block(twin._kargs, float(d.time), *loop, twin._next_sample, start, rows - j, *pose, noise[j:],
                           *gauges, float(nxt), float(slack), *out, status, tbuf)
             done, steps, flag = (int(v) for v in status)
+            if flag != OK:   # the replay takes (and counts) the steps again
+                _replay(twin, saved, push, start, done, flag)
             twin._count_steps(steps)
             twin._gauge_fresh, twin._synced = True, None
-            if flag != OK:
-                _replay(twin, saved, push, start, done, flag)
             if twin._mu > 0.0:
                 d.time = t
             twin._view_key = [d.time, d.qpos.copy(), False]
