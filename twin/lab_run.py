@@ -64,10 +64,14 @@ class TipPush:
         for name in ("origin", "lead", "start"):
             number(name, getattr(self, name))
 
+    @property
+    def kind(self) -> int:
+        """PUSH_STEP or PUSH_RAMP: the profile as ``lab_block`` codes it."""
+        return PUSH_STEP if self.profile == "step" else PUSH_RAMP
+
     def kernel_args(self) -> np.ndarray:
         """(8,) the push row of ``lab_block``."""
-        kind = PUSH_STEP if self.profile == "step" else PUSH_RAMP
-        return np.array([kind, self.origin, self.lead, self.start, self.force_max, self.ramp_s, self.hold_s,
+        return np.array([self.kind, self.origin, self.lead, self.start, self.force_max, self.ramp_s, self.hold_s,
                          1.0 if self.unload else 0.0])
 
 
@@ -94,8 +98,7 @@ def _set_push(twin, push: TipPush, time: float) -> None:
 
 
 def _magnitude(push: TipPush, time: float) -> float:
-    a = push.kernel_args()
-    return push_magnitude(int(a[0]), ((time - push.origin) + push.lead) - push.start, push.force_max, push.ramp_s,
+    return push_magnitude(push.kind, ((time - push.origin) + push.lead) - push.start, push.force_max, push.ramp_s,
                           push.hold_s, push.unload)
 
 
