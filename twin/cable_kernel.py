@@ -15,6 +15,7 @@ import numpy as np
 
 from . import mjc
 from .cable_rows import gauge, solve_rows
+from .lane_solve import LANES, solve_lanes
 
 __all__ = ["cable_solve", "gauge_after_step"]
 
@@ -63,7 +64,7 @@ def _tendon_jacobians(xpos, route, nanc, cdof, com, n_jac, jac, wraps, acc):
 @numba.njit(cache=True)
 def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, diag, damping, h, qvel, qfrc_smooth,
                 pull, mass, g, mu, line_wrap, x, qfrc, profile, rates, wraps, sweeps, tol, dv, want_dv, vnew,
-                integrate):
+                integrate, factor):
     """Solve the cable rows of one step; returns the sweeps used.
 
     In: mj_factorM and mj_solveM addresses (twin/mjc.py), model and data addresses, site positions xpos
@@ -74,6 +75,9 @@ def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, dia
     after the step m/s, wraps (3, n) rad; if ``want_dv``, dv (nv,) = h·H⁻¹·qfrc, m/s or rad/s;
     if ``integrate``, vnew (nv,) = q̇ + h·H⁻¹(qfrc_smooth + qfrc), the implicitfast velocity
     update (H = M + h·D: dof damping is the model's only velocity derivative).
+    factor: (data.qLD, data.qLDiagInv, model.M_rownnz, M_rowadr, M_colind), views of the factor that
+    ``mj_factorM`` writes: H⁻¹[qfrc_smooth, Jᵀ] by :func:`twin.lane_solve.solve_lanes` (``mj_solveM``'s
+    numbers, the columns in vector lanes).
     data.qLD is left holding the factor of H (the implicit step factors its own H; without
     constraints nothing else reads qLD before the next mj_step1).
     """
@@ -101,19 +105,26 @@ def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, dia
     mjc.call_md(f_factor, m, d)
     for i in range(nv):
         mval[diag[i]] -= h * damping[i]
-    rhs = np.empty((cols + 1, nv))
-    rhs[0] = qfrc_smooth
+    lanes = np.zeros(((cols + LANES) // LANES, nv, LANES))   # column c: block c // LANES, lane c % LANES
+    for i in range(nv):
+        lanes[0, i, 0] = qfrc_smooth[i]
     cj = np.empty(cols, dtype=np.int64)                  # cable and hole of each column
     ck = np.empty(cols, dtype=np.int64)
     c = 0
     for j in range(3):
         if act[j]:
             for k in range(n_jac):
-                rhs[c + 1] = jac[j, k]
+                b, lane = divmod(c + 1, LANES)
+                for i in range(nv):
+                    lanes[b, i, lane] = jac[j, k, i]
                 cj[c], ck[c] = j, k
                 c += 1
+    solve_lanes(lanes, factor[0], factor[1], factor[2], factor[3], factor[4])          # H⁻¹ [qfrc_smooth, Jᵀ]
     sol = np.empty((cols + 1, nv))
-    mjc.call_solve(f_solve, m, d, sol.ctypes.data, rhs.ctypes.data, cols + 1)          # H⁻¹ [qfrc_smooth, Jᵀ]
+    for c in range(cols + 1):
+        b, lane = divmod(c, LANES)
+        for i in range(nv):
+            sol[c, i] = lanes[b, i, lane]
     amat = np.empty((cols, cols))
     vel = np.empty(cols)                                 # l̇ of each column with the current x
     v0 = np.empty(cols)

@@ -87,6 +87,12 @@ class CableSolver:
         self.sweeps_used = 0
         self._qpos, self._qvel = np.zeros(model.nq), np.zeros(model.nv)
 
+    @staticmethod
+    def factor_views(model: mujoco.MjModel, data: mujoco.MjData) -> tuple:
+        """(data.qLD, data.qLDiagInv, model.M_rownnz, M_rowadr, M_colind): views of the factor of H that
+        :func:`twin.cable_kernel.cable_solve` has ``mj_factorM`` write and then solves with."""
+        return data.qLD, data.qLDiagInv, model.M_rownnz, model.M_rowadr, model.M_colind
+
     def reset(self) -> None:
         self.x[:] = 0.0
         self.profile[:] = 0.0
@@ -105,7 +111,8 @@ class CableSolver:
             FACTOR_M, SOLVE_M, model._address, data._address, data.site_xpos, self.route, self._nanc, data.cdof,
             data.subtree_com[self._root], data.M, self._diag, model.dof_damping, model.opt.timestep, data.qvel,
             data.qfrc_smooth, pull, mass, g, self.mu, self.line_wrap, self.x, self.qfrc, self.profile,
-            self.rates, self.wraps, self.sweeps, self.tol, self._qvel, False, self._qvel, False)
+            self.rates, self.wraps, self.sweeps, self.tol, self._qvel, False, self._qvel, False,
+            self.factor_views(model, data))
         self.gauge[:] = self.profile[:, 0]
         return self.qfrc
 

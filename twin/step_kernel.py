@@ -51,20 +51,21 @@ def loop_arguments(m, d, cables, ball_q, ball_v, dk, law, section, phi, corr, ac
             phi, np.zeros((n_el, 2)), corr, c.route, c._nanc, c._diag,
             m.dof_damping, float(m.opt.timestep), np.asarray(actuator, dtype=np.int64), m.tendon_armature,
             np.asarray(cable, dtype=np.int64), float(g), c.mu, c.line_wrap, c.x, c.qfrc, c.profile, c.rates,
-            c.wraps, c.gauge, np.zeros(m.nv), np.zeros(m.nv), np.zeros((3, m.nv)), c.sweeps, c.tol)
+            c.wraps, c.gauge, np.zeros(m.nv), np.zeros(m.nv), np.zeros((3, m.nv)), c.sweeps, c.tol, c.factor_views(m, d))
 
 
 @numba.njit(cache=True)
 def run_steps(n, f_step1, f_step2, f_act, f_acc, f_int, f_factor, f_solve, m, d, qpos, qvel, qfrc_applied, qfrc_smooth, ctrl,
               ten_j, site_xpos, cdof, com, mval, ball_q, ball_v, dk, law, inv_le, fx, fy, fw, p, state, k_lin,
               phi, theta, corr, route, nanc, diag, damping, h, act_id, armature, cab_id, g, mu,
-              line_wrap, x, qfrc_c, profile, rates, wraps, gauge, qvel0, dv, tj, sweeps, tol, time):
+              line_wrap, x, qfrc_c, profile, rates, wraps, gauge, qvel0, dv, tj, sweeps, tol, factor, time):
     """Advance ``n`` steps from simulated ``time``; returns the time after them, s.
 
     Joints: ball_q (N,) quaternion and ball_v (N,) first-dof addresses, dk (N,) = k_t − k_b N·m/rad per
     element, the NiTi section's inv_le (N,) 1/m and k_lin (N,) N·m/rad per element,
     phi (N, 3) rad scratch, theta (N, 2) rad scratch, corr (N, 2) N·m bending moments on φ⊥
-    (``law`` LAW_GIVEN: filled by the caller for one step, n = 1).
+    (``law`` LAW_GIVEN: filled by the caller for one step, n = 1); factor: the views of
+    :meth:`twin.friction.CableSolver.factor_views` (the cable rows' multi-column solve).
 
     With friction the velocity update q̇' = q̇ + h·H⁻¹(qfrc_smooth + qfrc) is the row solve's own
     (implicitfast with H = M + h·D), q' by ``mj_integratePos``, and ``mj_step2`` is not called:
@@ -94,7 +95,7 @@ def run_steps(n, f_step1, f_step2, f_act, f_acc, f_int, f_factor, f_solve, m, d,
             mjc.call_md(f_acc, m, d)
             cable_solve(f_factor, f_solve, m, d, site_xpos, route, nanc, cdof, com, mval, diag, damping, h, qvel,
                         qfrc_smooth, pull, mass, g, mu, line_wrap, x, qfrc_c, profile, rates, wraps, sweeps, tol,
-                        dv, False, qvel0, True)
+                        dv, False, qvel0, True, factor)
             for i in range(nv):
                 qfrc_applied[i] += qfrc_c[i]
             if np.isnan(qvel0[0]):                       # no cable pulled: MuJoCo's step
@@ -112,7 +113,7 @@ def run_steps(n, f_step1, f_step2, f_act, f_acc, f_int, f_factor, f_solve, m, d,
             if gauge_after_step(tj, qvel0, qvel, pull, mass, g, h, gauge) < 0.0:
                 cable_solve(f_factor, f_solve, m, d, site_xpos, route, nanc, cdof, com, mval, diag, damping, h, qvel0,
                             qfrc_smooth, pull, mass, g, mu, line_wrap, x, qfrc_c, profile, rates, wraps, sweeps,
-                            tol, dv, True, qvel0, False)
+                            tol, dv, True, qvel0, False, factor)
                 for i in range(nv):
                     qvel[i] += dv[i]
                 mjc.call_integrate(f_int, m, qpos.ctypes.data, dv.ctypes.data, h)
