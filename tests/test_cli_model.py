@@ -52,3 +52,13 @@ def test_unknown_robot_is_one_line_error(capsys):
     rc, out, err = _run(capsys, ["model", "--robot", "no-such-robot"])
     assert rc == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and "no-such-robot" in err
+
+
+def test_only_the_console_script_freezes_the_startup_objects(monkeypatch):
+    import gc
+
+    from scenarios.cli import main as cli
+    calls = []
+    monkeypatch.setattr(gc, "freeze", lambda: calls.append(1))
+    assert cli.main(["list"]) == 0 and calls == []
+    assert cli.main(["list"], freeze_startup=True) == 0 and calls == [1]

@@ -83,7 +83,7 @@ def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, dia
     """
     nv, n = qvel.shape[0], route.shape[1] - 1
     n_jac = n if mu > 0.0 else 1
-    jac = np.zeros((3, n_jac, nv))
+    jac = np.empty((3, n_jac, nv))                       # every row written by _tendon_jacobians
     _tendon_jacobians(xpos, route, nanc, cdof, com, n_jac, jac, wraps, np.empty(nv))
     act = np.zeros(3, dtype=np.bool_)
     for j in range(3):
@@ -105,7 +105,11 @@ def cable_solve(f_factor, f_solve, m, d, xpos, route, nanc, cdof, com, mval, dia
     mjc.call_md(f_factor, m, d)
     for i in range(nv):
         mval[diag[i]] -= h * damping[i]
-    lanes = np.zeros(((cols + LANES) // LANES, nv, LANES))   # column c: block c // LANES, lane c % LANES
+    nb = (cols + LANES) // LANES                         # column c: block c // LANES, lane c % LANES
+    lanes = np.empty((nb, nv, LANES))
+    for lane in range(cols + 1 - (nb - 1) * LANES, LANES):   # the last block's unused lanes: 0
+        for i in range(nv):
+            lanes[nb - 1, i, lane] = 0.0
     for i in range(nv):
         lanes[0, i, 0] = qfrc_smooth[i]
     cj = np.empty(cols, dtype=np.int64)                  # cable and hole of each column
