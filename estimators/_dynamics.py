@@ -27,7 +27,7 @@ from scipy.integrate import solve_ivp
 from ._kernels import (DAMP, L0, MU, W1, WS_SIZE, body_inline, cable_trig, cable_trig_memo, coefficients, drive_mass,
                        friction as friction_one, modulus_piece, stiffness, trig_memo_reset, wrench_force)
 
-__all__ = ["friction", "forward_one", "forward_batch", "forward", "forcing", "stacked", "single", "integrate", "integrate_rk4"]
+__all__ = ["friction", "forward_one", "forward_batch", "forward", "integrate", "integrate_rk4"]
 
 _BETA_EFF = 1e-100
 REFINE = 256  # substeps of an RK4 step that crosses a break of the modulus law
@@ -262,39 +262,6 @@ def forward(par, q, qd, f_tot, wrench):
 
     qdd = forward_batch(par, rows(q, 3), rows(qd, 3), rows(f_tot, 3), rows(w, 6), wrench is not None)
     return qdd.reshape(shape)
-
-
-def forcing(value, last, name, vectorized, check):
-    """A callable of t (of times (S,) if vectorized) for a constant (validated by check,
-    shape (last,)) or callable input (returned as it is); None stays None."""
-    if value is None or callable(value):
-        return value
-    const = check(value)
-    if const.shape != (last,):
-        raise ValueError(f"{name} must have shape ({last},) or be a callable, got {const.shape}")
-    if vectorized:
-        return lambda t: np.broadcast_to(const, (np.size(t), last))
-    return lambda _t: const
-
-
-def stacked(f_of, w_of, vectorized):
-    """Forcing callables of times (S,) for RK4: per-time callables are called per time."""
-    if vectorized:
-        return f_of, w_of
-
-    def stack(fn):
-        return None if fn is None else (lambda times: np.array([np.asarray(fn(t), dtype=float) for t in times]))
-    return stack(f_of), stack(w_of)
-
-
-def single(f_of, w_of, vectorized):
-    """Forcing callables of one t for solve_ivp."""
-    if not vectorized:
-        return f_of, w_of
-
-    def one(fn):
-        return None if fn is None else (lambda t: np.asarray(fn(np.array([t])), dtype=float)[0])
-    return one(f_of), one(w_of)
 
 
 def _initial_state(q0, qd0, l0):

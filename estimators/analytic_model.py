@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from . import _dynamics, _kernels
+from . import _dynamics, _forcing, _kernels
 from . import kinematics as kin
 from ._inertia import InertiaModel
 from ._routing import Routing
@@ -398,15 +398,15 @@ class AnalyticModel:
         qd0 = _array("qd0", qd0, 3)
         if method == "RK4" and not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
             raise ValueError(f"step = {step!r} is out of range: method 'RK4' needs a finite step > 0 s")
-        f_of = _dynamics.forcing(tensions, 3, "tensions", vectorized, lambda v: _array("tensions", v, 3, nonneg=True))
-        w_of = _dynamics.forcing(wrench, 6, "wrench", vectorized, lambda v: _array("wrench", v, 6))
+        f_of = _forcing.forcing(tensions, 3, "tensions", vectorized, lambda v: _array("tensions", v, 3, nonneg=True))
+        w_of = _forcing.forcing(wrench, 6, "wrench", vectorized, lambda v: _array("wrench", v, 6))
         f0 = f_of(t_eval[:1])[0] if vectorized else f_of(t_eval[0])
         _array("tensions(t0)", f0, 3, nonneg=True)
         if method == "RK4":
-            t, q, qd, nfev, end = _dynamics.integrate_rk4(self, t_eval, q0, qd0, *_dynamics.stacked(
+            t, q, qd, nfev, end = _dynamics.integrate_rk4(self, t_eval, q0, qd0, *_forcing.stacked(
                 f_of, w_of, vectorized), step=float(step), start_state=start_state)
         else:
-            t, q, qd, nfev, end = _dynamics.integrate(self, t_eval, q0, qd0, *_dynamics.single(f_of, w_of, vectorized),
+            t, q, qd, nfev, end = _dynamics.integrate(self, t_eval, q0, qd0, *_forcing.single(f_of, w_of, vectorized),
                                                       rtol=rtol, atol=atol, method=method, start_state=start_state)
         return Trajectory(t=t, q=q, qd=qd, nfev=nfev, end_state=end)
 
