@@ -61,16 +61,26 @@ def _arrays_ok(*arrays) -> bool:
     return all(isinstance(a, types.Array) and a.dtype == types.float64 and a.layout == "C" for a in arrays)
 
 
-def _index(context, builder, sig, args, k, at):
-    """colind-like int array argument k at intp ``at``, as intp."""
-    arr = context.make_array(sig.args[k])(context, builder, args[k])
-    value = builder.load(builder.gep(arr.data, [at]))
-    return context.cast(builder, value, sig.args[k].dtype, types.intp)
+class _Row:
+    """The arguments (x, base, row, qld, colind, first, count) of a row intrinsic, in IR: the data
+    pointer of x, the row's offset, and per entry adr of qld its value and its column's offset."""
 
+    def __init__(self, context, builder, sig, args):
+        self.builder, self.intp = builder, context.get_value_type(types.intp)
+        self.data, self.at_row = _pointer(context, builder, sig, args, 0, 2)
+        self.at_base = context.cast(builder, args[1], sig.args[1], types.intp)
+        self.first = context.cast(builder, args[5], sig.args[5], types.intp)
+        self.count = context.cast(builder, args[6], sig.args[6], types.intp)
+        self.qld = context.make_array(sig.args[3])(context, builder, args[3]).data
+        self.colind = context.make_array(sig.args[4])(context, builder, args[4]).data
+        self._cast = lambda value: context.cast(builder, value, sig.args[4].dtype, types.intp)
 
-def _value(context, builder, sig, args, k, at):
-    """float64 array argument k at intp ``at``."""
-    return builder.load(builder.gep(context.make_array(sig.args[k])(context, builder, args[k]).data, [at]))
+    def entry(self, j):
+        """(qld[first + j] splatted, the offset base + LANES·colind[first + j] of its column)."""
+        b = self.builder
+        adr = b.add(self.first, j)
+        column = self._cast(b.load(b.gep(self.colind, [adr])))
+        return _splat(b, b.load(b.gep(self.qld, [adr]))), b.add(self.at_base, b.mul(column, ir.Constant(self.intp, LANES)))
 
 
 def _row_ok(x, qld, colind) -> bool:
@@ -87,21 +97,15 @@ def _transpose_row(typingctx, x, base, src, qld, colind, start, count):
     sig = types.void(x, base, src, qld, colind, start, count)
 
     def codegen(context, builder, sig, args):
-        intp = context.get_value_type(types.intp)
-        data, at_src = _pointer(context, builder, sig, args, 0, 2)
-        at_base = context.cast(builder, args[1], sig.args[1], types.intp)
-        first = context.cast(builder, args[5], sig.args[5], types.intp)
-        count = context.cast(builder, args[6], sig.args[6], types.intp)
+        row = _Row(context, builder, sig, args)
         zero = ir.Constant(_VEC, [0.0] * 4)
-        xs = [_load(builder, data, at_src, half) for half in _HALVES]
+        xs = [_load(builder, row.data, row.at_row, half) for half in _HALVES]
         keep = [builder.fcmp_unordered("!=", v, zero) for v in xs]
-        with cgutils.for_range(builder, count) as loop:
-            adr = builder.add(first, loop.index)
-            s = _splat(builder, _value(context, builder, sig, args, 3, adr))
-            at = builder.add(at_base, builder.mul(_index(context, builder, sig, args, 4, adr), ir.Constant(intp, LANES)))
+        with cgutils.for_range(builder, row.count) as loop:
+            s, at = row.entry(loop.index)
             for half, v, k in zip(_HALVES, xs, keep):
-                xd = _load(builder, data, at, half)
-                _store(builder, builder.select(k, builder.fsub(xd, builder.fmul(s, v)), xd), data, at, half)
+                xd = _load(builder, row.data, at, half)
+                _store(builder, builder.select(k, builder.fsub(xd, builder.fmul(s, v)), xd), row.data, at, half)
         return context.get_dummy_value()
 
     return sig, codegen
@@ -133,18 +137,13 @@ def _forward_row(typingctx, x, base, dst, qld, colind, adr, count):
     sig = types.void(x, base, dst, qld, colind, adr, count)
 
     def codegen(context, builder, sig, args):
-        intp = context.get_value_type(types.intp)
-        data, at_dst = _pointer(context, builder, sig, args, 0, 2)
-        at_base = context.cast(builder, args[1], sig.args[1], types.intp)
-        first = context.cast(builder, args[5], sig.args[5], types.intp)
-        count = context.cast(builder, args[6], sig.args[6], types.intp)
+        row = _Row(context, builder, sig, args)
+        intp, count = row.intp, row.count
         four = ir.Constant(intp, 4)
 
         def product(j):                                  # (L_j · x_j) for both halves
-            adr = builder.add(first, j)
-            s = _splat(builder, _value(context, builder, sig, args, 3, adr))
-            at = builder.add(at_base, builder.mul(_index(context, builder, sig, args, 4, adr), ir.Constant(intp, LANES)))
-            return [builder.fmul(s, _load(builder, data, at, half)) for half in _HALVES]
+            s, at = row.entry(j)
+            return [builder.fmul(s, _load(builder, row.data, at, half)) for half in _HALVES]
 
         total = [cgutils.alloca_once_value(builder, ir.Constant(_VEC, [0.0] * 4)) for _ in _HALVES]
         done = cgutils.alloca_once_value(builder, ir.Constant(intp, 0))
@@ -168,7 +167,8 @@ def _forward_row(typingctx, x, base, dst, qld, colind, adr, count):
             for slot, value in zip(total, product(builder.add(start, loop.index))):
                 builder.store(builder.fadd(builder.load(slot), value), slot)
         for half, slot in zip(_HALVES, total):
-            _store(builder, builder.fsub(_load(builder, data, at_dst, half), builder.load(slot)), data, at_dst, half)
+            value = builder.fsub(_load(builder, row.data, row.at_row, half), builder.load(slot))
+            _store(builder, value, row.data, row.at_row, half)
         return context.get_dummy_value()
 
     return sig, codegen
