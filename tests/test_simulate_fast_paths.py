@@ -75,6 +75,13 @@ def test_frame_from_twin_equals_the_checked_constructor(bent_twin):
     assert all(np.array_equal(a, b) for a, b in zip(fast.forces["true"], ref.forces["true"]))
     with pytest.raises(ValueError, match="forces"):
         Frame.from_twin(tw, forces={"true": (origin, np.zeros(2))})
+    tw.forward()                                         # the geometry from the twin's own data now
+    assert tw._posed() is tw.data
+    geometry = tw.geometry()
+    for name, ref_value in (("tip_position", p), ("tip_rotation", r), ("backbone", tw.backbone_points()),
+                            ("disc_centers", centers), ("disc_rotations", rotations)):
+        assert np.array_equal(geometry[name], ref_value) and geometry[name].shape == ref_value.shape, name
+    assert all(np.array_equal(a, b) for a, b in zip(geometry["cables"], tw.cable_paths()))
 
 
 def test_hole_wrap_angles_are_the_turns_of_the_route(bent_twin):
@@ -234,6 +241,43 @@ def test_a_divergence_in_a_block_is_named_as_by_the_step(monkeypatch):
                                                                     errors[1].joint)
     assert steps[0] == steps[1]   # the block's steps are counted once: by the replay
     assert str(errors[0]) == str(errors[1]) and replays == [lab_run.DIVERGED]
+
+
+def test_a_failure_after_earlier_blocks_replays_from_the_draw_start(monkeypatch):
+    """The checkpoint is taken once per noise draw: a block failing after others of its draw sends
+    the twin back to the draw's start and replays every sample up to the failing one (steps counted
+    once, the next sample left at the failing block's start), as the per-sample loop would have run them."""
+    (fast, ref), push = _pushed_pair(material="niti", friction=True)
+    block, blocks = lab_run.lab_block, []
+
+    def failing(*args):   # the third block reports a divergence after its samples
+        t = block(*args)
+        blocks.append(int(args[-2][0]))
+        if len(blocks) == 3:
+            args[-2][2] = lab_run.DIVERGED
+        return t
+    monkeypatch.setattr(lab_run, "lab_block", failing)
+    period = 1.0 / fast.options.mocap_rate
+    slots = {"next": -math.inf}
+
+    def on_block(tw, record, start, stop):
+        slots["next"] = tw.time - push.origin + 2.5 * period
+    with pytest.raises(SimulationDiverged, match="not reproduced on replay"):
+        fast.run_push(0.4, push, block_end=lambda: (slots["next"], 1e-12), on_block=on_block)
+    assert blocks[0] == 1 and blocks[1] > 1
+    samples = sum(blocks) + 1                           # the replay's: up to the sample after the third block
+    h = ref.model.opt.timestep
+    _, _, due_step = lab_run.sample_schedule(ref, 0.0)
+    for k in range(samples):
+        due, now = due_step(k + ref._next_sample), round(ref.time / h)
+        if due > now:
+            ref._step(due - now)
+        ref.truth()
+        lab_run._set_push(ref, push, ref.time)
+    assert fast.time == ref.time and fast.steps_taken == ref.steps_taken
+    for name in ("qpos", "qvel", "xfrc_applied"):
+        assert np.array_equal(getattr(fast.data, name), getattr(ref.data, name)), name
+    assert fast._next_sample == ref._next_sample + blocks[0] + blocks[1]   # the failing block's first sample
 
 
 def test_numpy_sum_is_numpys_order():

@@ -156,20 +156,36 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
     gauges = (float(lab.time_skew), lab.gauge_gain, lab.gauge_offset, last, push.kernel_args(),
               np.asarray(push.direction, dtype=float))
     status, tbuf = np.zeros(3, dtype=np.int64), np.zeros(1)
+    tail = (*out, status, tbuf)
+    derived = [0, None, 0]   # rows derived so far; the noise rotations of the draw from row derived[2] on
+
+    def derive() -> None:    # β, γ, Lc and the measured orientation of the rows filled since (_finish)
+        lo, hi = derived[0], record._n
+        if hi > lo:
+            _finish(record, lo, hi, lc, derived[1][lo - derived[2]:hi - derived[2]])
+            derived[0] = hi
+
     i = 0
     while i < count:
         rows = min(count - i, NOISE_ROWS)
         noise, noise_rot = lab.noise_block(twin.rng, rows)
+        derived[1:] = noise_rot, i
+        saved, first, taken = twin._checkpoint(), twin._next_sample, 0   # the draw's start, for a replay
         j = 0
         while j < rows:
-            saved = twin._checkpoint()
             nxt, slack = block_end() if block_end is not None else (math.inf, 0.0)
             start = i + j
             t = lab_block(twin._kargs, float(d.time), *loop, twin._next_sample, start, rows - j, *pose, noise[j:],
-                          *gauges, float(nxt), float(slack), *out, status, tbuf)
-            done, steps, flag = (int(v) for v in status)
-            if flag != OK:   # the replay takes (and counts) the steps again
-                _replay(twin, saved, push, start, done, flag)
+                          *gauges, float(nxt), float(slack), *tail)
+            done, steps, flag = status.tolist()
+            if flag != OK:   # the replay takes (and counts) the draw's steps again
+                twin._count_steps(-taken)
+                block_first, twin._next_sample = twin._next_sample, first
+                try:
+                    _replay(twin, saved, push, j + done, flag)
+                finally:
+                    twin._next_sample = block_first
+            taken += steps
             twin._count_steps(steps)
             twin._gauge_fresh, twin._synced = True, None
             if twin._mu > 0.0:
@@ -177,11 +193,13 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
             twin._view_key = [d.time, d.qpos.copy(), False]
             twin._next_sample += done
             stop = start + done
-            _finish(record, start, stop, lc, noise_rot[j:j + done])
+            record._n, record._pending = stop, derive   # derived on the record's first read or after the draw
             lab._last = (float(last[1]), last[2:].copy())
             if on_block is not None:
                 on_block(twin, record, start, stop)
             j += done
+        if record._pending is not None:
+            record._complete()
         i += rows
     now = round(twin.time / h)
     if end > now:
@@ -193,18 +211,19 @@ _CHUNK = 500   # Twin._step's steps between divergence checks
 
 
 def _finish(record: LabRecord, start: int, stop: int, lc: np.ndarray, noise_rot: np.ndarray) -> None:
-    """Rows start..stop of the record: β, γ and Lc of the truth, the measured orientation R·exp([ω]×)."""
+    """Rows start..stop of the record: β, γ and Lc of the truth, the measured orientation R·exp([ω]×)
+    (row by row the same numbers for any split of the rows into calls)."""
     b = record._buf
     rot = b["true_tip_rotation"][start:stop]
     q = b["true_q"][start:stop]
     q[:, 0], q[:, 1] = bends_from_rotations(rot)
     q[:, 2] = lc[start:stop]
     b["tip_rotation"][start:stop] = np.matmul(rot, noise_rot)
-    record._n = stop
 
 
-def _replay(twin, saved: tuple, push: TipPush, start: int, done: int, flag: int) -> None:
-    """Back to the block's start and its samples again one by one in Python, which raises the failure
+def _replay(twin, saved: tuple, push: TipPush, done: int, flag: int) -> None:
+    """Back to the checkpoint ``saved`` (the twin's next sample is the one after it) and its ``done``
+    samples, then the failing one, again one by one in Python, which raises the failure
     (:class:`twin.errors.SimulationDiverged` or the truth's ValueError) at the same step."""
     twin._restore(saved)
     twin._disc_wrench[-1] = twin.data.xfrc_applied[twin._discs[-1]]

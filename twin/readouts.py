@@ -13,7 +13,9 @@ import numpy as np
 
 from models.mjcf import WEIGHT_DROP
 
+from . import mjc
 from .elastic import rotation_vectors
+from .readout_kernel import gather_geometry
 from .sensors import LabSample, TwinTruth, bend_from_rotation
 
 __all__ = ["TwinReadouts"]
@@ -22,6 +24,11 @@ _Z = np.array([0.0, 0.0, 1.0])
 _Z.flags.writeable = False
 _EYE = np.eye(3)
 _EYE.flags.writeable = False
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """``np.array_equal(a, b)`` of two float64 arrays of one shape (a state kept and the data's own)."""
+    return bool((a == b).all())
 
 
 class TwinReadouts:
@@ -70,7 +77,7 @@ class TwinReadouts:
         since the previous sync: the twin drops its record whenever it steps or changes an input or
         the model, and time and qpos are compared (a direct write to ``data.qpos``)."""
         d, last = self.data, self._synced
-        if last is not None and last[0] == d.time and np.array_equal(last[1], d.qpos):
+        if last is not None and last[0] == d.time and _same(last[1], d.qpos):
             return
         mujoco.mj_forward(self.model, d)
         self._synced = (d.time, d.qpos.copy())
@@ -93,10 +100,10 @@ class TwinReadouts:
         them. Cached by (time, qpos) as :meth:`_sync`.
         """
         d, last = self.data, self._synced
-        if last is not None and last[0] == d.time and np.array_equal(last[1], d.qpos):
+        if last is not None and last[0] == d.time and _same(last[1], d.qpos):
             return d
         m, v, key = self.model, self._view, self._view_key
-        if key is None or key[0] != d.time or not np.array_equal(key[1], d.qpos):
+        if key is None or key[0] != d.time or not _same(key[1], d.qpos):
             v.qpos[:] = d.qpos
             mujoco.mj_kinematics(m, v)
             mujoco.mj_sensorPos(m, v)
@@ -169,20 +176,16 @@ class TwinReadouts:
         """The drawing's geometry now in one readout (each entry as its own method returns it):
         tip_position (3,), tip_rotation (3, 3) (:meth:`tip_pose`), backbone (N + 2, 3)
         (:meth:`backbone_points`), disc_centers (n + 1, 3), disc_rotations (n + 1, 3, 3)
-        (:meth:`disc_poses`), cables: three (n + 2, 3) (:meth:`cable_paths`); m, base frame."""
+        (:meth:`disc_poses`), cables: three (n + 2, 3) (:meth:`cable_paths`); m, base frame.
+
+        Gathered in one compiled call (``twin.readout_kernel.gather_geometry``: the same numbers)."""
         d = self._posed(tendons=True)
-        p, r = self._tip_pose(d)
-        n_el, n = len(self._elements), len(self._discs)
-        backbone = np.zeros((n_el + 2, 3))
-        backbone[1:n_el + 1] = d.xpos[self._elements]
-        backbone[-1] = d.site_xpos[self._tip_site]
-        centers = np.zeros((n + 1, 3))
-        centers[1:] = d.xpos[self._discs]
-        rotations = np.empty((n + 1, 3, 3))
-        rotations[0] = _EYE
-        rotations[1:] = d.xmat[self._discs].reshape(-1, 3, 3)
+        p, r, backbone, centers, rotations, cables = gather_geometry(
+            mjc.QUAT2MAT, d.xpos, d.xmat, d.site_xpos, d.sensordata, d.ten_length, self._elements, self._tip_site,
+            self._discs, self._route, self._cable, self._tip_sensors[0], self._tip_sensors[1],
+            WEIGHT_DROP + self.robot.length)
         return {"tip_position": p, "tip_rotation": r, "backbone": backbone, "disc_centers": centers,
-                "disc_rotations": rotations, "cables": self._cables_of(d)}
+                "disc_rotations": rotations, "cables": list(cables)}   # three (n + 2, 3) views
 
     def joint_rotations(self) -> np.ndarray:
         """(N, 3) rad: rotation vector φ of each ball joint (relative rotation of element i to

@@ -163,6 +163,7 @@ class LabRecord:
         self._buf = {k: np.empty((int(capacity), *shape)) for k, shape in self._SHAPES.items()}
         self._rows = tuple(self._buf.values())   # in the order of _SHAPES
         self._n = 0
+        self._pending = None   # a filler of rows the record holds but has not derived yet, run before any read
 
     @property
     def capacity(self) -> int:
@@ -170,6 +171,8 @@ class LabRecord:
 
     def append(self, sample: LabSample) -> None:
         """Copy one sample into the next row (ValueError when full)."""
+        if self._pending is not None:
+            self._complete()
         i = self._n
         if i >= self.capacity:
             raise ValueError(f"LabRecord is full ({self.capacity} samples)")
@@ -179,10 +182,17 @@ class LabRecord:
         q[i], w[i], tt[i], tp[i], tr[i] = truth.q, truth.wrench, truth.tensions, truth.tip_position, truth.tip_rotation
         self._n = i + 1
 
+    def _complete(self) -> None:
+        """Run the pending filler (``twin.lab_run``: the rows a compiled block left to derive)."""
+        fill, self._pending = self._pending, None
+        fill()
+
     def __getattr__(self, name: str) -> np.ndarray:
         buf = self.__dict__.get("_buf")
         if buf is None or name not in buf:
             raise AttributeError(name)
+        if self._pending is not None:
+            self._complete()
         return buf[name][:self._n]
 
     def __len__(self) -> int:
@@ -194,6 +204,8 @@ class LabRecord:
         k = int(i) + self._n if int(i) < 0 else int(i)
         if not 0 <= k < self._n:
             raise IndexError(f"sample {i} of {self._n}")
+        if self._pending is not None:
+            self._complete()
         b = self._buf
         truth = TwinTruth(q=b["true_q"][k], wrench=b["true_wrench"][k], tensions=b["true_tensions"][k],
                           tip_position=b["true_tip_position"][k], tip_rotation=b["true_tip_rotation"][k])

@@ -330,7 +330,9 @@ class Twin(TwinReadouts):
         ``block_end()`` -> (τ s, slack s): a block ends after the first sample whose time − push.origin +
         slack ≥ τ (asked before each block; None: blocks end only with the noise draws).
         ``on_block(twin, record, start, stop)`` runs after each block with its rows filled and the twin
-        at its last sample (the push for the next interval already set); it must not change the twin's
+        at its last sample (the push for the next interval already set; the record's derived columns, true_q and
+        the measured tip_rotation, are computed at its next read, ``record.true_q`` or ``record[i]``:
+        its raw ``_buf`` holds them only after one); it must not change the twin's
         inputs or draw from ``twin.rng``. Twins that the compiled loop does not step (the paper's eq 44–46
         laws, no compiled term at all), and a run whose first sample is due before any step while the
         gauge is not the last step's (an input changed since), run the per-sample loop.

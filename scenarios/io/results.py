@@ -41,6 +41,14 @@ def _arr(name: str, value, shape: tuple) -> np.ndarray:
     return a
 
 
+def _force_part(key: str, part: str, value) -> np.ndarray:
+    """:func:`_arr` (f"forces[{key}] {part}", value, (3,)); a float64 (3,) array is that array itself
+    (as np.asarray gives it)."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (3,):
+        return value
+    return _arr(f"forces[{key}] {part}", value, (3,))
+
+
 @dataclass
 class Frame:
     """One 3D snapshot of the robot, base frame, SI.
@@ -84,8 +92,7 @@ class Frame:
         """Snapshot of a ``twin.Twin`` now (true geometry, not the noisy lab readings)."""
         frame = object.__new__(cls)   # the twin's readouts are float64 arrays of the field shapes: no re-check
         frame.__dict__.update(time=float(twin.time), **twin.geometry(), streamed=None,
-                              forces={str(k): (_arr(f"forces[{k}] origin", o, (3,)),
-                                               _arr(f"forces[{k}] vector", v, (3,)))
+                              forces={str(k): (_force_part(k, "origin", o), _force_part(k, "vector", v))
                                       for k, (o, v) in (forces or {}).items()})
         return frame
 
