@@ -77,11 +77,36 @@ def test_frame_from_twin_equals_the_checked_constructor(bent_twin):
         Frame.from_twin(tw, forces={"true": (origin, np.zeros(2))})
     tw.forward()                                         # the geometry from the twin's own data now
     assert tw._posed() is tw.data
+    _same_geometry(tw)
+
+
+def _same_geometry(tw):
+    """Twin.geometry() (compiled) equals the per-item readouts (numpy), read after it."""
     geometry = tw.geometry()
+    p, r = tw.tip_pose()
+    centers, rotations = tw.disc_poses()
     for name, ref_value in (("tip_position", p), ("tip_rotation", r), ("backbone", tw.backbone_points()),
                             ("disc_centers", centers), ("disc_rotations", rotations)):
         assert np.array_equal(geometry[name], ref_value) and geometry[name].shape == ref_value.shape, name
-    assert all(np.array_equal(a, b) for a, b in zip(geometry["cables"], tw.cable_paths()))
+    assert len(geometry["cables"]) == 3
+    assert all(np.array_equal(a, b) and a.shape == b.shape for a, b in zip(geometry["cables"], tw.cable_paths()))
+
+
+def test_geometry_on_the_posed_readout_copy_equals_the_per_item_readouts():
+    """The frame's case (the readout copy posed at this qpos by a sample, tendons not yet): one compiled
+    call; a qpos written since falls back to posing the copy again; the tendons are computed once."""
+    tw = Twin.from_robot("paper-7disc", material="niti", friction=True, hanging_masses=(0.3, 0.0, 0.1), seed=2)
+    tw.set_tensions([1.5, 0.0, 0.4])
+    tw.step(120)
+    tw.truth()                                           # poses the copy (no tendons)
+    assert tw._synced is None and tw._view_key[0] == tw.data.time and not tw._view_key[2]
+    _same_geometry(tw)
+    assert tw._view_key[2]
+    _same_geometry(tw)                                   # tendons already there
+    tw.truth()
+    tw.data.qpos[3] += 1e-4                              # a direct write: the copy is posed again
+    _same_geometry(tw)
+    assert np.array_equal(tw._view_key[1], tw.data.qpos)
 
 
 def test_hole_wrap_angles_are_the_turns_of_the_route(bent_twin):

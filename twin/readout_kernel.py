@@ -5,7 +5,9 @@ ran (``_posed(tendons=True)``): it copies the frames and the tip pose sensors ou
 arrays into new arrays and computes the weight hooks with the same operations as the per-item
 readouts (``tip_pose``, ``backbone_points``, ``disc_poses``, ``cable_paths``, the test
 references), so the numbers are the same bit for bit; the rotation of the tip is MuJoCo's own
-``mju_quat2Mat`` called by address.
+``mju_quat2Mat`` called by address. :func:`posed_geometry` is the whole readout in the common
+case of a run's frame (the readout copy posed at the data's qpos by the compiled lab blocks):
+the check that qpos is unchanged, the tendon stages and the gathering in one call.
 """
 
 from __future__ import annotations
@@ -15,7 +17,11 @@ import numpy as np
 
 from . import mjc
 
-__all__ = ["gather_geometry"]
+__all__ = ["COM_POS", "TENDON", "posed_geometry", "gather_geometry"]
+
+
+#: void f(const mjModel*, mjData*): the position stages that bring the tendons to a posed readout copy
+COM_POS, TENDON = mjc._address("mj_comPos"), mjc._address("mj_tendon")
 
 
 @numba.njit(cache=True)
@@ -63,3 +69,24 @@ def gather_geometry(f_quat, xpos, xmat, site_xpos, sensordata, ten_length, eleme
         for c in range(3):                                   # hole 0 − drop·ẑ, as hole − drop·[0, 0, 1]
             cables[j, 0, c] = site_xpos[route[j, 0], c] - drop * (1.0 if c == 2 else 0.0)
     return p, r, backbone, centers, rotations, cables
+
+
+@numba.njit(cache=True)
+def posed_geometry(f_com, f_tendon, m, view, key_qpos, qpos, tendons_done, f_quat, xpos, xmat, site_xpos, sensordata,
+                   ten_length, elements, tip_site, discs, route, cable, tip_pos, tip_quat, hook_base):
+    """:func:`gather_geometry` on the readout copy ``view`` posed at ``key_qpos``, if that is still the
+    data's ``qpos`` (element by element ==, as ``np.array_equal``); first its tendons (``mj_comPos``,
+    ``mj_tendon`` at addresses f_com, f_tendon; m, view: MjModel / MjData addresses) unless
+    ``tendons_done``. Returns (True, the geometry), or (False, empty arrays) with nothing done when
+    qpos changed."""
+    for q in range(qpos.shape[0]):
+        if not key_qpos[q] == qpos[q]:
+            e2, e3 = np.empty((0, 3)), np.empty((0, 3, 3))
+            return False, np.empty(0), e2, e2, e2, e3, e3
+    if not tendons_done:
+        mjc.call_md(f_com, m, view)
+        mjc.call_md(f_tendon, m, view)
+    p, r, backbone, centers, rotations, cables = gather_geometry(
+        f_quat, xpos, xmat, site_xpos, sensordata, ten_length, elements, tip_site, discs, route, cable, tip_pos,
+        tip_quat, hook_base)
+    return True, p, r, backbone, centers, rotations, cables

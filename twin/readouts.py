@@ -15,7 +15,7 @@ from models.mjcf import WEIGHT_DROP
 
 from . import mjc
 from .elastic import rotation_vectors
-from .readout_kernel import gather_geometry
+from .readout_kernel import COM_POS, TENDON, gather_geometry, posed_geometry
 from .sensors import LabSample, TwinTruth, bend_from_rotation
 
 __all__ = ["TwinReadouts"]
@@ -29,6 +29,11 @@ _EYE.flags.writeable = False
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
     """``np.array_equal(a, b)`` of two float64 arrays of one shape (a state kept and the data's own)."""
     return bool((a == b).all())
+
+
+def _geometry_dict(p, r, backbone, centers, rotations, cables) -> dict:
+    return {"tip_position": p, "tip_rotation": r, "backbone": backbone, "disc_centers": centers,
+            "disc_rotations": rotations, "cables": list(cables)}   # three (n + 2, 3) views
 
 
 class TwinReadouts:
@@ -178,14 +183,31 @@ class TwinReadouts:
         (:meth:`backbone_points`), disc_centers (n + 1, 3), disc_rotations (n + 1, 3, 3)
         (:meth:`disc_poses`), cables: three (n + 2, 3) (:meth:`cable_paths`); m, base frame.
 
-        Gathered in one compiled call (``twin.readout_kernel.gather_geometry``: the same numbers)."""
+        Gathered in one compiled call (``twin.readout_kernel``: the same numbers as those methods)."""
+        d, key = self.data, self._view_key
+        if self._synced is None and key is not None and key[0] == d.time:   # the readout copy, posed at this time
+            v = self._view
+            ok, *geometry = posed_geometry(COM_POS, TENDON, self.model._address, v._address, key[1], d.qpos, key[2],
+                                           mjc.QUAT2MAT, *self._view_arrays(), *self._geometry_ids())
+            if ok:
+                key[2] = True
+                return _geometry_dict(*geometry)
         d = self._posed(tendons=True)
-        p, r, backbone, centers, rotations, cables = gather_geometry(
-            mjc.QUAT2MAT, d.xpos, d.xmat, d.site_xpos, d.sensordata, d.ten_length, self._elements, self._tip_site,
-            self._discs, self._route, self._cable, self._tip_sensors[0], self._tip_sensors[1],
-            WEIGHT_DROP + self.robot.length)
-        return {"tip_position": p, "tip_rotation": r, "backbone": backbone, "disc_centers": centers,
-                "disc_rotations": rotations, "cables": list(cables)}   # three (n + 2, 3) views
+        return _geometry_dict(*gather_geometry(mjc.QUAT2MAT, d.xpos, d.xmat, d.site_xpos, d.sensordata, d.ten_length,
+                                               *self._geometry_ids()))
+
+    def _view_arrays(self) -> tuple:
+        """xpos, xmat, site_xpos, sensordata, ten_length of the readout copy (views of its fixed buffers)."""
+        arrays = self.__dict__.get("_view_buffers")
+        if arrays is None or arrays[0] is not self._view:
+            v = self._view
+            arrays = self._view_buffers = (v, (v.xpos, v.xmat, v.site_xpos, v.sensordata, v.ten_length))
+        return arrays[1]
+
+    def _geometry_ids(self) -> tuple:
+        """The model addresses :func:`twin.readout_kernel.gather_geometry` takes after the data's arrays."""
+        return (self._elements, self._tip_site, self._discs, self._route, self._cable, self._tip_sensors[0],
+                self._tip_sensors[1], WEIGHT_DROP + self.robot.length)
 
     def joint_rotations(self) -> np.ndarray:
         """(N, 3) rad: rotation vector φ of each ball joint (relative rotation of element i to
