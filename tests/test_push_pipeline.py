@@ -35,6 +35,20 @@ def test_simulate_gives_a_log_with_truth_and_the_push_profile(short_push):
     assert np.array_equal(run.window, run.t >= config.preroll_s - 1e-9)
 
 
+def test_frames_are_stamped_on_the_time_base_of_their_samples(short_push):
+    """Each 3D frame's time is the time base entry of the lab sample it was drawn at (s after t0, on
+    the step grid), and its true force arrow is that sample's true force."""
+    config, run, *_ = short_push
+    assert len(run.frames) > 5
+    for fr in run.frames:
+        k = int(np.searchsorted(run.t, fr.time))
+        assert run.t[k] == fr.time
+        assert np.array_equal(fr.forces["true"][1], run.log.true_wrench[k, :3])
+        assert np.array_equal(fr.forces["true"][0], run.log.true_tip_position[k])
+    slots = np.floor(np.array([fr.time for fr in run.frames]) / config.frame_interval_s + 1e-9)
+    assert np.all(np.diff(slots) >= 1)                   # at most one frame per slot
+
+
 def test_scores_are_typed_and_equal_the_error_they_summarise(short_push):
     config, run, _, estimates, scores = short_push
     assert set(scores) == set(estimates) and all(isinstance(k, ObserverKey) for k in scores)

@@ -237,10 +237,11 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
     twin.settle()
     t0, total = twin.time, _duration(config)
     sampler, frames = FrameSampler(config.frame_interval_s), FrameKeeper()
+    h = float(twin.model.opt.timestep)
 
     def frame(tw, tip_position, force):
         fr = Frame.from_twin(tw, forces={"true": (tip_position, force)})
-        fr.time -= t0
+        fr.time = float(step_times(fr.time, h, t0))   # on the time base t, s after t0
         frames.offer(fr)  # at most FrameKeeper.limit kept; every one streamed live
         stream_frame(fr)
 
@@ -248,9 +249,6 @@ def simulate(config: PushConfig, *, robot, seed: int, progress=None) -> PushRun:
                           progress=progress, push_at=push_at)
     # the oracle's Lc on the nominal length: the true compression (scenarios/experiments/lab.py)
     log = to_log(record, length_offset=twin.robot.length - robot.length)
-    h = float(twin.model.opt.timestep)
-    for fr in frames:
-        fr.time = float(step_times(fr.time, h, t0))
     t = step_times(log.time, h, t0)
     return PushRun(log=log, frames=frames, t=t, t0=t0, material=material, direction=direction,
                    window=t >= config.preroll_s - 1e-9, as_built=twin.as_built.to_dict())
