@@ -184,6 +184,23 @@ def _perturbed(log: MeasurementLog, m: int, block: int, i: int, h: float) -> Mea
                           true_q=log.true_q)
 
 
+def _perturbed_rest(log: MeasurementLog, m: int, block: int, i: int, h: float) -> MeasurementLog:
+    """``_perturbed(log, m, block, i, h).segment(m, len(log))``, only those rows built: the same
+    numbers (the log's pose-derived q is computed row by row)."""
+    rest = log.segment(m, len(log))
+    p, r, f = rest.tip_position.copy(), rest.tip_rotation.copy(), rest.tensions.copy()
+    e = np.zeros(3)
+    e[i] = h
+    if block == 0:
+        p[0] += e
+    elif block == 1:
+        r[0] = r[0] @ _rotvec_matrix(e)
+    else:
+        f[0] += e
+    return MeasurementLog(time=rest.time, tip_position=p, tip_rotation=r, tensions=f, true_wrench=rest.true_wrench,
+                          true_q=rest.true_q)
+
+
 def propagated_covariance(observer, log: MeasurementLog, start: int, *, position_noise: float,
                           orientation_noise: float, tension_noise: float) -> dict[str, np.ndarray]:
     """Stationary Σ_ŵ (6, 6) of ``observer`` (``batch(log) -> .wrench (N, 6)``) under white sensor noise.
@@ -226,7 +243,7 @@ def propagated_covariances(observers: dict, log: MeasurementLog, start: int, *, 
             for i in range(3):
                 w: dict = {key: [] for key in observers}
                 for s in (1.0, -1.0):
-                    rest = _perturbed(log, start, block, i, s * h).segment(start, len(log))
+                    rest = _perturbed_rest(log, start, block, i, s * h)
                     for key, obs in observers.items():
                         w[key].append(_copy(obs).batch(rest, reset=False).wrench)
                 for key in observers:
