@@ -165,42 +165,46 @@ def run_push(twin, duration: float, push: TipPush, *, block_end=None, on_block=N
             _finish(record, lo, hi, lc, derived[1][lo - derived[2]:hi - derived[2]])
             derived[0] = hi
 
+    qpos, b_time, b_true_tensions = d.qpos, b["time"], b["true_tensions"]
     i = 0
-    while i < count:
-        rows = min(count - i, NOISE_ROWS)
-        noise, noise_rot = lab.noise_block(twin.rng, rows)
-        derived[1:] = noise_rot, i
-        saved, first, taken = twin._checkpoint(), twin._next_sample, 0   # the draw's start, for a replay
-        j = 0
-        while j < rows:
-            nxt, slack = block_end() if block_end is not None else (math.inf, 0.0)
-            start = i + j
-            t = lab_block(twin._kargs, float(d.time), *loop, twin._next_sample, start, rows - j, *pose, noise[j:],
-                          *gauges, float(nxt), float(slack), *tail)
-            done, steps, flag = status.tolist()
-            if flag != OK:   # the replay takes (and counts) the draw's steps again
-                twin._count_steps(-taken)
-                block_first, twin._next_sample = twin._next_sample, first
-                try:
-                    _replay(twin, saved, push, j + done, flag)
-                finally:
-                    twin._next_sample = block_first
-            taken += steps
-            twin._count_steps(steps)
-            twin._gauge_fresh, twin._synced = True, None
-            if twin._mu > 0.0:
-                d.time = t
-            twin._view_key = [d.time, d.qpos.copy(), False]
-            twin._next_sample += done
-            stop = start + done
-            record._n, record._pending = stop, derive   # derived on the record's first read or after the draw
-            lab._last = (float(last[1]), last[2:].copy())
-            if on_block is not None:
-                on_block(twin, record, start, stop)
-            j += done
-        if record._pending is not None:
-            record._complete()
-        i += rows
+    try:
+        while i < count:
+            rows = min(count - i, NOISE_ROWS)
+            noise, noise_rot = lab.noise_block(twin.rng, rows)
+            derived[1:] = noise_rot, i
+            saved, first, taken = twin._checkpoint(), twin._next_sample, 0   # the draw's start, for a replay
+            j = 0
+            while j < rows:
+                nxt, slack = block_end() if block_end is not None else (math.inf, 0.0)
+                start = i + j
+                t = lab_block(twin._kargs, float(d.time), *loop, twin._next_sample, start, rows - j, *pose,
+                              noise[j:], *gauges, float(nxt), float(slack), *tail)
+                done, steps, flag = status.tolist()
+                if flag != OK:   # the replay takes (and counts) the draw's steps again
+                    twin._count_steps(-taken)
+                    block_first, twin._next_sample = twin._next_sample, first
+                    try:
+                        _replay(twin, saved, push, j + done, flag)
+                    finally:
+                        twin._next_sample = block_first
+                taken += steps
+                twin._count_steps(steps)
+                twin._gauge_fresh, twin._synced = True, None
+                if twin._mu > 0.0:
+                    d.time = t
+                twin._view_key = [d.time, qpos.copy(), False]
+                twin._next_sample += done
+                stop = start + done
+                record._n, record._pending = stop, derive   # derived on the record's first read or after the draw
+                if on_block is not None:
+                    on_block(twin, record, start, stop)
+                j += done
+            if record._pending is not None:
+                record._complete()
+            i += rows
+    finally:   # the gauges' previous sample: the last one recorded (lab_block's `last`, as Lab._skewed keeps it)
+        if record._n > 0:
+            lab._last = (float(b_time[record._n - 1]), b_true_tensions[record._n - 1].copy())
     now = round(twin.time / h)
     if end > now:
         twin._step(end - now)
