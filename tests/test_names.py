@@ -61,3 +61,21 @@ def test_step_times_are_exact_on_the_grid():
     assert np.array_equal(t, np.arange(1, 2001) / 500)
     assert np.array_equal(step_times(clock, h, origin=clock[99]), np.arange(-99, 1901) / 500)
     assert np.array_equal(step_times([0.0, 0.003], 1.5e-3), [0.0, 2 * 1.5e-3])   # 1/h not whole
+
+
+def test_step_time_is_step_times_of_one_time():
+    import math
+
+    import numpy as np
+
+    from scenarios.experiments.lab import step_time, step_times
+
+    rng = np.random.default_rng(3)
+    times = np.concatenate([np.cumsum(np.full(3000, 0.002)), rng.uniform(-5.0, 30.0, 3000),
+                            [0.0, -0.0, 0.001, -0.001, 0.003, -0.003, 1e-300, -1e-300, 0.5e-3 * 7, 1e6]])
+    for h, origin in ((0.002, 0.0), (0.002, 0.5600000000000004), (1.5e-3, 0.0), (1.5e-3, -0.0031), (1e-4, 2.0)):
+        ref = step_times(times, h, origin)
+        got = np.array([step_time(float(t), h, origin) for t in times])
+        assert np.array_equal(got, ref)
+        assert all(math.copysign(1.0, a) == math.copysign(1.0, b) for a, b in zip(got, ref))
+        assert type(step_time(0.01, h, origin)) is float

@@ -14,13 +14,15 @@ would not report the tolerance either (through E·A/L0 ≈ 9e5 N/m, 0.2 mm would
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from estimators.measurement import Measurement, MeasurementLog, Truth
 from twin.lab_run import TipPush
 from twin.sensors import LabRecord, LabSample, TwinTruth
 
-__all__ = ["to_truth", "to_measurement", "to_log", "step_times", "TENSION_TOLERANCE", "check_gauges", "push_samples"]
+__all__ = ["to_truth", "to_measurement", "to_log", "step_times", "step_time", "TENSION_TOLERANCE", "check_gauges", "push_samples"]
 
 
 def to_truth(truth: TwinTruth, length_offset: float = 0.0) -> Truth:
@@ -65,6 +67,16 @@ def step_times(time, timestep: float, origin: float = 0.0) -> np.ndarray:
     Used for the written time bases; the estimators run on the lab's own clock.
     """
     n = np.rint(np.asarray(time, dtype=float) / timestep) - round(origin / timestep)
+    per_s = round(1.0 / timestep)
+    return n / per_s if abs(per_s * timestep - 1.0) < 1e-12 else n * timestep
+
+
+def step_time(time: float, timestep: float, origin: float = 0.0) -> float:
+    """:func:`step_times` of one finite time ``time`` s, as a float (the same number: Python's round is
+    np.rint's half-to-even, the sign of a zero kept as np.rint keeps it)."""
+    x = time / timestep
+    n = float(round(x)) or math.copysign(0.0, x)
+    n = n - round(origin / timestep)
     per_s = round(1.0 / timestep)
     return n / per_s if abs(per_s * timestep - 1.0) < 1e-12 else n * timestep
 
