@@ -72,7 +72,7 @@ def gather_geometry(f_quat, xpos, xmat, site_xpos, sensordata, ten_length, eleme
 
 
 @numba.njit(cache=True)
-def posed_geometry(f_com, f_tendon, m, view, key_qpos, qpos, tendons_done, f_quat, xpos, xmat, site_xpos, sensordata,
+def posed_geometry(key_qpos, qpos, tendons_done, f_com, f_tendon, m, view, f_quat, xpos, xmat, site_xpos, sensordata,
                    ten_length, elements, tip_site, discs, route, cable, tip_pos, tip_quat, hook_base):
     """:func:`gather_geometry` on the readout copy ``view`` posed at ``key_qpos``, if that is still the
     data's ``qpos`` (element by element ==, as ``np.array_equal``); first its tendons (``mj_comPos``,

@@ -186,9 +186,8 @@ class TwinReadouts:
         Gathered in one compiled call (``twin.readout_kernel``: the same numbers as those methods)."""
         d, key = self.data, self._view_key
         if self._synced is None and key is not None and key[0] == d.time:   # the readout copy, posed at this time
-            v = self._view
-            ok, *geometry = posed_geometry(COM_POS, TENDON, self.model._address, v._address, key[1], d.qpos, key[2],
-                                           mjc.QUAT2MAT, *self._view_arrays(), *self._geometry_ids())
+            qpos, args = self._geometry_args()
+            ok, *geometry = posed_geometry(key[1], qpos, key[2], *args)
             if ok:
                 key[2] = True
                 return _geometry_dict(*geometry)
@@ -196,13 +195,16 @@ class TwinReadouts:
         return _geometry_dict(*gather_geometry(mjc.QUAT2MAT, d.xpos, d.xmat, d.site_xpos, d.sensordata, d.ten_length,
                                                *self._geometry_ids()))
 
-    def _view_arrays(self) -> tuple:
-        """xpos, xmat, site_xpos, sensordata, ten_length of the readout copy (views of its fixed buffers)."""
-        arrays = self.__dict__.get("_view_buffers")
-        if arrays is None or arrays[0] is not self._view:
-            v = self._view
-            arrays = self._view_buffers = (v, (v.xpos, v.xmat, v.site_xpos, v.sensordata, v.ten_length))
-        return arrays[1]
+    def _geometry_args(self) -> tuple:
+        """(the data's qpos, the arguments of :func:`twin.readout_kernel.posed_geometry` after the posing
+        state): views of the fixed buffers of the data and the readout copy, built once per copy."""
+        cached = self.__dict__.get("_posed_geometry_args")
+        if cached is None or cached[0] is not self._view or cached[1] is not self.data:
+            m, d, v = self.model, self.data, self._view
+            args = (COM_POS, TENDON, m._address, v._address, mjc.QUAT2MAT, v.xpos, v.xmat, v.site_xpos,
+                    v.sensordata, v.ten_length, *self._geometry_ids())
+            cached = self._posed_geometry_args = (v, d, d.qpos, args)
+        return cached[2], cached[3]
 
     def _geometry_ids(self) -> tuple:
         """The model addresses :func:`twin.readout_kernel.gather_geometry` takes after the data's arrays."""
