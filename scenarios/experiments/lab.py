@@ -125,7 +125,7 @@ def push_samples(twin, config, *, direction: np.ndarray, t0: float, total: float
             if tensions[start:stop].min() < -TENSION_TOLERANCE:
                 for k in range(start, stop):
                     check_gauges(config, tensions[k], true_tensions[k], times[k] - t0)
-            t = times[stop - 1] - t0
+            t = float(times[stop - 1]) - t0
             progress(t / total, f"t = {t:.1f} s")
             if sampler.due(t):
                 on_frame(tw, b["true_tip_position"][stop - 1], b["true_wrench"][stop - 1, :3])
