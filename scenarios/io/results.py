@@ -91,9 +91,12 @@ class Frame:
     def from_twin(cls, twin, *, forces: dict | None = None) -> "Frame":
         """Snapshot of a ``twin.Twin`` now (true geometry, not the noisy lab readings)."""
         frame = object.__new__(cls)   # the twin's readouts are float64 arrays of the field shapes: no re-check
-        frame.__dict__.update(time=float(twin.time), **twin.geometry(), streamed=None,
-                              forces={str(k): (_force_part(k, "origin", o), _force_part(k, "vector", v))
-                                      for k, (o, v) in (forces or {}).items()})
+        state = frame.__dict__
+        state["time"] = float(twin.time)
+        state.update(twin.geometry())
+        state["streamed"] = None
+        state["forces"] = {str(k): (_force_part(k, "origin", o), _force_part(k, "vector", v))
+                           for k, (o, v) in (forces or {}).items()}
         return frame
 
 
