@@ -18,6 +18,7 @@ import numpy as np
 
 from estimators.lc_modes import USES_KNOWN_PUSH
 from estimators.lc_simulated import shared_batches
+from scenarios.experiments._error_kernel import error_sums
 from scenarios.experiments.pipeline import AXES, ForceScore, ObserverKey, validity_warnings
 from scenarios.experiments.stage_clock import stage
 from scenarios.io import names
@@ -25,7 +26,7 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.results import ScenarioResult
 from scenarios.io.spool import SeriesSpool
 
-__all__ = ["SEGMENT", "ErrorStats", "error_columns", "CovarianceStats", "Streamed", "estimate_and_score", "lab_series",
+__all__ = ["SEGMENT", "ErrorStats", "error_columns", "segment_errors", "CovarianceStats", "Streamed", "estimate_and_score", "lab_series",
            "summary", "to_result", "stream_scores"]
 
 SEGMENT = 4096  # samples per segment (34 s at the default 120 Hz)
@@ -54,6 +55,16 @@ class ErrorStats:
         self.sq_sum += (cols * cols).sum(axis=1)
         self.max = np.maximum(self.max, cols.max(axis=1))
 
+    def add_sums(self, count: int, abs_sum: np.ndarray, sq_sum: np.ndarray, peak: np.ndarray) -> None:
+        """:meth:`add_columns` from the masked columns' sums (:func:`segment_errors`): ``count`` samples,
+        Σ|·| (4,), Σ|·|² (4,) and the maxima (4,) of |e_x|, |e_y|, |e_z|, |ΔF|."""
+        if count == 0:
+            return
+        self.n += count
+        self.abs_sum += abs_sum
+        self.sq_sum += sq_sum
+        self.max = np.maximum(self.max, peak)
+
     def statistics(self) -> dict[str, dict[str, float]] | None:
         """{"mae" | "rms" | "max": {"x", "y", "z", "norm"}} N, or None if nothing was added."""
         if self.n == 0:
@@ -70,6 +81,18 @@ def error_columns(error: np.ndarray) -> np.ndarray:
     np.abs(error.T, out=cols[:3])
     cols[3] = np.linalg.norm(error, axis=1)
     return cols
+
+
+def segment_errors(wrench: np.ndarray, true_force: np.ndarray, masks: np.ndarray) -> tuple:
+    """One segment's error e = wrench[:, :3] − true_force (n, 3) N, its :func:`error_columns` (4, n)
+    and, per row of ``masks`` (k, n) bool, (count, Σ|·| (4,), Σ|·|² (4,), max (4,)) for
+    :meth:`ErrorStats.add_sums`: the numbers of ``error_columns`` and ``add_columns`` (one compiled
+    pass, ``scenarios.experiments._error_kernel``)."""
+    n, k = true_force.shape[0], masks.shape[0]
+    err, cols = np.empty((n, 3)), np.empty((4, n))
+    abs_sum, sq_sum, peak, count = np.empty((k, 4)), np.empty((k, 4)), np.empty((k, 4)), np.empty(k, dtype=np.int64)
+    error_sums(np.ascontiguousarray(wrench, dtype=float), true_force, masks, err, cols, abs_sum, sq_sum, peak, count)
+    return err, cols, [(int(c), a, q, p) for c, a, q, p in zip(count, abs_sum, sq_sum, peak)]
 
 
 class CovarianceStats:
@@ -175,6 +198,7 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
     frame_at = _frame_samples(run.t, run.frames) if run.frames else np.zeros(0, dtype=int)
     for start, stop in _segments(n, segment):
         seg, err_f = log.segment(start, stop), true_f[start:stop]
+        seg_masks = np.stack([mask[start:stop] for mask in masks.values()])
         in_seg = np.flatnonzero((frame_at >= start) & (frame_at < stop))
         seg_frames = [(run.frames[i].forces, run.frames[i].tip_position) for i in in_seg.tolist()]
         rows = frame_at[in_seg] - start
@@ -182,10 +206,9 @@ def estimate_and_score(run, log, observers: dict, *, q_measured: np.ndarray, lc_
             label = key.label
             with stage(f"estimate: {label}"):
                 out = obs.batch(seg, reset=start == 0)
-            err = out.wrench[:, :3] - err_f
-            cols = error_columns(err)
-            for m, mask in masks.items():
-                errors[key][m].add_columns(cols, mask[start:stop])
+            err, cols, sums = segment_errors(out.wrench, err_f, seg_masks)
+            for acc, part in zip(errors[key].values(), sums):
+                acc.add_sums(*part)
             if report is not None:
                 report.add(key, start, err, out)
             for a, ax in enumerate(AXES):
@@ -212,11 +235,11 @@ def stream_scores(run, log, observers: dict, segment: int = SEGMENT) -> dict:
     masks = {"all": run.window, **run.phases}
     errors = {key: {m: ErrorStats() for m in masks} for key in observers}
     for start, stop in _segments(n, segment):
-        seg = log.segment(start, stop)
+        seg, seg_masks = log.segment(start, stop), np.stack([mask[start:stop] for mask in masks.values()])
         for key, obs in observers.items():
-            cols = error_columns(obs.batch(seg, reset=start == 0).wrench[:, :3] - true_f[start:stop])
-            for m, mask in masks.items():
-                errors[key][m].add_columns(cols, mask[start:stop])
+            _, _, sums = segment_errors(obs.batch(seg, reset=start == 0).wrench, true_f[start:stop], seg_masks)
+            for acc, part in zip(errors[key].values(), sums):
+                acc.add_sums(*part)
     return _scores(errors)
 
 
