@@ -22,8 +22,6 @@ __all__ = ["TwinReadouts"]
 
 _Z = np.array([0.0, 0.0, 1.0])
 _Z.flags.writeable = False
-_EYE = np.eye(3)
-_EYE.flags.writeable = False
 
 
 def _same(a: np.ndarray, b: np.ndarray) -> bool:

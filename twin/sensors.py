@@ -153,6 +153,8 @@ class LabRecord:
         true_tip_position: (N, 3) m.  true_tip_rotation: (N, 3, 3).
     """
 
+    _pending = None   # (class default) a filler of rows held but not yet derived, run before any read
+
     _SHAPES = {"time": (), "tip_position": (3,), "tip_rotation": (3, 3), "tensions": (3,),
                "true_q": (3,), "true_wrench": (6,), "true_tensions": (3,), "true_tip_position": (3,),
                "true_tip_rotation": (3, 3)}
@@ -163,7 +165,7 @@ class LabRecord:
         self._buf = {k: np.empty((int(capacity), *shape)) for k, shape in self._SHAPES.items()}
         self._rows = tuple(self._buf.values())   # in the order of _SHAPES
         self._n = 0
-        self._pending = None   # a filler of rows the record holds but has not derived yet, run before any read
+        self._pending = None
 
     @property
     def capacity(self) -> int:

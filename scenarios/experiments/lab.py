@@ -22,7 +22,8 @@ from estimators.measurement import Measurement, MeasurementLog, Truth
 from twin.lab_run import TipPush
 from twin.sensors import LabRecord, LabSample, TwinTruth
 
-__all__ = ["to_truth", "to_measurement", "to_log", "step_times", "step_time", "TENSION_TOLERANCE", "check_gauges", "push_samples"]
+__all__ = ["to_truth", "to_measurement", "to_log", "step_times", "step_time", "TENSION_TOLERANCE", "check_gauges",
+           "push_samples"]
 
 
 def to_truth(truth: TwinTruth, length_offset: float = 0.0) -> Truth:

@@ -26,8 +26,8 @@ from scenarios.io.config import config_to_dict
 from scenarios.io.results import ScenarioResult
 from scenarios.io.spool import SeriesSpool
 
-__all__ = ["SEGMENT", "ErrorStats", "error_columns", "segment_errors", "CovarianceStats", "Streamed", "estimate_and_score", "lab_series",
-           "summary", "to_result", "stream_scores"]
+__all__ = ["SEGMENT", "ErrorStats", "error_columns", "segment_errors", "CovarianceStats", "Streamed",
+           "estimate_and_score", "lab_series", "summary", "to_result", "stream_scores"]
 
 SEGMENT = 4096  # samples per segment (34 s at the default 120 Hz)
 
