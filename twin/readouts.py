@@ -13,15 +13,25 @@ import numpy as np
 
 from models.mjcf import WEIGHT_DROP
 
+from . import mjc
 from .elastic import rotation_vectors
+from .readout_kernel import COM_POS, TENDON, gather_geometry, posed_geometry
 from .sensors import LabSample, TwinTruth, bend_from_rotation
 
 __all__ = ["TwinReadouts"]
 
 _Z = np.array([0.0, 0.0, 1.0])
 _Z.flags.writeable = False
-_EYE = np.eye(3)
-_EYE.flags.writeable = False
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """``np.array_equal(a, b)`` of two float64 arrays of one shape (a state kept and the data's own)."""
+    return bool((a == b).all())
+
+
+def _geometry_dict(p, r, backbone, centers, rotations, cables) -> dict:
+    return {"tip_position": p, "tip_rotation": r, "backbone": backbone, "disc_centers": centers,
+            "disc_rotations": rotations, "cables": list(cables)}   # three (n + 2, 3) views
 
 
 class TwinReadouts:
@@ -70,7 +80,7 @@ class TwinReadouts:
         since the previous sync: the twin drops its record whenever it steps or changes an input or
         the model, and time and qpos are compared (a direct write to ``data.qpos``)."""
         d, last = self.data, self._synced
-        if last is not None and last[0] == d.time and np.array_equal(last[1], d.qpos):
+        if last is not None and last[0] == d.time and _same(last[1], d.qpos):
             return
         mujoco.mj_forward(self.model, d)
         self._synced = (d.time, d.qpos.copy())
@@ -93,10 +103,10 @@ class TwinReadouts:
         them. Cached by (time, qpos) as :meth:`_sync`.
         """
         d, last = self.data, self._synced
-        if last is not None and last[0] == d.time and np.array_equal(last[1], d.qpos):
+        if last is not None and last[0] == d.time and _same(last[1], d.qpos):
             return d
         m, v, key = self.model, self._view, self._view_key
-        if key is None or key[0] != d.time or not np.array_equal(key[1], d.qpos):
+        if key is None or key[0] != d.time or not _same(key[1], d.qpos):
             v.qpos[:] = d.qpos
             mujoco.mj_kinematics(m, v)
             mujoco.mj_sensorPos(m, v)
@@ -169,20 +179,35 @@ class TwinReadouts:
         """The drawing's geometry now in one readout (each entry as its own method returns it):
         tip_position (3,), tip_rotation (3, 3) (:meth:`tip_pose`), backbone (N + 2, 3)
         (:meth:`backbone_points`), disc_centers (n + 1, 3), disc_rotations (n + 1, 3, 3)
-        (:meth:`disc_poses`), cables: three (n + 2, 3) (:meth:`cable_paths`); m, base frame."""
+        (:meth:`disc_poses`), cables: three (n + 2, 3) (:meth:`cable_paths`); m, base frame.
+
+        Gathered in one compiled call (``twin.readout_kernel``: the same numbers as those methods)."""
+        d, key = self.data, self._view_key
+        if self._synced is None and key is not None and key[0] == d.time:   # the readout copy, posed at this time
+            qpos, args = self._geometry_args()
+            ok, *geometry = posed_geometry(key[1], qpos, key[2], *args)
+            if ok:
+                key[2] = True
+                return _geometry_dict(*geometry)
         d = self._posed(tendons=True)
-        p, r = self._tip_pose(d)
-        n_el, n = len(self._elements), len(self._discs)
-        backbone = np.zeros((n_el + 2, 3))
-        backbone[1:n_el + 1] = d.xpos[self._elements]
-        backbone[-1] = d.site_xpos[self._tip_site]
-        centers = np.zeros((n + 1, 3))
-        centers[1:] = d.xpos[self._discs]
-        rotations = np.empty((n + 1, 3, 3))
-        rotations[0] = _EYE
-        rotations[1:] = d.xmat[self._discs].reshape(-1, 3, 3)
-        return {"tip_position": p, "tip_rotation": r, "backbone": backbone, "disc_centers": centers,
-                "disc_rotations": rotations, "cables": self._cables_of(d)}
+        return _geometry_dict(*gather_geometry(mjc.QUAT2MAT, d.xpos, d.xmat, d.site_xpos, d.sensordata, d.ten_length,
+                                               *self._geometry_ids()))
+
+    def _geometry_args(self) -> tuple:
+        """(the data's qpos, the arguments of :func:`twin.readout_kernel.posed_geometry` after the posing
+        state): views of the fixed buffers of the data and the readout copy, built once per copy."""
+        cached = self.__dict__.get("_posed_geometry_args")
+        if cached is None or cached[0] is not self._view or cached[1] is not self.data:
+            m, d, v = self.model, self.data, self._view
+            args = (COM_POS, TENDON, m._address, v._address, mjc.QUAT2MAT, v.xpos, v.xmat, v.site_xpos,
+                    v.sensordata, v.ten_length, *self._geometry_ids())
+            cached = self._posed_geometry_args = (v, d, d.qpos, args)
+        return cached[2], cached[3]
+
+    def _geometry_ids(self) -> tuple:
+        """The model addresses :func:`twin.readout_kernel.gather_geometry` takes after the data's arrays."""
+        return (self._elements, self._tip_site, self._discs, self._route, self._cable, self._tip_sensors[0],
+                self._tip_sensors[1], WEIGHT_DROP + self.robot.length)
 
     def joint_rotations(self) -> np.ndarray:
         """(N, 3) rad: rotation vector φ of each ball joint (relative rotation of element i to
