@@ -19,7 +19,7 @@ from numba import types
 from numba.extending import intrinsic
 
 __all__ = ["STEP1", "STEP2", "FWD_ACTUATION", "FWD_ACCELERATION", "INTEGRATE_POS", "FACTOR_M", "SOLVE_M",
-           "KINEMATICS", "SENSOR_POS", "QUAT2MAT", "SET_STATE", "GET_STATE", "STATE_TIME", "call_md", "call_integrate",
+           "KINEMATICS", "SENSOR_POS", "COM_POS", "TENDON", "QUAT2MAT", "SET_STATE", "GET_STATE", "STATE_TIME", "call_md", "call_integrate",
            "call_solve", "call_state"]
 
 
@@ -45,8 +45,10 @@ FACTOR_M = _address("mj_factorM")
 INTEGRATE_POS = _address("mj_integratePos")
 #: mj_solveM(m, d, x*, y*, n): x = M⁻¹ y for n rows, with the factor in d.qLD
 SOLVE_M = _address("mj_solveM")
-#: void f(const mjModel*, mjData*): mj_kinematics, mj_sensorPos (the pose readouts)
+#: void f(const mjModel*, mjData*): mj_kinematics, mj_sensorPos (the pose readouts); mj_comPos, mj_tendon (the
+#: position stages that bring the tendons to a posed readout copy)
 KINEMATICS, SENSOR_POS = _address("mj_kinematics"), _address("mj_sensorPos")
+COM_POS, TENDON = _address("mj_comPos"), _address("mj_tendon")
 #: mju_quat2Mat(mjtNum res[9], const mjtNum quat[4]): two pointers, called through :func:`call_md`
 QUAT2MAT = _address("mju_quat2Mat")
 #: mj_setState(m, d, const mjtNum* state, int sig), mj_getState(m, d, mjtNum* state, int sig) (both through

@@ -17,11 +17,7 @@ import numpy as np
 
 from . import mjc
 
-__all__ = ["COM_POS", "TENDON", "posed_geometry", "gather_geometry"]
-
-
-#: void f(const mjModel*, mjData*): the position stages that bring the tendons to a posed readout copy
-COM_POS, TENDON = mjc._address("mj_comPos"), mjc._address("mj_tendon")
+__all__ = ["posed_geometry", "gather_geometry"]
 
 
 @numba.njit(cache=True)

@@ -15,7 +15,7 @@ from models.mjcf import WEIGHT_DROP
 
 from . import mjc
 from .elastic import rotation_vectors
-from .readout_kernel import COM_POS, TENDON, gather_geometry, posed_geometry
+from .readout_kernel import gather_geometry, posed_geometry
 from .sensors import LabSample, TwinTruth, bend_from_rotation
 
 __all__ = ["TwinReadouts"]
@@ -199,7 +199,7 @@ class TwinReadouts:
         cached = self.__dict__.get("_posed_geometry_args")
         if cached is None or cached[0] is not self._view or cached[1] is not self.data:
             m, d, v = self.model, self.data, self._view
-            args = (COM_POS, TENDON, m._address, v._address, mjc.QUAT2MAT, v.xpos, v.xmat, v.site_xpos,
+            args = (mjc.COM_POS, mjc.TENDON, m._address, v._address, mjc.QUAT2MAT, v.xpos, v.xmat, v.site_xpos,
                     v.sensordata, v.ten_length, *self._geometry_ids())
             cached = self._posed_geometry_args = (v, d, d.qpos, args)
         return cached[2], cached[3]
