@@ -47,6 +47,8 @@ def _right_hand_sides(rng, n, nv, trial):
         y[rng.integers(0, n)] = 0.0
     if trial % 7 == 0:                                  # signed zeros: the x_i = 0 skip decides their sign
         y[rng.integers(0, n), rng.integers(0, nv, 4)] = -0.0
+    if trial % 11 == 0:                                 # only ±0: the partial sums' start decides the sign
+        y[rng.integers(0, n)] = np.where(rng.random(nv) < 0.5, 0.0, -0.0)
     return y
 
 

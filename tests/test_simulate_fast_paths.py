@@ -349,3 +349,33 @@ def test_tip_push_checks_its_fields():
                           ("profile", "sine"), ("unload", 1), ("origin", math.nan)):
         with pytest.raises(ValueError, match=field_):
             TipPush(**{"direction": (1.0, 0.0, 0.0), "force_max": 1.0, "ramp_s": 1.0, field_: value})
+
+
+def test_the_record_read_copied_or_pickled_during_a_run_has_the_derived_columns():
+    """Within a noise draw the compiled blocks leave β, γ, Lc and the measured orientation to be derived
+    on the record's first read: a read, a deep copy and a pickle taken in on_block (mid-draw) equal the
+    reference loop's rows so far."""
+    import copy
+    import pickle
+
+    (fast, ref), push = _pushed_pair(material="niti", friction=True)
+    period = 1.0 / fast.options.mocap_rate
+    slots = {"next": -math.inf}
+    taken = []
+
+    def block_end():                                    # blocks of ~4 samples, as x-push's frame slots
+        return slots["next"], 1e-12
+
+    def on_block(tw, record, start, stop):
+        slots["next"] = tw.time - push.origin + 3.5 * period
+        if len(taken) < 6 and start > 0:
+            taken.append((stop, copy.deepcopy(record), pickle.loads(pickle.dumps(record)), record.true_q.copy()))
+    fast.run_push(0.2, push, block_end=block_end, on_block=on_block)
+    rec_ref = lab_run.run_push_reference(ref, 0.2, push)
+    assert len(taken) == 6
+    for stop, copied, unpickled, read in taken:
+        for rec in (copied, unpickled):
+            assert len(rec) == stop and rec._pending is None
+            for name in ("true_q", "tip_rotation", "time", "tensions"):
+                assert np.array_equal(getattr(rec, name), getattr(rec_ref, name)[:stop]), name
+        assert np.array_equal(read, rec_ref.true_q[:stop])

@@ -8,14 +8,16 @@ MuJoCo's ``mj_solveLD`` solves x = (LᵀDL)⁻¹ y one vector after the other (q
     x ← L⁻¹ x:  for i = 0 … nv−1:  x_i ← x_i − s_i,  s_i = Σ_j L_ij·x_j over row i (d entries) as
                 ``mju_dotSparse``: four partial sums p_k of the products j ≡ k (mod 4) of the
                 first 4·⌊d/4⌋ (if d ≥ 4), s = (p_0 + p_2) + (p_1 + p_3), then s ← s + L_ij·x_j for
-                the rest in order (from s = 0 if d < 4).
+                the rest in order (from s = 0 if d < 4). Each p_k starts at its first product,
+                as in MuJoCo's AVX build (the x86 wheels); a build without AVX starts it at
+                0 + product, which differs only in the sign of an all-zero sum.
 
 :func:`solve_lanes` takes the same operations in the same order for every vector, eight vectors
-per pass as two 4-lane LLVM vectors (a numba intrinsic per operation: a multiply and a subtract or
+per pass as two 4-lane LLVM vectors (numba intrinsics per row: a multiply and a subtract or
 add, never fused, so each lane is IEEE-754 bit for bit the scalar value); the skip of x_i = 0 is a
 lane select (NaN ≠ 0, as in C). Layout: x (blocks, nv, 8), vector c in block c // 8, lane c % 8.
-tests/test_lane_solve.py checks it against ``mujoco.mj_solveM`` bit for bit (signed zeros
-included) on the twin's matrices and on a branched model with simple dofs.
+tests/test_lane_solve.py checks it against ``mujoco.mj_solveM`` bit for bit (signed zeros and
+all-zero vectors included) on the twin's matrices and on a branched model with simple dofs.
 """
 
 from __future__ import annotations
@@ -80,7 +82,8 @@ class _Row:
         b = self.builder
         adr = b.add(self.first, j)
         column = self._cast(b.load(b.gep(self.colind, [adr])))
-        return _splat(b, b.load(b.gep(self.qld, [adr]))), b.add(self.at_base, b.mul(column, ir.Constant(self.intp, LANES)))
+        offset = b.add(self.at_base, b.mul(column, ir.Constant(self.intp, LANES)))
+        return _splat(b, b.load(b.gep(self.qld, [adr]))), offset
 
 
 def _row_ok(x, qld, colind) -> bool:

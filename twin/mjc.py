@@ -19,8 +19,8 @@ from numba import types
 from numba.extending import intrinsic
 
 __all__ = ["STEP1", "STEP2", "FWD_ACTUATION", "FWD_ACCELERATION", "INTEGRATE_POS", "FACTOR_M", "SOLVE_M",
-           "KINEMATICS", "SENSOR_POS", "COM_POS", "TENDON", "QUAT2MAT", "SET_STATE", "GET_STATE", "STATE_TIME", "call_md", "call_integrate",
-           "call_solve", "call_state"]
+           "KINEMATICS", "SENSOR_POS", "COM_POS", "TENDON", "QUAT2MAT", "SET_STATE", "GET_STATE", "STATE_TIME",
+           "call_md", "call_integrate", "call_solve", "call_state"]
 
 
 def _library() -> ctypes.CDLL:

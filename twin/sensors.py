@@ -189,6 +189,13 @@ class LabRecord:
         fill, self._pending = self._pending, None
         fill()
 
+    def __getstate__(self) -> dict:
+        """The state for copy, deepcopy and pickle: the rows derived first, the filler (which writes
+        into this record's buffers) not part of it."""
+        if self._pending is not None:
+            self._complete()
+        return {k: v for k, v in self.__dict__.items() if k != "_pending"}
+
     def __getattr__(self, name: str) -> np.ndarray:
         buf = self.__dict__.get("_buf")
         if buf is None or name not in buf:

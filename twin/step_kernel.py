@@ -51,7 +51,8 @@ def loop_arguments(m, d, cables, ball_q, ball_v, dk, law, section, phi, corr, ac
             phi, np.zeros((n_el, 2)), corr, c.route, c._nanc, c._diag,
             m.dof_damping, float(m.opt.timestep), np.asarray(actuator, dtype=np.int64), m.tendon_armature,
             np.asarray(cable, dtype=np.int64), float(g), c.mu, c.line_wrap, c.x, c.qfrc, c.profile, c.rates,
-            c.wraps, c.gauge, np.zeros(m.nv), np.zeros(m.nv), np.zeros((3, m.nv)), c.sweeps, c.tol, c.factor_views(m, d))
+            c.wraps, c.gauge, np.zeros(m.nv), np.zeros(m.nv), np.zeros((3, m.nv)), c.sweeps, c.tol,
+            c.factor_views(m, d))
 
 
 @numba.njit(cache=True)

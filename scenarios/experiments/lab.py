@@ -121,7 +121,7 @@ def push_samples(twin, config, *, direction: np.ndarray, t0: float, total: float
                        lead=half_period, start=config.preroll_s)
 
         def on_block(tw, record, start, stop):
-            b = record._buf
+            b = record._buf   # the block's own columns only: true_q and tip_rotation are derived on a public read
             tensions, true_tensions, times = b["tensions"], b["true_tensions"], b["time"]
             if tensions[start:stop].min() < -TENSION_TOLERANCE:
                 for k in range(start, stop):

@@ -26,7 +26,8 @@ from estimators.observers import NOISE_TREND_CUTOFF_HZ, NOISE_TREND_DEADBAND, OB
 from scenarios.experiments.attribution import attribution_scores
 from scenarios.experiments.estimator_params import PARAMS, EstimatorParams, corrected_log, resolve
 from scenarios.experiments import push_report as report
-from scenarios.experiments.lab import TENSION_TOLERANCE, check_gauges as _check_gauges, push_samples, step_time, step_times, to_log
+from scenarios.experiments.lab import (TENSION_TOLERANCE, check_gauges as _check_gauges, push_samples, step_time,
+                                       step_times, to_log)
 from scenarios.experiments.materials import twin_material as _twin_material
 from scenarios.experiments import push_stream
 from scenarios.experiments.pipeline import (AXES, PRIOR_NAMES, PRIORS, ForceScore, ObserverKey, build_observers,
