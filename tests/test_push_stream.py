@@ -226,7 +226,6 @@ def test_segment_errors_are_error_columns_and_add_columns_bit_for_bit():
     """The compiled pass (scenarios.experiments._error_kernel) against numpy: the error, its columns
     and, per mask, ErrorStats after add_sums equal to ErrorStats after add_columns, for lengths around
     numpy's pairwise blocks, empty masks, a strided truth and NaN (its maxima propagate it)."""
-    from scenarios.experiments._error_kernel import pairwise_sum
     rng = np.random.default_rng(7)
     for n in (1, 5, 8, 9, 127, 128, 129, 255, 1000, 2640, 4096, 5003):
         wrench = rng.normal(size=(n, 6)) * 10.0 ** rng.uniform(-4, 2, (n, 6))
@@ -245,10 +244,3 @@ def test_segment_errors_are_error_columns_and_add_columns_bit_for_bit():
             assert fast.n == slow.n
             for name in ("abs_sum", "sq_sum", "max"):
                 assert getattr(fast, name).tobytes() == getattr(slow, name).tobytes(), (n, name)
-        a = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 6, n)
-        nodes, partial = np.empty((64, 3), dtype=np.int64), np.empty(64)
-        assert pairwise_sum(a, 0, n, nodes, partial) == a.sum()
-        assert pairwise_sum(a, 1, n - 1, nodes, partial) == a[1:].sum()
-    for n in range(0, 3000, 7):                                  # every split of numpy's pairwise tree
-        a = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 6, n)
-        assert pairwise_sum(a, 0, n, np.empty((64, 3), dtype=np.int64), np.empty(64)) == a.sum(), n

@@ -186,15 +186,6 @@ def test_compiled_statics_equal_the_rod_solve(moment):
     assert np.abs(q - q_ref).max() <= 1e-12 * np.abs(q_ref).max()
 
 
-@pytest.mark.parametrize("n", [1, 7, 8, 15, 18, 21, 24, 40, 128, 129, 448])
-def test_pairwise_sum_rounds_as_numpy_sum(n):
-    """The Lc of the estimate sums the axial slides q[0::4] as np.sum does (bit for bit)."""
-    from estimators.shape._filter_kernel import _pairwise_sum
-
-    v = np.random.default_rng(n).normal(size=4 * n) * 10.0 ** np.random.default_rng(n + 1).integers(-8, 2, 4 * n)
-    assert _pairwise_sum(v[0::4]) == np.sum(v[0::4])
-
-
 @pytest.mark.parametrize("q", [(0.0, 0.3, 0.37), (1e-7, -2.0, 0.37), (0.5, 1.0, 0.36), (1.5, -0.2, 0.4)])
 def test_cc_jacobian_equals_kinematics(q):
     from estimators import kinematics

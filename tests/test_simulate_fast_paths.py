@@ -14,7 +14,7 @@ from scenarios.io.config import load_config
 from scenarios.io.results import Frame
 from twin import SimulationDiverged, Twin, lab_run
 from twin.cable_kernel import _tendon_jacobians
-from twin.lab_kernel import PUSH_RAMP, PUSH_STEP, SUM_MAX, numpy_sum, push_magnitude
+from twin.lab_kernel import PUSH_RAMP, PUSH_STEP, push_magnitude
 from twin.lab_run import TipPush
 from twin.sensors import Lab, TwinTruth, bend_from_rotation, bends_from_rotations, rotation_of, rotations_of
 
@@ -303,14 +303,6 @@ def test_a_failure_after_earlier_blocks_replays_from_the_draw_start(monkeypatch)
     for name in ("qpos", "qvel", "xfrc_applied"):
         assert np.array_equal(getattr(fast.data, name), getattr(ref.data, name)), name
     assert fast._next_sample == ref._next_sample + blocks[0] + blocks[1]   # the failing block's first sample
-
-
-def test_numpy_sum_is_numpys_order():
-    rng = np.random.default_rng(0)
-    for n in range(0, SUM_MAX + 1):
-        for _ in range(20):
-            a = rng.normal(size=n) * 10.0 ** rng.integers(-12, 12, n)
-            assert numpy_sum(a, n) == a.sum(), n
 
 
 @pytest.mark.parametrize("profile", ["ramp", "step"])

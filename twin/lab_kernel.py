@@ -6,7 +6,7 @@ of at most ``chunk`` steps, ``d->time`` after each as the Python loop leaves it)
 divergence check (a new MuJoCo warning or a non-finite q̇), the readouts on the readout copy
 of the data (``mj_kinematics``, ``mj_sensorPos``, ``mju_quat2Mat``: the
 same C functions :meth:`twin.Twin.truth` calls), Lc = L0 + Σ axial in numpy's summation
-order (:func:`numpy_sum`, up to ``SUM_MAX`` elements), the gauges' reading gain·T(t − skew) +
+order (:func:`models.numpy_sum.block_sum`, up to ``SUM_MAX`` elements), the gauges' reading gain·T(t − skew) +
 offset + noise from a noise row drawn beforehand (twin/sensors.py, ``Lab``), and the tip force of the push
 for the next interval (:func:`push_magnitude`). It stops after the sample that opens a
 frame slot, so the caller draws the frame and runs its callbacks between calls.
@@ -23,10 +23,12 @@ import math
 import numba
 import numpy as np
 
+from models.numpy_sum import BLOCK, block_sum
+
 from . import mjc
 from .step_kernel import run_steps
 
-__all__ = ["PUSH_RAMP", "PUSH_STEP", "push_magnitude", "SUM_MAX", "numpy_sum", "lab_block", "OK", "DIVERGED",
+__all__ = ["PUSH_RAMP", "PUSH_STEP", "push_magnitude", "SUM_MAX", "lab_block", "OK", "DIVERGED",
            "NOT_FINITE"]
 
 #: push profiles of :func:`push_magnitude`
@@ -56,36 +58,8 @@ def push_magnitude(kind, t, force_max, ramp_s, hold_s, unload):
     return f
 
 
-#: the most terms :func:`numpy_sum` adds (numpy splits longer sums in halves, recursively)
-SUM_MAX = 128
-
-
-@numba.njit(cache=True, _nrt=False)
-def numpy_sum(a, n):
-    """Σ a[:n], n <= SUM_MAX, in numpy's order for a contiguous float64 sum (pairwise: below 8 terms
-    in turn, else 8 interleaved partial sums added as a tree, then the remainder in turn)."""
-    if n < 8:
-        s = 0.0
-        for i in range(n):
-            s += a[i]
-        return s
-    r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
-    i = 8
-    while i < n - n % 8:
-        r0 += a[i]
-        r1 += a[i + 1]
-        r2 += a[i + 2]
-        r3 += a[i + 3]
-        r4 += a[i + 4]
-        r5 += a[i + 5]
-        r6 += a[i + 6]
-        r7 += a[i + 7]
-        i += 8
-    s = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        s += a[i]
-        i += 1
-    return s
+#: the most terms :func:`models.numpy_sum.block_sum` adds in one block (numpy splits longer sums in halves)
+SUM_MAX = BLOCK
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -161,7 +135,7 @@ def lab_block(kargs, time, mu, chunk, f_kin, f_sens, f_quat, f_set, f_get, m, d,
         mjc.call_md(f_quat, out_tr[i].ctypes.data, sensordata.ctypes.data + np.uint64(8 * tip_quat))
         for a in range(n_ax):
             axial[a] = qpos[axial_q[a]]
-        lc = length + numpy_sum(axial, n_ax)
+        lc = length + block_sum(axial, 0, n_ax)
         ok = math.isfinite(lc) and _finite(gauge, 3) and _finite(out_tr[i], 9)
         for c in range(3):
             ok = ok and math.isfinite(sensordata[tip_pos + c])

@@ -15,6 +15,8 @@ import math
 import numba
 import numpy as np
 
+from models.numpy_sum import pairwise_sum
+
 from .._kernels import jacobian_cs
 from ._fma import matmul, matvec
 from ._observer_kernel import NEWTON_TOO_FAR, finish, linearise, solve_static
@@ -40,6 +42,8 @@ def filter_run(times, tip_pos, tip_rot, gauge, predict_first, t_prev, q, x, cov,
     into the out arrays. Returns (status, index, q, x, cov, φ): OK, or NOT_CONVERGED with the
     state as it was before sample ``index`` (its outputs unwritten)."""
     kx = x.shape[0]
+    n_axial = (q.shape[0] + 3) // 4                     # q[0::4]: the axial coordinates
+    nodes, partial = np.empty((64, 3), dtype=np.int64), np.empty(64)   # pairwise_sum's workspace
     for i in range(times.shape[0]):
         t = times[i]
         p0 = cov + pn2 * (t - t_prev) * np.eye(kx) if (i > 0 or predict_first) else cov
@@ -74,38 +78,9 @@ def filter_run(times, tip_pos, tip_rot, gauge, predict_first, t_prev, q, x, cov,
         w = fixed + basis @ x
         z = rot[:, 2] + matvec(rot, np.array([dpose[4], -dpose[3], 0.0]))    # ω × e_z, ω = dpose[3:]
         beta, gamma = math.atan2(math.hypot(z[0], z[1]), z[2]), math.atan2(z[1], z[0])
-        lc = length + _pairwise_sum(q[0::4])
+        lc = length + pairwise_sum(q[0::4], 0, n_axial, nodes, partial)
         out_wrench[i] = w
         out_tau[i] = cc_jacobian(beta, gamma, lc).T @ w
         out_q[i, 0], out_q[i, 1], out_q[i, 2] = beta, gamma, lc
         out_cov[i] = matmul(matmul(basis, cov), basis.T)
     return OK, times.shape[0], q, x, cov, friction_state
-
-
-@numba.njit(cache=True)
-def _pairwise_sum(v):
-    """Σ v in numpy's summation order (np.sum: 8 partial sums from 8 elements on, halves
-    beyond 128)."""
-    n = v.shape[0]
-    if n < 8:
-        s = 0.0
-        for i in range(n):
-            s += v[i]
-        return s
-    if n > 128:
-        half = n // 2
-        half -= half % 8
-        return _pairwise_sum(v[:half]) + _pairwise_sum(v[half:])
-    r = np.empty(8)
-    for j in range(8):
-        r[j] = v[j]
-    i = 8
-    while i < n - n % 8:
-        for j in range(8):
-            r[j] += v[i + j]
-        i += 8
-    s = (r[0] + r[1]) + (r[2] + r[3]) + ((r[4] + r[5]) + (r[6] + r[7]))
-    while i < n:
-        s += v[i]
-        i += 1
-    return s
